@@ -46,8 +46,11 @@ Status ApacePlanner::configure(const PlanningWorld* world, const PlannerConfig& 
   // the knot span is only known per plan, so size for a generous maximum.
   const int max_candidates = std::max(ac.yaw_samples, 72) + 1;  // down to 5 deg spacing
   if (auto s = search_.configure(max_ctrl, max_candidates); !s) return s;
-  v_now_.resize(max_candidates, ac.max_features_per_pair);
-  v_next_.resize(max_candidates, ac.max_features_per_pair);
+  v_now_.setZero(ac.max_features_per_pair, max_candidates);
+  v_next_.setZero(ac.max_features_per_pair, max_candidates);
+  v_scratch_.setZero(ac.max_features_per_pair, max_candidates);
+  cand_n2_.setZero(3, max_candidates);
+  cand_n3_.setZero(3, max_candidates);
   YawOptimizerConfig yc = ac.yaw_optimizer;
   yc.w_guide = ac.w_guide;
   if (auto s = yaw_.configure(max_ctrl, yc); !s) return s;
@@ -111,28 +114,24 @@ bool ApacePlanner::search_yaw(const PlanRequest& request, const PlanClock& clock
       summary.warnings.push_back("yaw search ran out of time; using the velocity-direction yaw");
       return finish(false, "time_budget");
     }
-    const auto cand_now = search_.candidates(i);
-    const auto cand_next = search_.candidates(i + 1);
-    const auto slots = knots_.pair_slots(i);
-    const auto fill = [&](Eigen::MatrixXd& v, std::span<const double> cands, int k, bool first) {
-      for (size_t c = 0; c < cands.size(); ++c) {
-        CameraAxesJacobians jac;
-        const CameraAxes axes = camera_axes(knots_.thrust(k), cands[c], &jac);
-        for (size_t q = 0; q < slots.size(); ++q) {
-          const Eigen::Vector3d& u = first ? slots[q].bearing0 : slots[q].bearing1;
-          const YawFactors f = yaw_factors(factor_constants, axes, jac.dn2_dyaw, jac.dn3_dyaw, u);
-          v(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(q)) =
-              (first ? slots[q].v1_0 : slots[q].v1_1) * f.v2 * f.v3;
-        }
+    const auto nf = static_cast<Eigen::Index>(knots_.pair_size(i));
+    // Per-candidate visibility of the pair's features from each knot (nf x candidates).
+    const auto fill = [&](Eigen::MatrixXd& v, std::span<const double> cands, int k, int side) {
+      const auto nc = static_cast<Eigen::Index>(cands.size());
+      for (Eigen::Index c = 0; c < nc; ++c) {
+        const CameraAxes axes = camera_axes(knots_.thrust(k), cands[static_cast<size_t>(c)]);
+        cand_n2_.col(c) = axes.n2;
+        cand_n3_.col(c) = axes.n3;
       }
+      yaw_candidate_visibility(factor_constants, knots_.pair_bearings(i, side), knots_.pair_v1(i, side),
+                               cand_n2_.leftCols(nc), cand_n3_.leftCols(nc), v.topLeftCorner(nf, nc),
+                               v_scratch_.topLeftCorner(nf, nc));
+      return nc;
     };
-    fill(v_now_, cand_now, i, true);
-    fill(v_next_, cand_next, i + 1, false);
-    const auto rows = static_cast<Eigen::Index>(cand_now.size());
-    const auto cols = static_cast<Eigen::Index>(cand_next.size());
-    const auto nf = static_cast<Eigen::Index>(slots.size());
+    const Eigen::Index rows = fill(v_now_, search_.candidates(i), i, 0);
+    const Eigen::Index cols = fill(v_next_, search_.candidates(i + 1), i + 1, 1);
     search_.gain(i).topLeftCorner(rows, cols).noalias() =
-        v_now_.topLeftCorner(rows, nf) * v_next_.topLeftCorner(cols, nf).transpose();
+        v_now_.topLeftCorner(nf, rows).transpose() * v_next_.topLeftCorner(nf, cols);
     stage.iterations += static_cast<int>(rows * cols);
   }
   auto solved = search_.solve_dp();

@@ -9,10 +9,10 @@
 #include "apace/perception_cost/vertical_covisibility_cost.hpp"
 #include "apace/planner/planner.hpp"
 #include "apace/yaw/yaw_graph_search.hpp"
-#include "knot_perception.hpp"
+#include "apace/planner/knot_perception.hpp"
 #include "plan_clock.hpp"
 #include "position_pipeline.hpp"
-#include "yaw_covisibility_term.hpp"
+#include "apace/planner/yaw_covisibility_term.hpp"
 
 namespace apace {
 
@@ -38,7 +38,10 @@ class ApacePlanner final : public Planner {
   YawOptimizer yaw_;
   YawCovisibilityTerm covisibility_;
   std::vector<double> guide_;          // yaw per knot: the searched primitives (unwrapped)
-  Eigen::MatrixXd v_now_, v_next_;     // per-candidate visibility vectors of one knot pair
+  // Yaw search scratch: per-candidate visibility of one knot pair's features (features x
+  // candidates) and the candidates' optical and left axes.
+  Eigen::MatrixXd v_now_, v_next_, v_scratch_;
+  Eigen::Matrix3Xd cand_n2_, cand_n3_;
 };
 
 }  // namespace apace

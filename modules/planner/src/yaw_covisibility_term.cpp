@@ -1,4 +1,6 @@
-#include "yaw_covisibility_term.hpp"
+#include "apace/planner/yaw_covisibility_term.hpp"
+
+#include <algorithm>
 
 #include "apace/bspline/uniform_bspline.hpp"
 #include "apace/visibility/camera_axes.hpp"
@@ -8,50 +10,81 @@ namespace apace {
 Status YawCovisibilityTerm::configure(const KnotPerception* knots) {
   if (knots == nullptr) return make_error(ErrorCode::kInvalidArgument, "covisibility term needs knots");
   knots_ = knots;
-  c_.assign(static_cast<size_t>(knots->max_features_per_pair()) * static_cast<size_t>(knots->num_knots_capacity()), 0.0);
+  max_per_pair_ = knots->max_features_per_pair();
+  const auto slots = static_cast<Eigen::Index>(max_per_pair_) * knots->num_knots_capacity();
+  for (int side = 0; side < 2; ++side) {
+    bearings_[side].setZero(3, slots);
+    v3_[side].setZero(max_per_pair_);
+    dv3_[side].setZero(max_per_pair_);
+  }
+  c_.setZero(slots);
+  dots_.setZero(max_per_pair_, 2);
+  count_.assign(static_cast<size_t>(knots->num_knots_capacity()), 0);
+  pairs_ = 0;
   return {};
 }
 
 void YawCovisibilityTerm::fix_constants(std::span<const double> yaw) noexcept {
   const KnotPerception& kp = *knots_;
   const YawFactorConstants k(kp.params());
-  CameraAxesJacobians j0, j1;
-  for (int i = 0; i + 1 < kp.num_knots() && i + 1 < static_cast<int>(yaw.size()); ++i) {
-    const CameraAxes a0 = camera_axes(kp.thrust(i), yaw[i], &j0);
-    const CameraAxes a1 = camera_axes(kp.thrust(i + 1), yaw[i + 1], &j1);
-    const auto slots = kp.pair_slots(i);
-    double* c = c_.data() + static_cast<size_t>(i) * kp.max_features_per_pair();
-    for (size_t q = 0; q < slots.size(); ++q) {
-      const YawFactors f0 = yaw_factors(k, a0, j0.dn2_dyaw, j0.dn3_dyaw, slots[q].bearing0);
-      const YawFactors f1 = yaw_factors(k, a1, j1.dn2_dyaw, j1.dn3_dyaw, slots[q].bearing1);
-      c[q] = slots[q].v1_0 * f0.v2 * slots[q].v1_1 * f1.v2;
+  pairs_ = std::max(0, std::min(kp.num_knots(), static_cast<int>(yaw.size())) - 1);
+  for (int i = 0; i < pairs_; ++i) {
+    const int n = kp.pair_size(i);
+    const CameraAxes a0 = camera_axes(kp.thrust(i), yaw[i]);
+    const CameraAxes a1 = camera_axes(kp.thrust(i + 1), yaw[i + 1]);
+    auto v2_0 = v3_[0].head(n);
+    auto v2_1 = v3_[1].head(n);
+    front_factor(k, kp.pair_bearings(i, 0), a0.n2, v2_0);
+    front_factor(k, kp.pair_bearings(i, 1), a1.n2, v2_1);
+    const auto v1_0 = kp.pair_v1(i, 0);
+    const auto v1_1 = kp.pair_v1(i, 1);
+    const auto b0 = kp.pair_bearings(i, 0);
+    const auto b1 = kp.pair_bearings(i, 1);
+    const Eigen::Index base = static_cast<Eigen::Index>(i) * max_per_pair_;
+    int kept = 0;
+    for (int q = 0; q < n; ++q) {
+      const double c = v1_0[q] * v2_0[q] * v1_1[q] * v2_1[q];
+      if (c < kMinWeight) continue;
+      bearings_[0].col(base + kept) = b0.col(q);
+      bearings_[1].col(base + kept) = b1.col(q);
+      c_[base + kept] = c;
+      ++kept;
     }
+    count_[static_cast<size_t>(i)] = kept;
   }
+}
+
+int YawCovisibilityTerm::active_features() const noexcept {
+  int total = 0;
+  for (int i = 0; i < pairs_; ++i) total += count_[static_cast<size_t>(i)];
+  return total;
 }
 
 double YawCovisibilityTerm::evaluate(std::span<const double> xi, double dt, std::span<double> grad) const noexcept {
   const KnotPerception& kp = *knots_;
   const YawFactorConstants k(kp.params());
   const Eigen::Vector3d w = knot_weights(0, dt);
-  const int knots = std::min(kp.num_knots(), static_cast<int>(xi.size()) - 2);
+  const int pairs = std::min(pairs_, static_cast<int>(xi.size()) - 3);
   CameraAxesJacobians j0, j1;
   double total = 0.0;
-  for (int i = 0; i + 1 < knots; ++i) {
+  for (int i = 0; i < pairs; ++i) {
+    const int n = count_[static_cast<size_t>(i)];
+    if (n == 0) continue;
     const double psi0 = w[0] * xi[i] + w[1] * xi[i + 1] + w[2] * xi[i + 2];
     const double psi1 = w[0] * xi[i + 1] + w[1] * xi[i + 2] + w[2] * xi[i + 3];
     const CameraAxes a0 = camera_axes(kp.thrust(i), psi0, &j0);
     const CameraAxes a1 = camera_axes(kp.thrust(i + 1), psi1, &j1);
-    const auto slots = kp.pair_slots(i);
-    const double* c = c_.data() + static_cast<size_t>(i) * kp.max_features_per_pair();
-    double d0 = 0.0, d1 = 0.0;
-    for (size_t q = 0; q < slots.size(); ++q) {
-      const YawFactors f0 = yaw_factors(k, a0, j0.dn2_dyaw, j0.dn3_dyaw, slots[q].bearing0);
-      const YawFactors f1 = yaw_factors(k, a1, j1.dn2_dyaw, j1.dn3_dyaw, slots[q].bearing1);
-      total += c[q] * f0.v3 * f1.v3;
-      d0 += c[q] * f0.dv3 * f1.v3;
-      d1 += c[q] * f0.v3 * f1.dv3;
-    }
+    const Eigen::Index base = static_cast<Eigen::Index>(i) * max_per_pair_;
+    auto v3_0 = v3_[0].head(n), v3_1 = v3_[1].head(n);
+    auto dv3_0 = dv3_[0].head(n), dv3_1 = dv3_[1].head(n);
+    auto dots = dots_.topRows(n);
+    horizontal_factor(k, bearings_[0].middleCols(base, n), a0.n3, j0.dn3_dyaw, v3_0, dv3_0, dots);
+    horizontal_factor(k, bearings_[1].middleCols(base, n), a1.n3, j1.dn3_dyaw, v3_1, dv3_1, dots);
+    const auto c = c_.segment(base, n).array();
+    total += (c * v3_0.array() * v3_1.array()).sum();
     if (!grad.empty()) {
+      const double d0 = (c * dv3_0.array() * v3_1.array()).sum();
+      const double d1 = (c * v3_0.array() * dv3_1.array()).sum();
       for (int m = 0; m < 3; ++m) {
         grad[i + m] -= w[m] * d0;
         grad[i + 1 + m] -= w[m] * d1;
