@@ -6,7 +6,8 @@ deadline_s: 0.25            # whole plan, all stages [1e-4, 3600] (long ones for
 frontend:
   clearance_m: 0.4          # A* keeps voxel centres at least this far from obstacles
   max_expansions: 2000000   # A* node budget
-  knot_distance_m: 0.4      # knot span = knot_distance_m / v_max
+  heuristic_weight: 1.2     # weighted A*: path <= 1.2 x the grid optimum, ~4x fewer expansions
+  knot_distance_m: 0.6      # knot span = knot_distance_m / v_max
   cruise_fraction: 0.8      # initial profile speed/acceleration as a fraction of the limits
   max_control_points: 160   # fixed capacity; the knot span grows for longer flights
   max_time_s: 0.05
@@ -48,7 +49,7 @@ apace:                      # the paper's method (--planner apace)
   a2: 20.0                  # f_para potential gain [1/rad^2]
   rho_max_deg: 10.0         # acceptable parallax between frames; rho_thr = rate * rho_max * dt
   feature_voxel_m: 0.5      # planning cloud: one feature per voxel
-  position_max_evaluations: 300
+  position_max_evaluations: 150
   max_features_per_pair: 512
   yaw_samples: 12           # yaw candidates per knot (raised so spacing <= yaw_rate_max * dt)
   w_guide: 0.5              # lambda1: pull to the searched yaw primitives
@@ -56,7 +57,7 @@ apace:                      # the paper's method (--planner apace)
   search_max_time_s: 0.05
   yaw_w_smooth: 1.0
   yaw_w_rate: 10.0
-  yaw_budget: {max_evaluations: 200, max_time_s: 0.03, xtol_rel: 1.0e-6, ftol_rel: 1.0e-8}
+  yaw_budget: {max_evaluations: 40, max_time_s: 0.03, xtol_rel: 1.0e-6, ftol_rel: 1.0e-8}
 
 paw:                        # PAW baseline (--planner paw): slow by design, own deadline
   deadline_s: 30.0

@@ -243,10 +243,67 @@ TEST(PlannerConfig, ParsesOverridesAndRejectsUnknownKeys) {
   EXPECT_NE(range.error().message.find("deadline_s"), std::string::npos);
 }
 
-TEST(PlannerConfig, ShippedConfigLoads) {
+void expect_same_budget(const MinimizerBudget& a, const MinimizerBudget& b, const char* what) {
+  SCOPED_TRACE(what);
+  EXPECT_EQ(a.max_evaluations, b.max_evaluations);
+  EXPECT_DOUBLE_EQ(a.max_time_s, b.max_time_s);
+  EXPECT_DOUBLE_EQ(a.xtol_rel, b.xtol_rel);
+  EXPECT_DOUBLE_EQ(a.ftol_rel, b.ftol_rel);
+}
+
+// config/planner.yaml documents the built-in defaults: loading it must change nothing.
+TEST(PlannerConfig, ShippedConfigEqualsTheBuiltInDefaults) {
   auto c = load_planner_config(std::string(APACE_SOURCE_DIR) + "/config/planner.yaml");
   ASSERT_TRUE(c) << c.error().message;
-  EXPECT_DOUBLE_EQ(c->deadline_s, 0.25);
+  const PlannerConfig d;
+  EXPECT_DOUBLE_EQ(c->deadline_s, d.deadline_s);
+  EXPECT_DOUBLE_EQ(c->frontend.astar.clearance_m, d.frontend.astar.clearance_m);
+  EXPECT_EQ(c->frontend.astar.max_expansions, d.frontend.astar.max_expansions);
+  EXPECT_DOUBLE_EQ(c->frontend.astar.heuristic_weight, d.frontend.astar.heuristic_weight);
+  EXPECT_DOUBLE_EQ(c->frontend.initial.knot_distance_m, d.frontend.initial.knot_distance_m);
+  EXPECT_DOUBLE_EQ(c->frontend.initial.cruise_fraction, d.frontend.initial.cruise_fraction);
+  EXPECT_EQ(c->frontend.initial.max_control_points, d.frontend.initial.max_control_points);
+  EXPECT_DOUBLE_EQ(c->frontend.max_time_s, d.frontend.max_time_s);
+  const auto& p = c->position;
+  EXPECT_DOUBLE_EQ(p.w_smooth, d.position.w_smooth);
+  EXPECT_DOUBLE_EQ(p.w_collision, d.position.w_collision);
+  EXPECT_DOUBLE_EQ(p.w_feasibility, d.position.w_feasibility);
+  EXPECT_DOUBLE_EQ(p.clearance_m, d.position.clearance_m);
+  EXPECT_EQ(p.samples_per_segment, d.position.samples_per_segment);
+  EXPECT_DOUBLE_EQ(p.feasibility_margin, d.position.feasibility_margin);
+  EXPECT_EQ(p.max_reallocations, d.position.max_reallocations);
+  EXPECT_EQ(p.max_collision_boosts, d.position.max_collision_boosts);
+  expect_same_budget(p.budget, d.position.budget, "position");
+  EXPECT_DOUBLE_EQ(c->pag_yaw.lookahead_s, d.pag_yaw.lookahead_s);
+  EXPECT_DOUBLE_EQ(c->pag_yaw.optimizer.w_smooth, d.pag_yaw.optimizer.w_smooth);
+  EXPECT_DOUBLE_EQ(c->pag_yaw.optimizer.w_guide, d.pag_yaw.optimizer.w_guide);
+  EXPECT_DOUBLE_EQ(c->pag_yaw.optimizer.w_rate, d.pag_yaw.optimizer.w_rate);
+  EXPECT_DOUBLE_EQ(c->pag_yaw.optimizer.rate_margin, d.pag_yaw.optimizer.rate_margin);
+  expect_same_budget(c->pag_yaw.optimizer.budget, d.pag_yaw.optimizer.budget, "pag_yaw");
+  EXPECT_DOUBLE_EQ(c->validation.min_clearance_m, d.validation.min_clearance_m);
+  EXPECT_DOUBLE_EQ(c->validation.sample_dt_s, d.validation.sample_dt_s);
+  EXPECT_DOUBLE_EQ(c->validation.limit_tolerance, d.validation.limit_tolerance);
+  const auto& a = c->apace;
+  EXPECT_DOUBLE_EQ(a.w_vc, d.apace.w_vc);
+  EXPECT_DOUBLE_EQ(a.w_para, d.apace.w_para);
+  EXPECT_DOUBLE_EQ(a.a1, d.apace.a1);
+  EXPECT_DOUBLE_EQ(a.a2, d.apace.a2);
+  EXPECT_DOUBLE_EQ(a.rho_max_deg, d.apace.rho_max_deg);
+  EXPECT_DOUBLE_EQ(a.feature_voxel_m, d.apace.feature_voxel_m);
+  EXPECT_EQ(a.position_max_evaluations, d.apace.position_max_evaluations);
+  EXPECT_EQ(a.max_features_per_pair, d.apace.max_features_per_pair);
+  EXPECT_EQ(a.yaw_samples, d.apace.yaw_samples);
+  EXPECT_DOUBLE_EQ(a.w_guide, d.apace.w_guide);
+  EXPECT_DOUBLE_EQ(a.w_covisibility, d.apace.w_covisibility);
+  EXPECT_DOUBLE_EQ(a.search_max_time_s, d.apace.search_max_time_s);
+  EXPECT_DOUBLE_EQ(a.yaw_optimizer.w_smooth, d.apace.yaw_optimizer.w_smooth);
+  EXPECT_DOUBLE_EQ(a.yaw_optimizer.w_rate, d.apace.yaw_optimizer.w_rate);
+  expect_same_budget(a.yaw_optimizer.budget, d.apace.yaw_optimizer.budget, "apace yaw");
+  EXPECT_DOUBLE_EQ(c->paw.deadline_s, d.paw.deadline_s);
+  EXPECT_DOUBLE_EQ(c->paw.optimizer.w_smooth, d.paw.optimizer.w_smooth);
+  EXPECT_DOUBLE_EQ(c->paw.optimizer.w_rate, d.paw.optimizer.w_rate);
+  EXPECT_DOUBLE_EQ(c->paw.optimizer.w_covis, d.paw.optimizer.w_covis);
+  expect_same_budget(c->paw.optimizer.budget, d.paw.optimizer.budget, "paw");
 }
 
 }  // namespace

@@ -130,13 +130,14 @@ Status AStarSearch::search(const Eigen::Vector3d& start_m, const Eigen::Vector3d
   const double res = grid.resolution_m();
   const Eigen::Vector3d goal_c = grid.center_of(goal_idx);
   const bool octile = config_.octile_heuristic;
+  const double weight = std::max(1.0, config_.heuristic_weight);
   constexpr double kSqrt2 = 1.4142135623730951;
   constexpr double kSqrt3 = 1.7320508075688772;
   const auto heuristic = [&](int i, int j, int k) {
     const double dx = grid.min_m().x() + (i + 0.5) * res - goal_c.x();
     const double dy = grid.min_m().y() + (j + 0.5) * res - goal_c.y();
     const double dz = grid.min_m().z() + (k + 0.5) * res - goal_c.z();
-    if (!octile) return static_cast<float>(std::sqrt(dx * dx + dy * dy + dz * dz));
+    if (!octile) return static_cast<float>(weight * std::sqrt(dx * dx + dy * dy + dz * dz));
     // Octile: sorted |d| = a <= b <= c: a diagonal-3 steps, b - a diagonal-2, c - b straight.
     double a = std::abs(dx);
     double b = std::abs(dy);
@@ -144,7 +145,7 @@ Status AStarSearch::search(const Eigen::Vector3d& start_m, const Eigen::Vector3d
     if (a > b) std::swap(a, b);
     if (b > c) std::swap(b, c);
     if (a > b) std::swap(a, b);
-    return static_cast<float>(a * kSqrt3 + (b - a) * kSqrt2 + (c - b));
+    return static_cast<float>(weight * (a * kSqrt3 + (b - a) * kSqrt2 + (c - b)));
   };
 
   heap_.clear();

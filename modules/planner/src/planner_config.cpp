@@ -28,6 +28,8 @@ Result<PlannerConfig> read(YamlDoc& doc) {
       c.frontend.astar.clearance_m = f->number_or("clearance_m", c.frontend.astar.clearance_m, 0.0, 5.0);
       c.frontend.astar.max_expansions =
           static_cast<std::int64_t>(f->number_or("max_expansions", static_cast<double>(c.frontend.astar.max_expansions), 1, 1e9));
+      c.frontend.astar.heuristic_weight =
+          f->number_or("heuristic_weight", c.frontend.astar.heuristic_weight, 1.0, 10.0);
       c.frontend.initial.knot_distance_m = f->number_or("knot_distance_m", c.frontend.initial.knot_distance_m, 0.05, 5.0);
       c.frontend.initial.cruise_fraction = f->number_or("cruise_fraction", c.frontend.initial.cruise_fraction, 0.1, 1.0);
       c.frontend.initial.max_control_points =

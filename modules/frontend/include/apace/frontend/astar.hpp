@@ -1,7 +1,9 @@
 #pragma once
 // Grid A* over voxel centres, 26-connected, step cost = Euclidean length, heuristic = the
 // exact free-space cost of the 26-connected grid ("octile"; or Euclidean distance): both are
-// admissible and consistent, so the path is optimal on the graph.
+// admissible and consistent, so with heuristic_weight = 1 the path is optimal on the graph.
+// A weight w > 1 (weighted A*) returns a path at most w times the optimum and expands far
+// fewer voxels; shortcutting and stage 1 then straighten it.
 // A voxel is traversable when its ESDF distance is >= clearance_m. Start and goal snap to
 // their voxel centres; the returned path begins at the exact start and ends at the exact goal.
 // configure() sizes every buffer for the grid; search() then allocates nothing beyond the
@@ -22,6 +24,7 @@ struct AStarConfig {
   // Euclidean one. Also admissible and consistent, so the path cost is the same optimum, but
   // it expands far fewer voxels in open rooms (measured ~40x on a 22 x 12 x 4 m room).
   bool octile_heuristic = true;
+  double heuristic_weight = 1.0;     // >= 1; path cost <= weight x optimum (the planner uses 1.2)
 };
 
 struct AStarStats {

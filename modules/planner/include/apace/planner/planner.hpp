@@ -29,9 +29,10 @@ struct PlanRequest {
   Eigen::Vector3d goal_m = Eigen::Vector3d::Zero();
 };
 
+// Built-in defaults; config/planner.yaml lists the same values (a test keeps them equal).
 struct FrontendConfig {
-  AStarConfig astar;                 // clearance and expansion budget
-  InitialTrajectoryConfig initial;   // knot distance, profile, capacity
+  AStarConfig astar{0.4, 2'000'000, true, 1.2};     // clearance, expansion budget, heuristic weight
+  InitialTrajectoryConfig initial{0.6, 0.8, 160};  // knot distance, profile, capacity
   double max_time_s = 0.05;
 };
 
@@ -61,13 +62,13 @@ struct ApaceConfig {
   double a2 = 20.0;                // f_para potential
   double rho_max_deg = 10.0;       // acceptable parallax between consecutive frames
   double feature_voxel_m = 0.5;    // the planning cloud is down-sampled to one feature per voxel
-  int position_max_evaluations = 300;  // stage 1 with the perception terms
+  int position_max_evaluations = 150;  // stage 1 with the perception terms
   int max_features_per_pair = 512;
   int yaw_samples = 12;            // candidates per knot (raised so spacing <= rate * dt)
   double w_guide = 0.5;            // lambda1: pull towards the searched yaw primitives
   double w_covisibility = 0.5;     // lambda2: covisibility reward in yaw optimization
   double search_max_time_s = 0.05;
-  YawOptimizerConfig yaw_optimizer{1.0, 0.5, 10.0, 0.95, MinimizerBudget{200, 0.03, 1e-6, 1e-8, 8}};
+  YawOptimizerConfig yaw_optimizer{1.0, 0.5, 10.0, 0.95, MinimizerBudget{40, 0.03, 1e-6, 1e-8, 8}};
 };
 
 // PAW baseline (Murali et al. 2019 as described by the APACE paper): PAG's position
