@@ -3,8 +3,10 @@
 // Targets and measured figures live in docs/PERFORMANCE.md.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <iostream>
+#include <vector>
 
 #include "apace/frontend/astar.hpp"
 #include "apace/frontend/initial_trajectory.hpp"
@@ -103,6 +105,25 @@ void BM_PositionOptimization(benchmark::State& state) {
 }
 BENCHMARK(BM_PositionOptimization)->Unit(benchmark::kMillisecond);
 
+// Per-plan wall times (the planner's own planning_time_s) -> median, p99 and max counters.
+class PlanTimes {
+ public:
+  PlanTimes() { ms_.reserve(4096); }
+  void add(double seconds) { ms_.push_back(seconds * 1e3); }
+  void report(benchmark::State& state) {
+    if (ms_.empty()) return;
+    std::sort(ms_.begin(), ms_.end());
+    const auto at = [&](double q) { return ms_[static_cast<size_t>(q * static_cast<double>(ms_.size() - 1))]; };
+    state.counters["median_ms"] = at(0.5);
+    state.counters["p99_ms"] = at(0.99);
+    state.counters["max_ms"] = ms_.back();
+    state.counters["plans"] = static_cast<double>(ms_.size());
+  }
+
+ private:
+  std::vector<double> ms_;
+};
+
 void BM_PlanPaperRoom(benchmark::State& state, const char* planner_name) {
   const Scenario& s = paper_room();
   auto planner = make_planner(planner_name, world(), PlannerConfig{});
@@ -111,21 +132,21 @@ void BM_PlanPaperRoom(benchmark::State& state, const char* planner_name) {
     return;
   }
   const PlanRequest req = request_for(s);
-  double worst = 0.0;
+  PlanTimes times;
   for (auto _ : state) {
     PlanResult r = (*planner)->plan(req);
     if (!r.ok()) state.SkipWithError("plan failed");
-    worst = std::max(worst, r.summary.planning_time_s);
+    times.add(r.summary.planning_time_s);
     benchmark::DoNotOptimize(r.trajectory.position.control_points().data());
   }
-  state.counters["max_ms"] = worst * 1e3;
+  times.report(state);
 }
 BENCHMARK_CAPTURE(BM_PlanPaperRoom, pag, "pag")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PlanPaperRoom, apace, "apace")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PlanPaperRoom, paw, "paw")->Unit(benchmark::kMillisecond)->Iterations(2);
 
-// APACE with ten times the feature density of paper_room (the cloud is re-sampled). The
-// counter max_ms is the worst plan of the run: the deadline is 250 ms.
+// APACE with ten times the feature density of paper_room (the cloud is re-sampled), 1000
+// plans: max_ms is the worst plan of the run and deadline_misses counts plans over 250 ms.
 void BM_PlanPaperRoom10xDensity(benchmark::State& state) {
   static const PlanningWorld dense = [] {
     Scenario s = paper_room();
@@ -140,19 +161,19 @@ void BM_PlanPaperRoom10xDensity(benchmark::State& state) {
     return;
   }
   const PlanRequest req = request_for(s);
-  double worst = 0.0;
+  PlanTimes times;
   int misses = 0;
   for (auto _ : state) {
     PlanResult r = (*planner)->plan(req);
     if (!r.ok()) state.SkipWithError("plan failed");
-    worst = std::max(worst, r.summary.planning_time_s);
+    times.add(r.summary.planning_time_s);
     misses += r.summary.planning_time_s > 0.25;
   }
-  state.counters["max_ms"] = worst * 1e3;
+  times.report(state);
   state.counters["deadline_misses"] = misses;
   state.counters["features"] = static_cast<double>(dense.features_m.size());
 }
-BENCHMARK(BM_PlanPaperRoom10xDensity)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanPaperRoom10xDensity)->Unit(benchmark::kMillisecond)->Iterations(1000);
 
 }  // namespace
 
