@@ -11,42 +11,14 @@
 #include <vector>
 
 #include "support/planner_configs.hpp"
-
-// Cross builds run apace-plan through the same emulator as the test (cmake/ApaceTargets.cmake).
-#ifndef APACE_TEST_LAUNCHER
-#define APACE_TEST_LAUNCHER ""
-#endif
+#include "support/run_tool.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using RunResult = apace::testing::ToolResult;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-RunResult run(const std::string& args) {
-  const fs::path tmp = fs::temp_directory_path() / ("apace_plan_test_" + std::to_string(::getpid()));
-  fs::create_directories(tmp);
-  const std::string err_file = (tmp / "stderr.txt").string();
-  const std::string cmd =
-      std::string(APACE_TEST_LAUNCHER) + APACE_BINARY_DIR + "/bin/apace-plan " + args + " 2>" + err_file;
-  RunResult r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err_file);
-  std::stringstream ss;
-  ss << e.rdbuf();
-  r.err = ss.str();
-  return r;
-}
+RunResult run(const std::string& args) { return apace::testing::run_tool("apace-plan", args); }
 
 std::string temp_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("apace_plan_test_" + std::to_string(::getpid())) / name;

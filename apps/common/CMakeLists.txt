@@ -12,4 +12,11 @@ if(TARGET apace_planner)
   target_link_libraries(apace_plan_report PUBLIC apace_app apace::planner apace::scenario)
   target_compile_definitions(apace_plan_report PRIVATE APACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   apace_warnings(apace_plan_report)
+
+  # apace-profile's measurements and baseline comparison.
+  add_library(apace_profile STATIC src/profile.cpp)
+  add_library(apace::profile ALIAS apace_profile)
+  target_include_directories(apace_profile PUBLIC include)
+  target_link_libraries(apace_profile PUBLIC apace_app apace::planner PRIVATE yaml-cpp)
+  apace_warnings(apace_profile)
 endif()

@@ -142,31 +142,36 @@ std::string find_plot_python() {
 }
 
 namespace {
-std::string plot_script_path() {
-  if (const char* env = std::getenv("APACE_PLOT_SCRIPT")) return env;
+// An installed tree has the scripts in share/apace next to bin/; a build tree uses the source's.
+std::string script_path(const std::string& name) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const fs::path installed = exe.parent_path().parent_path() / "share" / "apace" / "plot_plan.py";
+    const fs::path installed = exe.parent_path().parent_path() / "share" / "apace" / name;
     if (fs::exists(installed)) return installed.string();
   }
-  return std::string(APACE_SOURCE_DIR) + "/scripts/plot_plan.py";
+  return std::string(APACE_SOURCE_DIR) + "/scripts/" + name;
 }
 }  // namespace
 
-Status render_plan_plot(const std::string& dir, const std::string& planner) {
+Status run_plot_script(const std::string& script_name, const std::vector<std::string>& args) {
   const std::string python = find_plot_python();
   if (python.empty()) {
     return make_error(ErrorCode::kIoError,
                       "plot skipped: Debian's /usr/bin/python3 with python3-matplotlib not found (run scripts/install-deps)");
   }
-  const std::string script = plot_script_path();
+  const std::string script = script_path(script_name);
   if (!std::filesystem::exists(script)) return make_error(ErrorCode::kIoError, "plot skipped: no plot script at " + script);
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(python.c_str()));
+  argv.push_back(const_cast<char*>(script.c_str()));
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
   const pid_t pid = ::fork();
   if (pid < 0) return make_error(ErrorCode::kIoError, "plot skipped: fork failed");
   if (pid == 0) {
-    ::execl(python.c_str(), python.c_str(), script.c_str(), dir.c_str(), planner.c_str(), static_cast<char*>(nullptr));
+    ::execv(python.c_str(), argv.data());
     ::_exit(127);
   }
   int status = 0;
@@ -174,9 +179,14 @@ Status render_plan_plot(const std::string& dir, const std::string& planner) {
     if (errno != EINTR) return make_error(ErrorCode::kIoError, "plot skipped: waitpid failed");
   }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    return make_error(ErrorCode::kIoError, "plot script failed (exit " + std::to_string(WEXITSTATUS(status)) + ")");
+    return make_error(ErrorCode::kIoError,
+                      script_name + " failed (exit " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")");
   }
   return {};
+}
+
+Status render_plan_plot(const std::string& dir, const std::string& planner) {
+  return run_plot_script("plot_plan.py", {dir, planner});
 }
 
 }  // namespace apace

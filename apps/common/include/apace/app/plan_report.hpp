@@ -26,6 +26,8 @@ Status write_text_file(const std::string& path, const std::string& text);
 
 // Debian's python3 (/usr/bin/python3) when it can import matplotlib; empty otherwise.
 std::string find_plot_python();
+// Runs scripts/NAME (installed: share/apace/NAME) with Debian's python3 and the arguments.
+Status run_plot_script(const std::string& script_name, const std::vector<std::string>& args);
 // Runs scripts/plot_plan.py on DIR (trajectory.csv, scene.json) writing DIR/plot.png.
 Status render_plan_plot(const std::string& dir, const std::string& planner);
 

@@ -1,0 +1,159 @@
+// apace-profile: plan-time profile of the planners against the planning deadline.
+//   apace-profile --scenario FILE [--planners pag,apace,paw] [--plans N] [--paw-plans N]
+//                 [--config FILE] [--out DIR] [--compare BASE.json] [--threshold R] [--no-plot]
+// Prints one JSON object (per planner: plan-time and CPU-time p50/p90/p99/max, deadline
+// misses, per-stage time and iterations, peak RSS); with --out also writes DIR/profile.json,
+// DIR/plan_times.csv and DIR/profile.png (histograms with the deadline marked).
+// Exit status: 0 measured (and no regression), 1 a regression beyond the threshold,
+// 2 bad usage or input.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "apace/app/cli.hpp"
+#include "apace/app/plan_report.hpp"
+#include "apace/app/profile.hpp"
+#include "apace/planner/planner_config.hpp"
+#include "apace/scenario/scenario.hpp"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: apace-profile --scenario FILE [--planners pag,apace,paw] [--plans N] [--paw-plans N]\n"
+    "                     [--config FILE] [--out DIR] [--compare BASE.json] [--threshold R] [--no-plot]\n"
+    "  --scenario FILE     scenario YAML; plans its start -> goal request repeatedly\n"
+    "  --planners LIST     comma-separated planners (default pag,apace)\n"
+    "  --plans N           plans per planner after one warm-up plan (default 1000)\n"
+    "  --paw-plans N       plans for the slow PAW baseline (default 20)\n"
+    "  --config FILE       planner parameters YAML (see config/planner.yaml)\n"
+    "  --out DIR           write profile.json, plan_times.csv and profile.png there\n"
+    "  --compare BASE.json print current/base ratios; exit 1 if a judged figure (plan time\n"
+    "                      p50/p90/p99, CPU time p50) grew by more than the threshold\n"
+    "  --threshold R       allowed relative growth for --compare (default 0.2 = 20 %)\n"
+    "  --no-plot           skip profile.png\n";
+
+int fail(const std::string& what) {
+  std::cerr << "apace-profile: " << what << "\n";
+  return 2;
+}
+
+bool parse_count(const std::string& text, int lo, int hi, int* out) {
+  try {
+    size_t used = 0;
+    const long v = std::stol(text, &used);
+    if (used != text.size() || v < lo || v > hi) return false;
+    *out = static_cast<int>(v);
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
+std::vector<std::string> split(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace apace;
+  const CliSpec spec{"apace-profile",
+                     kUsage,
+                     {"--scenario", "--planners", "--plans", "--paw-plans", "--config", "--out", "--compare", "--threshold"},
+                     {"--no-plot"}};
+  int code = 0;
+  const auto args = parse_cli(argc, argv, spec, &code);
+  if (!args) return code;
+  if (!args->positional.empty()) return fail("unexpected argument '" + args->positional.front() + "' (see --help)");
+  const auto scenario_path = args->get("--scenario");
+  if (!scenario_path) return fail("--scenario FILE is required (see --help)");
+  int plans = 1000, paw_plans = 20;
+  if (auto v = args->get("--plans"); v && !parse_count(*v, 1, 1000000, &plans)) return fail("--plans must be 1..1000000");
+  if (auto v = args->get("--paw-plans"); v && !parse_count(*v, 1, 100000, &paw_plans)) {
+    return fail("--paw-plans must be 1..100000");
+  }
+  double threshold = 0.2;
+  if (auto v = args->get("--threshold")) {
+    char* end = nullptr;
+    threshold = std::strtod(v->c_str(), &end);
+    if (end == v->c_str() || *end != '\0' || !(threshold >= 0.0 && threshold <= 100.0)) {
+      return fail("--threshold must be a number in [0, 100]");
+    }
+  }
+  const std::vector<std::string> names = split(args->get("--planners").value_or("pag,apace"));
+  if (names.empty()) return fail("--planners is empty");
+
+  std::string base_json;
+  if (auto base = args->get("--compare")) {
+    std::ifstream in(*base);
+    if (!in) return fail("cannot read " + *base);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    base_json = ss.str();
+  }
+
+  auto scenario = load_scenario(*scenario_path);
+  if (!scenario) return fail(scenario.error().message);
+  PlannerConfig config;
+  if (const auto cfg = args->get("--config")) {
+    auto loaded = load_planner_config(*cfg);
+    if (!loaded) return fail(loaded.error().message);
+    config = *loaded;
+  }
+  auto world = build_world(*scenario);
+  if (!world) return fail(world.error().message);
+  PlanRequest request;
+  request.start.position_m = scenario->start_position_m;
+  request.start_yaw_rad = scenario->start_yaw_rad;
+  request.goal_m = scenario->goal_position_m;
+
+  std::vector<PlannerProfile> profiles;
+  for (const std::string& name : names) {
+    auto planner = make_planner(name, *world, config);
+    if (!planner) return fail(planner.error().message);
+    const int n = name == "paw" ? paw_plans : plans;
+    const double deadline = name == "paw" ? config.paw.deadline_s : config.deadline_s;
+    std::cerr << "apace-profile: " << name << ": " << n << " plans\n";
+    profiles.push_back(profile_planner(**planner, request, n, deadline));
+  }
+
+  JsonWriter json;
+  write_profile_json(json, machine_info(), *scenario_path, profiles);
+  const std::string text = json.str() + "\n";
+  if (const auto out = args->get("--out")) {
+    std::error_code ec;
+    std::filesystem::create_directories(*out, ec);
+    if (ec) return fail("cannot create " + *out + ": " + ec.message());
+    if (auto s = write_text_file(*out + "/profile.json", text); !s) return fail(s.error().message);
+    if (auto s = write_text_file(*out + "/plan_times.csv", profile_samples_csv(profiles)); !s) return fail(s.error().message);
+    if (!args->has("--no-plot")) {
+      if (auto s = run_plot_script("plot_profile.py", {*out, std::to_string(config.deadline_s)}); !s) {
+        std::cerr << "apace-profile: " << s.error().message << "\n";
+      }
+    }
+  }
+  std::cout << text;
+
+  if (!base_json.empty()) {
+    auto cmp = compare_profiles(base_json, text, threshold);
+    if (!cmp) return fail(cmp.error().message);
+    bool regressed = false;
+    for (const FigureComparison& f : *cmp) {
+      std::fprintf(stderr, "apace-profile: %-32s base %10.3f  now %10.3f  ratio %6.3f%s\n", f.figure.c_str(), f.base,
+                   f.current, f.ratio, f.regressed ? "  REGRESSION" : (f.judged ? "" : "  (not judged)"));
+      regressed = regressed || f.regressed;
+    }
+    if (regressed) {
+      std::cerr << "apace-profile: regression beyond " << threshold * 100.0 << " %\n";
+      return 1;
+    }
+  }
+  return 0;
+}

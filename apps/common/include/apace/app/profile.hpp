@@ -1,0 +1,67 @@
+#pragma once
+// apace-profile's measurements: repeated plans of one planner on one request, reduced to
+// percentiles of wall time, CPU time and per-stage time and iterations, written as JSON and
+// compared against a baseline JSON of the same shape.
+#include <string>
+#include <vector>
+
+#include "apace/app/json_writer.hpp"
+#include "apace/core/error.hpp"
+#include "apace/planner/planner.hpp"
+
+namespace apace {
+
+struct Percentiles {
+  double p50 = 0.0, p90 = 0.0, p99 = 0.0, max = 0.0, mean = 0.0;
+};
+// Nearest-rank percentiles; all zero for an empty input.
+Percentiles percentiles(std::vector<double> values);
+
+struct StageSamples {
+  std::string name;
+  std::vector<double> time_ms;
+  std::vector<double> iterations;
+};
+
+struct PlannerProfile {
+  std::string planner;
+  double deadline_s = 0.25;
+  int failed = 0;             // plans without an ok status
+  int deadline_misses = 0;    // plans whose planning_time_s exceeded deadline_s
+  std::vector<double> plan_ms;  // wall time per plan (the planner's planning_time_s)
+  std::vector<double> cpu_ms;   // this thread's CPU time per plan
+  std::vector<StageSamples> stages;
+  double peak_rss_mb = 0.0;     // process peak resident set after this planner's plans
+
+  // Appends one plan's figures (stage order is the planner's own).
+  void add(const PlanResult& result, double cpu_s);
+};
+
+// Runs `plans` plans and returns their profile. One warm-up plan first (not counted), as a
+// planner process would do before it reports ready.
+PlannerProfile profile_planner(Planner& planner, const PlanRequest& request, int plans, double deadline_s);
+
+struct MachineInfo {
+  std::string arch, cpu_model;
+  int cpus = 0;
+};
+MachineInfo machine_info();
+
+void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std::string& scenario,
+                        const std::vector<PlannerProfile>& profiles);
+
+// One line per planner and plan time per stage (for the histogram script): planner,stage,ms.
+std::string profile_samples_csv(const std::vector<PlannerProfile>& profiles);
+
+struct FigureComparison {
+  std::string figure;  // e.g. "apace plan_time_ms.p99"
+  double base = 0.0, current = 0.0, ratio = 0.0;
+  bool judged = false;     // p50/p90/p99 plan time and p50 CPU time decide; max is noise on a VM
+  bool regressed = false;  // judged and ratio > 1 + threshold
+};
+// Compares two profile JSON texts planner by planner (planners in only one are skipped).
+// Errors: malformed JSON, or no planner in common.
+Result<std::vector<FigureComparison>> compare_profiles(const std::string& base_json, const std::string& current_json,
+                                                       double threshold);
+
+}  // namespace apace

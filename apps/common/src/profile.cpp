@@ -1,0 +1,206 @@
+#include "apace/app/profile.hpp"
+
+#include <sys/resource.h>
+#include <sys/utsname.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+#include <thread>
+
+namespace apace {
+
+namespace {
+
+double thread_cpu_s() noexcept {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double peak_rss_mb() noexcept {
+  rusage ru{};
+  if (::getrusage(RUSAGE_SELF, &ru) != 0) return 0.0;
+  return static_cast<double>(ru.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+void write_percentiles(JsonWriter& json, std::string_view key, const std::vector<double>& values) {
+  const Percentiles p = percentiles(values);
+  json.key(key).begin_object();
+  json.field("p50", p.p50).field("p90", p.p90).field("p99", p.p99).field("max", p.max).field("mean", p.mean);
+  json.end_object();
+}
+
+}  // namespace
+
+Percentiles percentiles(std::vector<double> v) {
+  Percentiles p;
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  const auto rank = [&](double q) {
+    const auto k = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
+    return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
+  };
+  p.p50 = rank(0.50);
+  p.p90 = rank(0.90);
+  p.p99 = rank(0.99);
+  p.max = v.back();
+  p.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  return p;
+}
+
+void PlannerProfile::add(const PlanResult& result, double cpu_s) {
+  const PlanSummary& s = result.summary;
+  plan_ms.push_back(s.planning_time_s * 1e3);
+  cpu_ms.push_back(cpu_s * 1e3);
+  if (!result.ok()) ++failed;
+  if (s.planning_time_s > deadline_s) ++deadline_misses;
+  for (const StageSummary& st : s.stages) {
+    auto it = std::find_if(stages.begin(), stages.end(), [&](const StageSamples& x) { return x.name == st.name; });
+    if (it == stages.end()) {
+      stages.push_back(StageSamples{st.name, {}, {}});
+      it = stages.end() - 1;
+    }
+    it->time_ms.push_back(st.time_s * 1e3);
+    it->iterations.push_back(static_cast<double>(st.iterations));
+  }
+}
+
+PlannerProfile profile_planner(Planner& planner, const PlanRequest& request, int plans, double deadline_s) {
+  PlannerProfile profile;
+  profile.planner = std::string(planner.name());
+  profile.deadline_s = deadline_s;
+  profile.plan_ms.reserve(static_cast<size_t>(plans));
+  profile.cpu_ms.reserve(static_cast<size_t>(plans));
+  (void)planner.plan(request);  // warm-up: page faults and cold caches are start-up costs
+  for (int i = 0; i < plans; ++i) {
+    const double cpu0 = thread_cpu_s();
+    const PlanResult r = planner.plan(request);
+    profile.add(r, thread_cpu_s() - cpu0);
+  }
+  profile.peak_rss_mb = peak_rss_mb();
+  return profile;
+}
+
+MachineInfo machine_info() {
+  MachineInfo m;
+  utsname u{};
+  if (::uname(&u) == 0) m.arch = u.machine;
+  m.cpus = static_cast<int>(std::thread::hardware_concurrency());
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpuinfo, line)) {
+    // x86 says "model name"; arm64 kernels give only "CPU part", qemu-user shows the host's.
+    if (line.rfind("model name", 0) == 0 || line.rfind("Model", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) m.cpu_model = line.substr(line.find_first_not_of(" \t", colon + 1));
+      break;
+    }
+  }
+  return m;
+}
+
+void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std::string& scenario,
+                        const std::vector<PlannerProfile>& profiles) {
+  json.begin_object();
+  json.key("machine").begin_object();
+  json.field("arch", machine.arch).field("cpus", machine.cpus).field("cpu_model", machine.cpu_model);
+  json.end_object();
+  json.field("scenario", scenario);
+  json.key("planners").begin_array();
+  for (const PlannerProfile& p : profiles) {
+    json.begin_object();
+    json.field("planner", p.planner);
+    json.field("plans", static_cast<int>(p.plan_ms.size()));
+    json.field("deadline_s", p.deadline_s);
+    json.field("failed", p.failed);
+    json.field("deadline_misses", p.deadline_misses);
+    write_percentiles(json, "plan_time_ms", p.plan_ms);
+    write_percentiles(json, "cpu_time_ms", p.cpu_ms);
+    json.key("stages").begin_object();
+    for (const StageSamples& st : p.stages) {
+      json.key(st.name).begin_object();
+      write_percentiles(json, "time_ms", st.time_ms);
+      write_percentiles(json, "iterations", st.iterations);
+      json.end_object();
+    }
+    json.end_object();
+    json.field("peak_rss_mb", p.peak_rss_mb);
+    json.end_object();
+  }
+  json.end_array();
+  json.end_object();
+}
+
+std::string profile_samples_csv(const std::vector<PlannerProfile>& profiles) {
+  std::ostringstream os;
+  os.precision(9);
+  os << "planner,stage,time_ms\n";
+  for (const PlannerProfile& p : profiles) {
+    for (const double ms : p.plan_ms) os << p.planner << ",plan," << ms << "\n";
+    for (const StageSamples& st : p.stages) {
+      for (const double ms : st.time_ms) os << p.planner << "," << st.name << "," << ms << "\n";
+    }
+  }
+  return os.str();
+}
+
+Result<std::vector<FigureComparison>> compare_profiles(const std::string& base_json, const std::string& current_json,
+                                                       double threshold) {
+  YAML::Node base, current;
+  try {  // yaml-cpp reports malformed input by exception; nothing here is real-time
+    base = YAML::Load(base_json);
+    current = YAML::Load(current_json);
+  } catch (const YAML::Exception& e) {
+    return make_error(ErrorCode::kParseError, std::string("profile JSON: ") + e.what());
+  }
+  if (!base["planners"].IsSequence() || !current["planners"].IsSequence()) {
+    return make_error(ErrorCode::kParseError, "profile JSON: no \"planners\" array");
+  }
+  struct Figure {
+    const char* group;
+    const char* stat;
+    bool judged;
+  };
+  static constexpr Figure kFigures[] = {{"plan_time_ms", "p50", true},  {"plan_time_ms", "p90", true},
+                                        {"plan_time_ms", "p99", true},  {"plan_time_ms", "max", false},
+                                        {"cpu_time_ms", "p50", true},   {"cpu_time_ms", "p99", false}};
+  std::vector<FigureComparison> out;
+  int common = 0;
+  try {
+  for (const YAML::Node& c : current["planners"]) {
+    if (!c["planner"]) continue;
+    const std::string name = c["planner"].as<std::string>("");
+    YAML::Node b;
+    for (const YAML::Node& x : base["planners"]) {
+      if (x["planner"] && x["planner"].as<std::string>("") == name) b = x;
+    }
+    if (!b) continue;
+    ++common;
+    for (const Figure& f : kFigures) {
+      const YAML::Node bv = b[f.group][f.stat], cv = c[f.group][f.stat];
+      if (!bv || !cv || !bv.IsScalar() || !cv.IsScalar()) {
+        return make_error(ErrorCode::kParseError, "profile JSON: planner " + name + " lacks " + f.group + "." + f.stat);
+      }
+      FigureComparison fc;
+      fc.figure = name + " " + f.group + "." + f.stat;
+      fc.base = bv.as<double>(0.0);
+      fc.current = cv.as<double>(0.0);
+      fc.ratio = fc.base > 0.0 ? fc.current / fc.base : (fc.current > 0.0 ? INFINITY : 1.0);
+      fc.judged = f.judged;
+      fc.regressed = f.judged && fc.ratio > 1.0 + threshold;
+      out.push_back(fc);
+    }
+  }
+  } catch (const YAML::Exception& e) {
+    return make_error(ErrorCode::kParseError, std::string("profile JSON: ") + e.what());
+  }
+  if (common == 0) return make_error(ErrorCode::kInvalidArgument, "profile JSON: no planner in common with the baseline");
+  return out;
+}
+
+}  // namespace apace
