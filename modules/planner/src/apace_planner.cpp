@@ -63,6 +63,7 @@ PlanResult ApacePlanner::plan(const PlanRequest& request) {
   PlanResult result;
   const PlanClock clock(config_.deadline_s);
   PlanSummary& summary = result.summary;
+  const PlanTrace plan_trace("apace", summary);
   if (cloud_.empty()) summary.warnings.push_back("empty feature cloud: perception terms have nothing to see");
   const double reserve = std::max(0.0, config_.apace.search_max_time_s) * 0.5 +
                          std::max(0.0, config_.apace.yaw_optimizer.budget.max_time_s) * 0.5;
@@ -90,10 +91,11 @@ bool ApacePlanner::search_yaw(const PlanRequest& request, const PlanClock& clock
                               const Trajectory& traj) {
   const Stopwatch watch;
   StageSummary stage{"yaw_search", true, 0.0, 0, "failed"};
+  trace(TraceEvent::kStageBegin, "yaw_search");
   const auto finish = [&](bool ok, std::string end) {
     stage.time_s = watch.elapsed_s();
     stage.ended_by = std::move(end);
-    summary.stages.push_back(stage);
+    record_stage(summary, stage);
     return ok;
   };
   const double budget_s = clock.stage_budget_s(config_.apace.search_max_time_s, 0.0);

@@ -17,6 +17,7 @@ PlanResult PagPlanner::plan(const PlanRequest& request) {
   PlanResult result;
   const PlanClock clock(config_.deadline_s);
   PlanSummary& summary = result.summary;
+  const PlanTrace plan_trace("pag", summary);
   const double yaw_reserve = std::max(0.0, config_.pag_yaw.optimizer.budget.max_time_s);
   if (!pipeline_.run(request, clock, yaw_reserve, summary, &result.trajectory)) {
     summary.planning_time_s = clock.elapsed_s();

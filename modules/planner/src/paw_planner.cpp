@@ -25,12 +25,14 @@ PlanResult PawPlanner::plan(const PlanRequest& request) {
   PlanResult result;
   const PlanClock clock(config_.deadline_s);
   PlanSummary& summary = result.summary;
+  const PlanTrace plan_trace("paw", summary);
   if (!pipeline_.run(request, clock, 0.0, summary, &result.trajectory)) {
     summary.planning_time_s = clock.elapsed_s();
     return result;
   }
   const Stopwatch watch;
   StageSummary stage{"yaw", true, 0.0, 0, "failed"};
+  trace(TraceEvent::kStageBegin, "yaw");
   const PawYawProblem problem{&result.trajectory.position, world_->features_m, request.start_yaw_rad,
                               request.start_yaw_rate_radps, world_->limits.yaw_rate_max_radps};
   MinimizerBudget budget = config_.paw.optimizer.budget;
@@ -53,7 +55,7 @@ PlanResult PawPlanner::plan(const PlanRequest& request) {
     summary.warnings.push_back("PAW yaw not usable (" + stage.ended_by + "); flying the velocity-direction yaw");
   }
   stage.time_s = watch.elapsed_s();
-  summary.stages.push_back(stage);
+  record_stage(summary, stage);
 
   finish_plan(pipeline_, clock, result);
   return result;

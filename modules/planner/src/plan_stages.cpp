@@ -27,6 +27,7 @@ void run_yaw_stage(YawOptimizer& yaw, const YawProblem& problem, MinimizerBudget
                    Trajectory* traj) {
   const Stopwatch watch;
   StageSummary stage{"yaw", true, 0.0, 0, "failed"};
+  trace(TraceEvent::kStageBegin, "yaw");
   budget.max_time_s = clock.stage_budget_s(budget.max_time_s, 0.0);
   yaw.mutable_config().budget = budget;
   bool ok = false;
@@ -46,7 +47,7 @@ void run_yaw_stage(YawOptimizer& yaw, const YawProblem& problem, MinimizerBudget
     summary.warnings.push_back("yaw optimization not usable (" + stage.ended_by + "); flying " + std::string(fallback));
   }
   stage.time_s = watch.elapsed_s();
-  summary.stages.push_back(stage);
+  record_stage(summary, stage);
 }
 
 void finish_plan(const PositionPipeline& pipeline, const PlanClock& clock, PlanResult& result) {

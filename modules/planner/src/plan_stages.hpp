@@ -6,6 +6,7 @@
 
 #include "apace/planner/planner.hpp"
 #include "plan_clock.hpp"
+#include "plan_trace.hpp"
 #include "position_pipeline.hpp"
 
 namespace apace {

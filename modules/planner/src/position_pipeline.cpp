@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "apace/core/stopwatch.hpp"
+#include "plan_trace.hpp"
 
 namespace apace {
 
@@ -73,10 +74,11 @@ bool PositionPipeline::run_frontend(const PlanRequest& request, const PlanClock&
                                     Trajectory* traj) {
   const Stopwatch watch;
   StageSummary stage{"frontend", true, 0.0, 0, "failed"};
+  trace(TraceEvent::kStageBegin, "frontend");
   const auto finish = [&](bool ok, std::string end) {
     stage.time_s = watch.elapsed_s();
     stage.ended_by = std::move(end);
-    summary.stages.push_back(stage);
+    record_stage(summary, stage);
     return ok;
   };
   const Esdf& esdf = world_->esdf;
@@ -158,6 +160,7 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
   const PositionSpline initial = traj->position;
 
   StageSummary stage{"position", false, 0.0, 0, "skipped"};
+  trace(TraceEvent::kStageBegin, "position");
   const Stopwatch watch;
   bool optimized_valid = false;
   TrajectoryMetrics last = initial_metrics;
@@ -210,7 +213,7 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
     optimizer_.set_weight(kCollisionTerm, pc.w_collision);
   }
   stage.time_s = watch.elapsed_s();
-  summary.stages.push_back(stage);
+  record_stage(summary, stage);
 
   if (optimized_valid) {
     summary.returned_stage = "position";
