@@ -9,6 +9,7 @@
 #include "apace/app/cli.hpp"
 #include "apace/app/plan_report.hpp"
 #include "apace/planner/planner_config.hpp"
+#include "apace/rt/tracing.hpp"
 #include "apace/scenario/scenario.hpp"
 
 namespace {
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   using namespace apace;
   const CliSpec spec{"apace-plan", kUsage, {"--scenario", "--planner", "--out", "--config"}, {"--no-plot"}};
   int code = 0;
+  install_lttng_tracing();  // plan and stage boundaries as LTTng events, when built in
   const auto args = parse_cli(argc, argv, spec, &code);
   if (!args) return code;
   if (!args->positional.empty()) return fail("unexpected argument '" + args->positional.front() + "' (see --help)");

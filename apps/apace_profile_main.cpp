@@ -15,6 +15,7 @@
 #include "apace/app/plan_report.hpp"
 #include "apace/app/profile.hpp"
 #include "apace/planner/planner_config.hpp"
+#include "apace/rt/tracing.hpp"
 #include "apace/scenario/scenario.hpp"
 
 namespace {
@@ -69,6 +70,7 @@ int main(int argc, char** argv) {
                      {"--scenario", "--planners", "--plans", "--paw-plans", "--config", "--out", "--compare", "--threshold"},
                      {"--no-plot"}};
   int code = 0;
+  install_lttng_tracing();
   const auto args = parse_cli(argc, argv, spec, &code);
   if (!args) return code;
   if (!args->positional.empty()) return fail("unexpected argument '" + args->positional.front() + "' (see --help)");
