@@ -1,6 +1,6 @@
 if(TARGET apace_planner)
-  add_executable(apace-bench planning_bench.cpp)
-  target_link_libraries(apace-bench PRIVATE apace::planner apace::scenario benchmark::benchmark)
+  add_executable(apace-bench planning_bench.cpp trace_bench.cpp)
+  target_link_libraries(apace-bench PRIVATE apace::planner apace::scenario apace::tracing benchmark::benchmark)
   set_target_properties(apace-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
   target_compile_definitions(apace-bench PRIVATE APACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   apace_warnings(apace-bench)

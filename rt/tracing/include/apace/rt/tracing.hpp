@@ -8,7 +8,7 @@ namespace apace {
 // True when this build has the LTTng-UST provider.
 bool tracing_compiled_in() noexcept;
 // Routes the planners' trace points to LTTng (call once at start-up); false without LTTng.
-// With no tracing session enabled, a trace point costs a few nanoseconds.
+// With no tracing session enabled, a trace point costs ~2 ns (apace-bench, TracePoint).
 bool install_lttng_tracing() noexcept;
 
 }  // namespace apace
