@@ -10,7 +10,7 @@ frontend:
   knot_distance_m: 0.6      # knot span = knot_distance_m / v_max
   cruise_fraction: 0.8      # initial profile speed/acceleration as a fraction of the limits
   max_control_points: 160   # fixed capacity; the knot span grows for longer flights
-  max_time_s: 0.05
+  max_time_s: 0.1           # A* budget: without a path nothing else can run, so it gets the most
 
 position:                   # stage 1: B-spline optimization (NLopt L-BFGS)
   w_smooth: 1.0             # integral of squared jerk

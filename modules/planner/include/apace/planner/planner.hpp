@@ -33,7 +33,9 @@ struct PlanRequest {
 struct FrontendConfig {
   AStarConfig astar{0.4, 2'000'000, true, 1.2};     // clearance, expansion budget, heuristic weight
   InitialTrajectoryConfig initial{0.6, 0.8, 160};  // knot distance, profile, capacity
-  double max_time_s = 0.05;
+  // Without a path no later stage can run, so the search may use much of the deadline
+  // (normally 3-6 ms; measured 50+ ms for a cold process on a 6x oversubscribed machine).
+  double max_time_s = 0.1;
 };
 
 struct PositionStageConfig {
