@@ -30,7 +30,11 @@ std::string read(const std::string& path) {
 
 TEST(ApaceProfile, ProfilesTwoPlannersAndComparesAgainstABaseline) {
   const std::string out = temp_dir("run");
-  const auto r = run_tool("apace-profile", "--scenario " + kScenario + " --planners pag,apace --plans 3 --no-plot --out " + out);
+  // Iteration budgets only: every stage runs whatever the machine's load (or a sanitizer).
+  const std::string cfg = out + "/budgets.yaml";
+  std::ofstream(cfg) << apace::testing::kIterationBudgetsOnlyYaml;
+  const auto r = run_tool("apace-profile", "--scenario " + kScenario + " --config " + cfg +
+                                               " --planners pag,apace --plans 3 --no-plot --out " + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("\"planner\": \"pag\""), std::string::npos);
   EXPECT_NE(r.out.find("\"planner\": \"apace\""), std::string::npos);
