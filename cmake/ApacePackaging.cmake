@@ -1,0 +1,48 @@
+# Install layout and Debian packages (CPack DEB), for the host (amd64) and the Orin (arm64).
+#   cmake --build --preset default && (cd build && cpack)             -> apace_<ver>_amd64.deb
+#   cmake --build --preset orin-release && (cd build-orin && cpack)   -> apace_<ver>_arm64.deb
+# Layout under CMAKE_INSTALL_PREFIX (packages: /opt/apace): bin/ (the tools and processes),
+# share/apace/ (plot scripts), share/apace/config/ (YAML, Cyclone and RouDi configs),
+# share/apace/scenarios/, lib/systemd/system/ (units; the package links them into
+# /lib/systemd/system in its postinst, see packaging/).
+include(GNUInstallDirs)
+
+# Executables the package ships; each subsystem adds its own with apace_install_programs().
+function(apace_install_programs)
+  foreach(t ${ARGN})
+    if(TARGET ${t})
+      install(TARGETS ${t} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+    endif()
+  endforeach()
+endfunction()
+
+install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_plan.py ${PROJECT_SOURCE_DIR}/scripts/plot_profile.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/apace COMPONENT runtime)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/apace/config
+        COMPONENT runtime FILES_MATCHING PATTERN "*.yaml" PATTERN "*.xml" PATTERN "*.toml" PATTERN "README.md" EXCLUDE)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/apace/scenarios
+        COMPONENT runtime FILES_MATCHING PATTERN "*.yaml")
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_STRIP_FILES ON)  # RelWithDebInfo binaries are ~70 MB with their debug info
+set(CPACK_PACKAGE_NAME apace)
+set(CPACK_PACKAGE_VENDOR "apace project")
+set(CPACK_PACKAGE_CONTACT "apace maintainers <maintainers@apace.invalid>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Perception-aware trajectory planning for quadrotors (APACE)")
+set(CPACK_PACKAGING_INSTALL_PREFIX /opt/apace)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+if(CMAKE_CROSSCOMPILING)
+  # dpkg-shlibdeps cannot inspect foreign binaries without the target's dpkg database: the
+  # run-time libraries are listed by hand (bookworm names; JetPack/Ubuntu 22.04 has the same).
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+  set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.35), libstdc++6 (>= 12), libnlopt0, libyaml-cpp0.7")
+else()
+  execute_process(COMMAND dpkg --print-architecture OUTPUT_VARIABLE _apace_arch OUTPUT_STRIP_TRAILING_WHITESPACE
+                  ERROR_QUIET)
+  if(_apace_arch)
+    set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE ${_apace_arch})
+  endif()
+  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+endif()
+include(CPack)
