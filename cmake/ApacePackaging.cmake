@@ -16,12 +16,33 @@ function(apace_install_programs)
   endforeach()
 endfunction()
 
+install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/PERFORMANCE.md
+        DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT runtime)
 install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_plan.py ${PROJECT_SOURCE_DIR}/scripts/plot_profile.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/apace COMPONENT runtime)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/apace/config
         COMPONENT runtime FILES_MATCHING PATTERN "*.yaml" PATTERN "*.xml" PATTERN "*.toml" PATTERN "README.md" EXCLUDE)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/apace/scenarios
         COMPONENT runtime FILES_MATCHING PATTERN "*.yaml")
+
+# systemd units for RouDi and the real-time processes, written at install time with the
+# prefix actually used (cmake --install --prefix P, or /opt/apace in the package), so that a
+# staged install can be checked with systemd-analyze verify.
+function(apace_install_systemd_units)
+  set(_dir ${PROJECT_SOURCE_DIR}/packaging/systemd)
+  foreach(unit apace-roudi.service apace-vio.service apace-planner.service apace-setpoint.service apace.target)
+    install(CODE "set(APACE_PREFIX \"\${CMAKE_INSTALL_PREFIX}\")
+      configure_file(\"${_dir}/${unit}.in\" \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/lib/systemd/system/${unit}\" @ONLY)
+      message(STATUS \"Installing: \$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/lib/systemd/system/${unit}\")"
+      COMPONENT runtime)
+  endforeach()
+  set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
+      "${PROJECT_SOURCE_DIR}/packaging/debian/postinst;${PROJECT_SOURCE_DIR}/packaging/debian/prerm" PARENT_SCOPE)
+  set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "iceoryx" PARENT_SCOPE)
+endfunction()
+if(TARGET apace-planner AND TARGET apace-setpoint AND TARGET apace-vio)
+  apace_install_systemd_units()
+endif()
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_STRIP_FILES ON)  # RelWithDebInfo binaries are ~70 MB with their debug info
