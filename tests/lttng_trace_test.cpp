@@ -13,7 +13,7 @@
 #include <thread>
 
 #include "support/planner_configs.hpp"
-#include "support/run_tool.hpp"
+#include <cstdio>
 
 namespace {
 
@@ -77,16 +77,39 @@ TEST(LttngTrace, OneApacePlanGivesItsPlanAndStageEvents) {
   const std::string session = "apace_test_" + std::to_string(::getpid());
   const fs::path dir = fs::temp_directory_path() / session;
   fs::remove_all(dir);
-  ASSERT_EQ(shell("lttng create " + session + " --output=" + dir.string()), 0);
-  ASSERT_EQ(shell("lttng enable-event -u -s " + session + " 'apace:*'"), 0);
-  ASSERT_EQ(shell("lttng start " + session), 0);
   const auto cfg = dir.string() + ".yaml";
   { std::ofstream(cfg) << apace::testing::kIterationBudgetsOnlyYaml; }
-  const auto plan = apace::testing::run_tool(
-      "apace-plan", "--scenario " + std::string(APACE_SOURCE_DIR) + "/scenarios/paper_room.yaml --config " + cfg);
+  // Other apace processes may be tracing-enabled on this machine at the same time (the
+  // session sees every process): fork first, record only the child's pid, then let it exec.
+  int go[2];
+  ASSERT_EQ(::pipe(go), 0);
+  const std::string tool = std::string(APACE_BINARY_DIR) + "/bin/apace-plan";
+  const std::string scenario = std::string(APACE_SOURCE_DIR) + "/scenarios/paper_room.yaml";
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(go[1]);
+    char byte = 0;
+    if (::read(go[0], &byte, 1) != 1) ::_exit(126);
+    ::freopen("/dev/null", "w", stdout);
+    ::execl(tool.c_str(), tool.c_str(), "--scenario", scenario.c_str(), "--config", cfg.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(go[0]);
+  const std::string filter = "'$ctx.vpid == " + std::to_string(child) + "'";
+  const bool armed = shell("lttng create " + session + " --output=" + dir.string()) == 0 &&
+                     shell("lttng add-context -u -s " + session + " -t vpid") == 0 &&
+                     shell("lttng enable-event -u -s " + session + " 'apace:*' --filter " + filter) == 0 &&
+                     shell("lttng start " + session) == 0;
+  const char byte = 1;
+  EXPECT_EQ(::write(go[1], &byte, 1), 1);
+  ::close(go[1]);
+  int status = 0;
+  ::waitpid(child, &status, 0);
   shell("lttng stop " + session);
   shell("lttng destroy " + session);
-  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  ASSERT_TRUE(armed) << "could not set up the LTTng session";
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "apace-plan failed, status " << status;
 
   const std::string text = capture("babeltrace2 " + dir.string());
   EXPECT_NE(text.find("apace:plan_begin"), std::string::npos) << text;
