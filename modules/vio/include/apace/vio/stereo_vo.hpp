@@ -1,0 +1,115 @@
+#pragma once
+// Stereo visual odometry without IMU (the paper's VINS-Fusion setup with the IMU excluded,
+// reduced to its visual front end and a frame-to-map PnP): per frame, feed a rectified
+// grayscale stereo pair and its timestamp, get the left camera's pose, the tracked and
+// matched feature counts and the lost state.
+//
+//   detection  corners with an ABSOLUTE minimum-eigenvalue threshold (cornerMinEigenVal),
+//              3x3 non-maximum suppression and a minimum spacing, away from live tracks
+//              (a relative quality level would turn sensor noise on a bare wall into corners)
+//   stereo     pyramidal KLT left -> right, right -> left check, same row (|dv| small),
+//              positive disparity within the depth range; depth z = fx b / disparity
+//   tracking   pyramidal KLT previous -> current left; the backward pass starts from the
+//              forward-tracked points; forward-backward error bounded
+//   pose       solvePnPRansac (world map points -> current pixels, previous pose as the
+//              initial guess), then Levenberg-Marquardt refinement on the inliers
+//   keyframes  when fewer than keyframe_min_matched points are matched, new corners are
+//              detected and triangulated at the current pose and added to the map
+//
+// Lost-state policy (the same for every planner): a frame is LOST when its pose could not be
+// measured: fewer than min_inliers PnP inliers, a failed PnP, or a pose step above
+// max_step_m. A lost frame holds the last pose (no motion model), drops all tracks and
+// re-initialises the map from this frame's stereo pair at the held pose, so tracking resumes
+// as soon as texture returns; the error made while lost stays in the estimate.
+//
+// Camera frame: OpenCV optical frame (x right, y down, z forward); the right camera is
+// baseline_m along +x of the left one; pixel centres at integer coordinates.
+// Not real-time code: it allocates per frame. Bad input (empty or mismatched images,
+// non-finite or decreasing time, process before reset) is an error value, never a crash.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "apace/core/error.hpp"
+
+namespace apace {
+
+struct StereoVoConfig {
+  int width_px = 640;
+  int height_px = 480;
+  double fx = 343.2, fy = 442.1, cx = 319.5, cy = 239.5;
+  double baseline_m = 0.05;
+
+  int max_features = 250;          // live tracks at most
+  int min_distance_px = 12;        // spacing of detected corners
+  double min_eigenvalue = 5.0e-3;  // absolute corner strength (cornerMinEigenVal, 5x5 block, 3x3 Sobel)
+  int klt_window_px = 21;
+  int klt_levels = 3;
+  double max_fb_error_px = 0.7;    // forward-backward check, tracking and stereo
+  double max_stereo_dv_px = 1.0;   // rectified pair: same row
+  double min_depth_m = 0.2;
+  double max_depth_m = 8.0;
+  double ransac_reprojection_px = 1.5;
+  int ransac_iterations = 100;
+  int min_inliers = 15;            // fewer: the frame is lost
+  int keyframe_min_matched = 100;  // fewer: detect and triangulate new points
+  double max_step_m = 1.0;         // pose step between measured frames above this: lost
+
+  Status validate() const;
+};
+
+struct VoTrack {
+  std::int64_t id = 0;           // stable over the track's life
+  Eigen::Vector2f uv = Eigen::Vector2f::Zero();  // pixel in the left image of this frame
+  Eigen::Vector3f point_world = Eigen::Vector3f::Zero();  // its map point
+  bool inlier = false;           // PnP inlier in this frame
+  bool created = false;          // triangulated in this frame
+};
+
+struct VoFrame {
+  double t_s = 0.0;
+  bool lost = false;
+  bool keyframe = false;         // new map points were added in this frame
+  Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
+  int tracked = 0;               // map points tracked into this frame
+  int matched = 0;               // PnP inliers (0 when lost)
+  int triangulated = 0;          // map points created in this frame
+  std::vector<VoTrack> tracks;   // live tracks after this frame
+};
+
+class StereoVo {
+ public:
+  static Result<StereoVo> create(const StereoVoConfig& config);
+
+  // Starts (or restarts) at a known left-camera pose; the next frame builds the first map.
+  Status reset(const Eigen::Isometry3d& T_world_cam);
+
+  // One rectified stereo pair (CV_8UC1, the configured size), time strictly increasing.
+  Result<VoFrame> process(const cv::Mat& left, const cv::Mat& right, double t_s);
+
+  const StereoVoConfig& config() const noexcept { return config_; }
+
+ private:
+  struct MapPoint {
+    std::int64_t id;
+    cv::Point2f uv;
+    cv::Point3f world;
+    bool created;
+  };
+  StereoVo() = default;
+  int add_points(const cv::Mat& left, const cv::Mat& right, int max_new);
+
+  StereoVoConfig config_;
+  bool has_pose_ = false;
+  bool first_ = true;
+  double last_t_ = 0.0;
+  Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
+  std::vector<MapPoint> points_;
+  std::vector<cv::Mat> prev_pyramid_;
+  std::int64_t next_id_ = 0;
+};
+
+}  // namespace apace

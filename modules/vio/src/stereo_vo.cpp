@@ -1,0 +1,270 @@
+// Stereo visual odometry (see stereo_vo.hpp).
+#include "apace/vio/stereo_vo.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace apace {
+namespace {
+
+cv::Mat camera_matrix(const StereoVoConfig& c) {
+  return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+}
+
+bool inside(const cv::Point2f& p, int w, int h, float margin) {
+  return p.x >= margin && p.y >= margin && p.x <= static_cast<float>(w) - 1 - margin &&
+         p.y <= static_cast<float>(h) - 1 - margin;
+}
+
+// Pose T_world_cam <-> OpenCV's rvec/tvec (world -> camera).
+void to_rvec_tvec(const Eigen::Isometry3d& T_wc, cv::Mat* rvec, cv::Mat* tvec) {
+  const Eigen::Matrix3d R_cw = T_wc.linear().transpose();
+  const Eigen::Vector3d t_cw = -R_cw * T_wc.translation();
+  cv::Mat R(3, 3, CV_64F);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R.at<double>(i, j) = R_cw(i, j);
+  cv::Rodrigues(R, *rvec);
+  *tvec = (cv::Mat_<double>(3, 1) << t_cw.x(), t_cw.y(), t_cw.z());
+}
+
+Eigen::Isometry3d from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec) {
+  cv::Mat R;
+  cv::Rodrigues(rvec, R);
+  Eigen::Matrix3d R_cw;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R_cw(i, j) = R.at<double>(i, j);
+  const Eigen::Vector3d t_cw(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R_cw.transpose();
+  T.translation() = -R_cw.transpose() * t_cw;
+  return T;
+}
+
+}  // namespace
+
+Status StereoVoConfig::validate() const {
+  const auto bad = [](const std::string& what) { return make_error(ErrorCode::kInvalidArgument, "stereo_vo: " + what); };
+  if (width_px < 32 || height_px < 32) return bad("image size must be at least 32 x 32");
+  if (!(fx > 0) || !(fy > 0) || !std::isfinite(cx) || !std::isfinite(cy)) return bad("intrinsics must be positive/finite");
+  if (!(baseline_m > 0) || !std::isfinite(baseline_m)) return bad("baseline_m must be > 0");
+  if (max_features < 8 || min_distance_px < 1) return bad("max_features >= 8 and min_distance_px >= 1 required");
+  if (!(min_eigenvalue > 0)) return bad("min_eigenvalue must be > 0");
+  if (klt_window_px < 5 || klt_levels < 0 || klt_levels > 6) return bad("klt_window_px >= 5, klt_levels in [0, 6]");
+  if (!(max_fb_error_px > 0) || !(max_stereo_dv_px > 0)) return bad("error bounds must be > 0");
+  if (!(min_depth_m > 0) || !(max_depth_m > min_depth_m)) return bad("0 < min_depth_m < max_depth_m required");
+  if (!(ransac_reprojection_px > 0) || ransac_iterations < 1) return bad("RANSAC parameters must be positive");
+  if (min_inliers < 6) return bad("min_inliers must be >= 6");
+  if (keyframe_min_matched < min_inliers) return bad("keyframe_min_matched must be >= min_inliers");
+  if (!(max_step_m > 0)) return bad("max_step_m must be > 0");
+  return {};
+}
+
+Result<StereoVo> StereoVo::create(const StereoVoConfig& config) {
+  if (auto s = config.validate(); !s) return make_error(s.error().code, s.error().message);
+  StereoVo vo;
+  vo.config_ = config;
+  return vo;
+}
+
+Status StereoVo::reset(const Eigen::Isometry3d& T_world_cam) {
+  if (!T_world_cam.matrix().allFinite()) return make_error(ErrorCode::kInvalidArgument, "stereo_vo: non-finite start pose");
+  pose_ = T_world_cam;
+  has_pose_ = true;
+  first_ = true;
+  points_.clear();
+  prev_pyramid_.clear();
+  return {};
+}
+
+// Detects corners away from live tracks and triangulates them with the right image at the
+// current pose; returns how many map points were added.
+int StereoVo::add_points(const cv::Mat& left, const cv::Mat& right, int max_new) {
+  if (max_new <= 0) return 0;
+  const StereoVoConfig& c = config_;
+  cv::Mat eig;
+  cv::cornerMinEigenVal(left, eig, 5, 3);
+  cv::Mat dil;
+  cv::dilate(eig, dil, cv::Mat());
+  const int border = c.klt_window_px / 2 + 1;
+  // Occupancy grid of min_distance cells: live tracks block their cell and the neighbours.
+  const int cell = c.min_distance_px;
+  const int gw = c.width_px / cell + 1, gh = c.height_px / cell + 1;
+  std::vector<unsigned char> occ(static_cast<std::size_t>(gw * gh), 0);
+  const auto mark = [&](float x, float y) {
+    const int gx = static_cast<int>(x) / cell, gy = static_cast<int>(y) / cell;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int X = gx + dx, Y = gy + dy;
+        if (X >= 0 && Y >= 0 && X < gw && Y < gh) occ[static_cast<std::size_t>(Y * gw + X)] = 1;
+      }
+  };
+  for (const MapPoint& p : points_) mark(p.uv.x, p.uv.y);
+  struct Cand {
+    float v;
+    int x, y;
+  };
+  std::vector<Cand> cands;
+  const float thr = static_cast<float>(c.min_eigenvalue);
+  for (int y = border; y < c.height_px - border; ++y) {
+    const float* e = eig.ptr<float>(y);
+    const float* d = dil.ptr<float>(y);
+    for (int x = border; x < c.width_px - border; ++x) {
+      if (e[x] >= thr && e[x] >= d[x]) cands.push_back({e[x], x, y});
+    }
+  }
+  std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) {
+    return a.v != b.v ? a.v > b.v : (a.y != b.y ? a.y < b.y : a.x < b.x);
+  });
+  std::vector<cv::Point2f> pl;
+  for (const Cand& cd : cands) {
+    if (static_cast<int>(pl.size()) >= 2 * max_new) break;  // some fail stereo
+    const std::size_t k = static_cast<std::size_t>((cd.y / cell) * gw + cd.x / cell);
+    if (occ[k]) continue;
+    pl.emplace_back(static_cast<float>(cd.x), static_cast<float>(cd.y));
+    mark(static_cast<float>(cd.x), static_cast<float>(cd.y));
+  }
+  if (pl.empty()) return 0;
+  // Stereo: left -> right, then right -> left from the forward results.
+  const cv::Size win(c.klt_window_px, c.klt_window_px);
+  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  std::vector<cv::Point2f> pr, pb;
+  std::vector<unsigned char> st1, st2;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(left, right, pl, pr, st1, err, win, c.klt_levels, term);
+  cv::calcOpticalFlowPyrLK(right, left, pr, pb, st2, err, win, c.klt_levels, term);
+  const Eigen::Isometry3d T = pose_;
+  int added = 0;
+  for (std::size_t i = 0; i < pl.size() && added < max_new; ++i) {
+    if (!st1[i] || !st2[i]) continue;
+    if (cv::norm(pb[i] - pl[i]) > c.max_fb_error_px) continue;
+    if (std::abs(pr[i].y - pl[i].y) > c.max_stereo_dv_px) continue;
+    const double disparity = static_cast<double>(pl[i].x - pr[i].x);
+    if (!(disparity > 0)) continue;
+    const double z = c.fx * c.baseline_m / disparity;
+    if (z < c.min_depth_m || z > c.max_depth_m) continue;
+    const Eigen::Vector3d pc((pl[i].x - c.cx) * z / c.fx, (pl[i].y - c.cy) * z / c.fy, z);
+    const Eigen::Vector3d pw = T * pc;
+    points_.push_back({next_id_++, pl[i], cv::Point3f(static_cast<float>(pw.x()), static_cast<float>(pw.y()),
+                                                      static_cast<float>(pw.z())), true});
+    ++added;
+  }
+  return added;
+}
+
+Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, double t_s) {
+  const StereoVoConfig& c = config_;
+  if (!has_pose_) return make_error(ErrorCode::kNotConfigured, "stereo_vo: process before reset");
+  if (left.empty() || right.empty()) return make_error(ErrorCode::kInvalidArgument, "stereo_vo: empty image");
+  if (left.type() != CV_8UC1 || right.type() != CV_8UC1) {
+    return make_error(ErrorCode::kInvalidArgument, "stereo_vo: images must be 8-bit grayscale");
+  }
+  if (left.cols != c.width_px || left.rows != c.height_px || right.size() != left.size()) {
+    return make_error(ErrorCode::kInvalidArgument, "stereo_vo: image size differs from the configured " +
+                                                       std::to_string(c.width_px) + "x" + std::to_string(c.height_px));
+  }
+  if (!std::isfinite(t_s) || (!first_ && t_s <= last_t_)) {
+    return make_error(ErrorCode::kInvalidArgument, "stereo_vo: time must be finite and strictly increasing");
+  }
+  VoFrame out;
+  out.t_s = t_s;
+  for (MapPoint& p : points_) p.created = false;
+
+  const cv::Size win(c.klt_window_px, c.klt_window_px);
+  std::vector<cv::Mat> pyramid;
+  cv::buildOpticalFlowPyramid(left, pyramid, win, c.klt_levels);
+
+  if (first_) {
+    first_ = false;
+    out.triangulated = add_points(left, right, c.max_features);
+    out.keyframe = true;
+    out.lost = out.triangulated < c.min_inliers;
+  } else {
+    // Track previous -> current, then current -> previous from the forward results.
+    std::vector<cv::Point2f> p0, p1, pb;
+    for (const MapPoint& p : points_) p0.push_back(p.uv);
+    std::vector<unsigned char> st1, st2;
+    std::vector<float> err;
+    const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+    std::vector<MapPoint> kept;
+    if (!p0.empty()) {
+      cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st1, err, win, c.klt_levels, term);
+      cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, pb, st2, err, win, c.klt_levels, term);
+      for (std::size_t i = 0; i < p0.size(); ++i) {
+        if (!st1[i] || !st2[i] || !inside(p1[i], c.width_px, c.height_px, 2.0f)) continue;
+        if (cv::norm(pb[i] - p0[i]) > c.max_fb_error_px) continue;
+        MapPoint m = points_[i];
+        m.uv = p1[i];
+        kept.push_back(m);
+      }
+    }
+    points_ = std::move(kept);
+    out.tracked = static_cast<int>(points_.size());
+
+    bool measured = false;
+    if (out.tracked >= c.min_inliers) {
+      std::vector<cv::Point3f> obj;
+      std::vector<cv::Point2f> img;
+      for (const MapPoint& p : points_) obj.push_back(p.world), img.push_back(p.uv);
+      cv::Mat rvec, tvec;
+      to_rvec_tvec(pose_, &rvec, &tvec);
+      std::vector<int> inliers;
+      const cv::Mat K = camera_matrix(c);
+      bool ok = false;
+      try {
+        ok = cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, true, c.ransac_iterations,
+                                static_cast<float>(c.ransac_reprojection_px), 0.99, inliers, cv::SOLVEPNP_ITERATIVE);
+        if (ok && static_cast<int>(inliers.size()) >= c.min_inliers) {
+          std::vector<cv::Point3f> oi;
+          std::vector<cv::Point2f> ii;
+          for (int k : inliers) oi.push_back(obj[static_cast<std::size_t>(k)]), ii.push_back(img[static_cast<std::size_t>(k)]);
+          cv::solvePnPRefineLM(oi, ii, K, cv::noArray(), rvec, tvec);
+        }
+      } catch (const cv::Exception&) {
+        ok = false;  // degenerate geometry: treated as a failed measurement
+      }
+      if (ok && static_cast<int>(inliers.size()) >= c.min_inliers && cv::checkRange(rvec) && cv::checkRange(tvec)) {
+        const Eigen::Isometry3d T = from_rvec_tvec(rvec, tvec);
+        if ((T.translation() - pose_.translation()).norm() <= c.max_step_m) {
+          measured = true;
+          pose_ = T;
+          std::vector<MapPoint> in;
+          for (int k : inliers) in.push_back(points_[static_cast<std::size_t>(k)]);
+          points_ = std::move(in);
+          out.matched = static_cast<int>(points_.size());
+        }
+      }
+    }
+    if (!measured) {
+      // Lost: hold the pose, drop the tracks, rebuild the map here at the held pose.
+      out.lost = true;
+      out.matched = 0;
+      points_.clear();
+      out.triangulated = add_points(left, right, c.max_features);
+      out.keyframe = out.triangulated > 0;
+    } else if (out.matched < c.keyframe_min_matched) {
+      out.triangulated = add_points(left, right, c.max_features - static_cast<int>(points_.size()));
+      out.keyframe = out.triangulated > 0;
+    }
+  }
+
+  out.T_world_cam = pose_;
+  for (const MapPoint& p : points_) {
+    VoTrack t;
+    t.id = p.id;
+    t.uv = Eigen::Vector2f(p.uv.x, p.uv.y);
+    t.point_world = Eigen::Vector3f(p.world.x, p.world.y, p.world.z);
+    t.created = p.created;
+    t.inlier = !p.created && !out.lost;
+    out.tracks.push_back(t);
+  }
+  prev_pyramid_ = std::move(pyramid);
+  last_t_ = t_s;
+  return out;
+}
+
+}  // namespace apace
