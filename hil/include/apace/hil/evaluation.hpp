@@ -1,0 +1,88 @@
+#pragma once
+// Closed-loop evaluation of one planned trajectory: the simulated quadrotor tracks it from
+// its own (true) state, the stereo camera renders the scene from the simulated pose at the
+// scenario's camera rate, and the stereo VO estimates the pose from those pixels only.
+//
+// Metrics of a run (body position, estimate = VO left-camera pose through the rig extrinsic):
+//   rmse_m        RMSE of |p_est - p_true| over all camera frames
+//   goal_error_m  |p_est - p_true| at the end of the flight: the vehicle follows the truth
+//                 (like the paper's motion-capture flights), so this is the distance by which
+//                 a vehicle flying on the estimate would miss the goal, to first order
+//   fail          goal_error_m > fail_goal_error_m, or the VO lost for longer than
+//                 fail_lost_s in one stretch (lost-state policy: see vio/stereo_vo.hpp)
+//   wrong inliers PnP inlier tracks whose pixel is more than wrong_track_px away from where
+//                 the true pose puts their true 3D point (from the renderer's depth at the
+//                 pixel where the track was created), or whose point is occluded there
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "apace/core/error.hpp"
+#include "apace/hil/renderer.hpp"
+#include "apace/hil/vehicle.hpp"
+#include "apace/planner/trajectory.hpp"
+#include "apace/scenario/scenario.hpp"
+#include "apace/vio/stereo_vo.hpp"
+
+namespace apace {
+
+struct EvalConfig {
+  RenderConfig render;          // texture_seed is the scene texture; noise comes from the run seed
+  StereoRig rig;
+  StereoVoConfig vo;            // intrinsics and baseline are overwritten from camera and rig
+  VehicleParams vehicle;
+  ControllerGains gains;
+  double sim_dt_s = 0.002;      // vehicle integration step
+  double settle_s = 0.5;        // hover at the goal after the trajectory's end
+  double fail_goal_error_m = 10.0;
+  double fail_lost_s = 1.0;
+  double wrong_track_px = 2.0;
+};
+
+struct RunSample {
+  double t_s = 0.0;
+  Eigen::Vector3d p_true = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_est = Eigen::Vector3d::Zero();
+  double yaw_true_rad = 0.0;
+  bool lost = false;
+  int tracked = 0;
+  int matched = 0;
+  int wrong_inliers = 0;
+};
+
+struct RunResult {
+  std::uint64_t seed = 0;
+  std::vector<RunSample> samples;  // one per camera frame
+  double rmse_m = 0.0;
+  double goal_error_m = 0.0;
+  double max_lost_s = 0.0;         // longest lost stretch
+  double lost_s = 0.0;             // total lost time
+  bool fail = false;
+  std::string fail_reason;         // "goal_error", "lost", "" when not failed
+  long long inliers = 0;           // PnP inlier tracks over all frames
+  long long wrong_inliers = 0;
+  double render_s = 0.0, vo_s = 0.0, sim_s = 0.0;  // wall time spent
+  double wrong_inlier_share() const noexcept {
+    return inliers > 0 ? static_cast<double>(wrong_inliers) / static_cast<double>(inliers) : 0.0;
+  }
+};
+
+// One seeded flight: the seed draws the vehicle's disturbance and the image noise. Errors: an
+// empty trajectory, a bad configuration, or a vehicle that leaves the room.
+Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& trajectory, const EvalConfig& config,
+                                  std::uint64_t seed);
+
+// Summary over runs: fails counted, averages and sample standard deviations over the runs
+// that did not fail (NaN when all failed).
+struct RunStatistics {
+  int runs = 0;
+  int fail = 0;
+  double ge_avg_m = 0.0, ge_std_m = 0.0, rmse_avg_m = 0.0, rmse_std_m = 0.0;
+  double wrong_inlier_share = 0.0;  // pooled over all runs (failed ones too)
+  double mean_matched = 0.0;        // over all frames of all runs
+  double lost_share = 0.0;          // lost frames / frames, all runs
+};
+RunStatistics summarize_runs(const std::vector<RunResult>& runs);
+
+}  // namespace apace

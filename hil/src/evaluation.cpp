@@ -1,0 +1,176 @@
+// Closed-loop evaluation of one trajectory (see evaluation.hpp).
+#include "apace/hil/evaluation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+#include "apace/core/stopwatch.hpp"
+
+namespace apace {
+namespace {
+
+std::uint64_t mix(std::uint64_t seed, std::uint64_t salt) {
+  Rng r(seed ^ (salt * 0x9e3779b97f4a7c15ULL));
+  return r.next_u64();
+}
+
+Eigen::Isometry3d body_pose(const VehicleState& s) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = s.R;
+  t.translation() = s.p;
+  return t;
+}
+
+}  // namespace
+
+Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& trajectory, const EvalConfig& config,
+                                  std::uint64_t seed) {
+  if (trajectory.position.empty() || trajectory.yaw.empty()) {
+    return make_error(ErrorCode::kInvalidArgument, "evaluation: empty trajectory");
+  }
+  if (!(config.sim_dt_s > 0 && config.sim_dt_s <= 0.01) || !(config.settle_s >= 0) || !(scenario.camera.rate_hz > 0)) {
+    return make_error(ErrorCode::kInvalidArgument, "evaluation: sim_dt_s in (0, 0.01], settle_s >= 0 and a camera rate > 0");
+  }
+  const PinholeCamera cam = PinholeCamera::from_spec(scenario.camera);
+  auto renderer = Renderer::create(scenario, cam, config.render);
+  if (!renderer) return make_error(renderer.error().code, renderer.error().message);
+  StereoVoConfig vc = config.vo;
+  vc.width_px = cam.width_px, vc.height_px = cam.height_px;
+  vc.fx = cam.fx, vc.fy = cam.fy, vc.cx = cam.cx, vc.cy = cam.cy;
+  vc.baseline_m = config.rig.baseline_m;
+  auto vo = StereoVo::create(vc);
+  if (!vo) return make_error(vo.error().code, vo.error().message);
+
+  QuadrotorSim sim(config.vehicle, config.gains, mix(seed, 1));
+  Rng image_noise(mix(seed, 2));
+  sim.reset(trajectory);
+  const Eigen::Isometry3d T_bl = config.rig.T_body_left();
+  const Eigen::Isometry3d T_br = config.rig.T_body_right();
+  const Eigen::Isometry3d T_lb = T_bl.inverse();
+  if (auto s = vo->reset(body_pose(sim.state()) * T_bl); !s) return make_error(s.error().code, s.error().message);
+
+  RunResult res;
+  res.seed = seed;
+  const double frame_dt = 1.0 / scenario.camera.rate_hz;
+  const double t_end = trajectory.duration_s() + config.settle_s;
+  const int frames = static_cast<int>(std::floor(t_end / frame_dt + 1e-9)) + 1;
+  const int substeps = std::max(1, static_cast<int>(std::lround(frame_dt / config.sim_dt_s)));
+  const double dt = frame_dt / substeps;
+  std::unordered_map<std::int64_t, Eigen::Vector3d> truth;  // track id -> true 3D point
+  cv::Mat left, right, depth;
+  double lost_run = 0.0;
+  double sq = 0.0;
+  for (int f = 0; f < frames; ++f) {
+    if (f > 0) {
+      Stopwatch sw;
+      for (int k = 0; k < substeps; ++k) sim.step(trajectory, dt);
+      res.sim_s += sw.elapsed_s();
+    }
+    const VehicleState& st = sim.state();
+    if (!st.p.allFinite() || !st.R.allFinite()) return make_error(ErrorCode::kInfeasible, "evaluation: vehicle state diverged");
+    const Eigen::Isometry3d T_wb = body_pose(st);
+    const Eigen::Isometry3d T_wl = T_wb * T_bl;
+    Stopwatch sw;
+    if (auto s = renderer->render(T_wl, &image_noise, &left, &depth); !s) {
+      return make_error(ErrorCode::kInfeasible, "evaluation: t = " + std::to_string(f * frame_dt) + " s: " + s.error().message);
+    }
+    if (auto s = renderer->render(T_wb * T_br, &image_noise, &right, nullptr); !s) {
+      return make_error(ErrorCode::kInfeasible, "evaluation: " + s.error().message);
+    }
+    res.render_s += sw.elapsed_s();
+    sw.restart();
+    auto fr = vo->process(left, right, f * frame_dt);
+    res.vo_s += sw.elapsed_s();
+    if (!fr) return make_error(fr.error().code, fr.error().message);
+
+    RunSample smp;
+    smp.t_s = f * frame_dt;
+    smp.p_true = st.p;
+    smp.p_est = (fr->T_world_cam * T_lb).translation();
+    smp.yaw_true_rad = std::atan2(st.R(1, 0), st.R(0, 0));
+    smp.lost = fr->lost;
+    smp.tracked = fr->tracked;
+    smp.matched = fr->matched;
+    // Tracks against the renderer's depth: true points of new tracks, then the inliers' check.
+    const Eigen::Isometry3d T_lw = T_wl.inverse();
+    for (const VoTrack& t : fr->tracks) {
+      if (t.created) {
+        const int u = std::clamp(static_cast<int>(std::lround(t.uv.x())), 0, cam.width_px - 1);
+        const int v = std::clamp(static_cast<int>(std::lround(t.uv.y())), 0, cam.height_px - 1);
+        const double z = depth.at<float>(v, u);
+        const Eigen::Vector3d pc((t.uv.x() - cam.cx) * z / cam.fx, (t.uv.y() - cam.cy) * z / cam.fy, z);
+        truth[t.id] = T_wl * pc;
+        continue;
+      }
+      if (!t.inlier) continue;
+      const auto it = truth.find(t.id);
+      if (it == truth.end()) continue;
+      ++res.inliers;
+      const Eigen::Vector3d pc = T_lw * it->second;
+      bool wrong = pc.z() <= 0.0;
+      if (!wrong) {
+        const Eigen::Vector2d pred = cam.project(pc);
+        wrong = (pred - t.uv.cast<double>()).norm() > config.wrong_track_px;
+        const int u = static_cast<int>(std::lround(pred.x())), v = static_cast<int>(std::lround(pred.y()));
+        if (!wrong && u >= 0 && v >= 0 && u < cam.width_px && v < cam.height_px) {
+          wrong = depth.at<float>(v, u) < 0.95 * pc.z() - 0.05;  // occluded
+        }
+      }
+      if (wrong) ++smp.wrong_inliers, ++res.wrong_inliers;
+    }
+    lost_run = smp.lost ? lost_run + frame_dt : 0.0;
+    if (smp.lost) res.lost_s += frame_dt;
+    res.max_lost_s = std::max(res.max_lost_s, lost_run);
+    sq += (smp.p_est - smp.p_true).squaredNorm();
+    res.samples.push_back(smp);
+  }
+  res.rmse_m = std::sqrt(sq / static_cast<double>(res.samples.size()));
+  res.goal_error_m = (res.samples.back().p_est - res.samples.back().p_true).norm();
+  if (res.goal_error_m > config.fail_goal_error_m) {
+    res.fail = true, res.fail_reason = "goal_error";
+  } else if (res.max_lost_s > config.fail_lost_s + 1e-9) {
+    res.fail = true, res.fail_reason = "lost";
+  }
+  return res;
+}
+
+RunStatistics summarize_runs(const std::vector<RunResult>& runs) {
+  RunStatistics s;
+  s.runs = static_cast<int>(runs.size());
+  std::vector<double> ge, rmse;
+  long long inl = 0, wrong = 0, frames = 0, lost = 0;
+  double matched = 0;
+  for (const RunResult& r : runs) {
+    if (r.fail) {
+      ++s.fail;
+    } else {
+      ge.push_back(r.goal_error_m);
+      rmse.push_back(r.rmse_m);
+    }
+    inl += r.inliers, wrong += r.wrong_inliers;
+    for (const RunSample& x : r.samples) matched += x.matched, lost += x.lost ? 1 : 0, ++frames;
+  }
+  const auto mean_std = [](const std::vector<double>& v, double* m, double* sd) {
+    if (v.empty()) {
+      *m = *sd = std::numeric_limits<double>::quiet_NaN();
+      return;
+    }
+    double a = 0;
+    for (double x : v) a += x;
+    a /= static_cast<double>(v.size());
+    double q = 0;
+    for (double x : v) q += (x - a) * (x - a);
+    *m = a;
+    *sd = v.size() > 1 ? std::sqrt(q / static_cast<double>(v.size() - 1)) : 0.0;
+  };
+  mean_std(ge, &s.ge_avg_m, &s.ge_std_m);
+  mean_std(rmse, &s.rmse_avg_m, &s.rmse_std_m);
+  s.wrong_inlier_share = inl > 0 ? static_cast<double>(wrong) / static_cast<double>(inl) : 0.0;
+  s.mean_matched = frames > 0 ? matched / static_cast<double>(frames) : 0.0;
+  s.lost_share = frames > 0 ? static_cast<double>(lost) / static_cast<double>(frames) : 0.0;
+  return s;
+}
+
+}  // namespace apace
