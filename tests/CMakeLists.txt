@@ -33,3 +33,4 @@ if(NOT APACE_SANITIZER)
   apace_test_if(apace_planner apace_planner_timing_test SOURCES apace_planner_timing_test.cpp
     DEPS apace::planner apace::scenario LABELS timing)
 endif()
+apace_test_if(apace_hil renderer_test SOURCES renderer_test.cpp DEPS apace::hil)

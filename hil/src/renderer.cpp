@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -17,12 +18,14 @@ constexpr int kGridTilePx = 512;
 inline float sample_level(const cv::Mat& lvl, float x, float y) noexcept {
   const int n = lvl.cols;
   const int mask = n - 1;
-  const float fx0 = std::floor(x);
-  const float fy0 = std::floor(y);
-  const float ax = x - fx0;
-  const float ay = y - fy0;
-  const int x0 = static_cast<int>(fx0) & mask;
-  const int y0 = static_cast<int>(fy0) & mask;
+  // Texture coordinates are >= -0.5 (surface coordinates are non-negative): floor by
+  // truncation after a shift.
+  const int ix = static_cast<int>(x + 1.0f) - 1;
+  const int iy = static_cast<int>(y + 1.0f) - 1;
+  const float ax = x - static_cast<float>(ix);
+  const float ay = y - static_cast<float>(iy);
+  const int x0 = ix & mask;
+  const int y0 = iy & mask;
   const int x1 = (x0 + 1) & mask;
   const int y1 = (y0 + 1) & mask;
   const float* r0 = lvl.ptr<float>(y0);
@@ -32,11 +35,23 @@ inline float sample_level(const cv::Mat& lvl, float x, float y) noexcept {
   return top + ay * (bot - top);
 }
 
+// log2 to about 0.01 (level of detail only): exponent bits plus a quadratic in the mantissa.
+inline float fast_log2(float x) noexcept {
+  std::uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  const float e = static_cast<float>(static_cast<int>((bits >> 23) & 255u) - 127);
+  bits = (bits & 0x007fffffu) | 0x3f800000u;
+  float m;
+  std::memcpy(&m, &bits, sizeof m);
+  const float f = m - 1.0f;
+  return e + f * (1.3465f - 0.3465f * f);
+}
+
 // Trilinear sample at surface coordinates (s, t) metres with a pixel footprint fp metres.
 inline float sample_texture(const Renderer::Texture2D& tex, float s, float t, float fp) noexcept {
   const float texel = static_cast<float>(tex.texel_m);
   const int last = static_cast<int>(tex.levels.size()) - 1;
-  float level = std::log2(std::max(fp / texel, 1e-6f));
+  float level = fast_log2(std::max(fp / texel, 1e-6f));
   if (level <= 0.0f) return sample_level(tex.levels[0], s / texel - 0.5f, t / texel - 0.5f);
   if (level >= static_cast<float>(last)) return tex.levels[last].at<float>(0, 0);
   const int l0 = static_cast<int>(level);
@@ -59,6 +74,8 @@ int texture_index(Texture t) { return t == Texture::kRich ? 1 : (t == Texture::k
 struct BoxRays {
   Eigen::Vector3f o, a, b, c;  // d(u, v) = a u + b v + c
   int u0, u1, v0, v1;          // screen rectangle that may see the box (inclusive)
+  float zmin;                  // smallest z-depth of its corners (0 when one is behind): a bound on its hits
+  int id;
 };
 
 }  // namespace
@@ -169,7 +186,6 @@ Status Renderer::render(const Eigen::Isometry3d& T_world_cam, Rng* noise, cv::Ma
   // whole image when a corner lies behind the camera and another in front; skipped when all
   // corners are behind).
   std::vector<BoxRays> rays;
-  std::vector<int> ids;
   rays.reserve(boxes_.size());
   const Eigen::Matrix3f Rt = R.transpose();
   for (std::size_t i = 0; i < boxes_.size(); ++i) {
@@ -181,11 +197,14 @@ Status Renderer::render(const Eigen::Isometry3d& T_world_cam, Rng* noise, cv::Ma
     br.b = rbt * B;
     br.c = rbt * C;
     int behind = 0;
+    br.zmin = std::numeric_limits<float>::infinity();
+    br.id = static_cast<int>(i);
     float umin = 1e30f, umax = -1e30f, vmin = 1e30f, vmax = -1e30f;
     for (int k = 0; k < 8; ++k) {
       const Eigen::Vector3f corner(k & 1 ? b.half.x() : -b.half.x(), k & 2 ? b.half.y() : -b.half.y(),
                                    k & 4 ? b.half.z() : -b.half.z());
       const Eigen::Vector3f pc = Rt * (b.r_wb * corner + b.center - o);
+      br.zmin = std::min(br.zmin, std::max(pc.z(), 0.0f));
       if (pc.z() <= near) {
         ++behind;
         continue;
@@ -204,8 +223,11 @@ Status Renderer::render(const Eigen::Isometry3d& T_world_cam, Rng* noise, cv::Ma
       if (br.u0 > br.u1 || br.v0 > br.v1) continue;
     }
     rays.push_back(br);
-    ids.push_back(static_cast<int>(i));
   }
+  // Front to back: a pixel stops testing boxes once the next one cannot be nearer.
+  std::sort(rays.begin(), rays.end(), [](const BoxRays& x, const BoxRays& y) {
+    return x.zmin != y.zmin ? x.zmin < y.zmin : x.id < y.id;
+  });
 
   const Eigen::Vector3f room_o = o - room_.center;
   const float gain = static_cast<float>(255.0 * config_.exposure);
@@ -245,9 +267,10 @@ Status Renderer::render(const Eigen::Isometry3d& T_world_cam, Rng* noise, cv::Ma
       Eigen::Vector3f dl = d;
       for (int k : active) {
         const BoxRays& br = rays[k];
+        if (br.zmin >= tbest) break;
         if (u < br.u0 || u > br.u1) continue;
         const Eigen::Vector3f db = br.a * fu + br.b * fv + br.c;
-        const Box& b = boxes_[ids[k]];
+        const Box& b = boxes_[br.id];
         float tn = -std::numeric_limits<float>::infinity(), tf = std::numeric_limits<float>::infinity();
         int ax = 0;
         for (int j = 0; j < 3; ++j) {
