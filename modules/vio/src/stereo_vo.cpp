@@ -219,9 +219,14 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
         ok = cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, true, c.ransac_iterations,
                                 static_cast<float>(c.ransac_reprojection_px), 0.99, inliers, cv::SOLVEPNP_ITERATIVE);
         if (ok && static_cast<int>(inliers.size()) >= c.min_inliers) {
+          // RANSAC selects the inliers; the pose is refined from the previous one. A map on
+          // one plane (a wall) has two PnP solutions that explain the pixels about equally,
+          // and RANSAC's minimal fits sometimes return the far one; Levenberg-Marquardt from
+          // the previous pose stays in the right basin.
           std::vector<cv::Point3f> oi;
           std::vector<cv::Point2f> ii;
           for (int k : inliers) oi.push_back(obj[static_cast<std::size_t>(k)]), ii.push_back(img[static_cast<std::size_t>(k)]);
+          to_rvec_tvec(pose_, &rvec, &tvec);
           cv::solvePnPRefineLM(oi, ii, K, cv::noArray(), rvec, tvec);
         }
       } catch (const cv::Exception&) {

@@ -11,8 +11,9 @@
 //              positive disparity within the depth range; depth z = fx b / disparity
 //   tracking   pyramidal KLT previous -> current left; the backward pass starts from the
 //              forward-tracked points; forward-backward error bounded
-//   pose       solvePnPRansac (world map points -> current pixels, previous pose as the
-//              initial guess), then Levenberg-Marquardt refinement on the inliers
+//   pose       solvePnPRansac (world map points -> current pixels) selects the inliers;
+//              Levenberg-Marquardt on the inliers from the previous pose gives the pose
+//              (a planar map has two PnP solutions; this keeps the one near the motion)
 //   keyframes  when fewer than keyframe_min_matched points are matched, new corners are
 //              detected and triangulated at the current pose and added to the map
 //

@@ -1,0 +1,143 @@
+// modules/vio on rendered images: a straight flight past a rich wall keeps a small error, a
+// bare wall is reported lost, the same input gives the same output, bad input is an error.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "apace/hil/renderer.hpp"
+#include "apace/vio/stereo_vo.hpp"
+#include "support/render_scenes.hpp"
+
+namespace apace {
+namespace {
+
+using testing::body_pose;
+using testing::box;
+
+StereoVoConfig vo_config(const PinholeCamera& cam, const StereoRig& rig) {
+  StereoVoConfig c;
+  c.width_px = cam.width_px, c.height_px = cam.height_px;
+  c.fx = cam.fx, c.fy = cam.fy, c.cx = cam.cx, c.cy = cam.cy;
+  c.baseline_m = rig.baseline_m;
+  return c;
+}
+
+struct Flight {
+  std::vector<VoFrame> frames;
+  std::vector<Eigen::Vector3d> truth;  // left camera positions
+  double rmse_m = 0;
+  int lost = 0;
+};
+
+// Renders the stereo pair at each body pose (noise seeded) and runs the VO from the true start.
+Flight fly(const Scenario& scene, const std::vector<Eigen::Isometry3d>& body, std::uint64_t seed) {
+  const PinholeCamera cam = PinholeCamera::from_spec(scene.camera);
+  const StereoRig rig;
+  auto renderer = Renderer::create(scene, cam, RenderConfig{});
+  EXPECT_TRUE(renderer.has_value());
+  auto vo = StereoVo::create(vo_config(cam, rig));
+  EXPECT_TRUE(vo.has_value());
+  Flight f;
+  if (!renderer || !vo) return f;
+  EXPECT_TRUE(vo->reset(body.front() * rig.T_body_left()).has_value());
+  Rng noise(seed);
+  double sq = 0;
+  for (std::size_t i = 0; i < body.size(); ++i) {
+    cv::Mat l, r;
+    EXPECT_TRUE(renderer->render(body[i] * rig.T_body_left(), &noise, &l, nullptr).has_value());
+    EXPECT_TRUE(renderer->render(body[i] * rig.T_body_right(), &noise, &r, nullptr).has_value());
+    auto fr = vo->process(l, r, 0.05 * static_cast<double>(i));
+    EXPECT_TRUE(fr.has_value());
+    if (!fr) return f;
+    const Eigen::Vector3d t = (body[i] * rig.T_body_left()).translation();
+    sq += (fr->T_world_cam.translation() - t).squaredNorm();
+    f.lost += fr->lost ? 1 : 0;
+    f.frames.push_back(*fr);
+    f.truth.push_back(t);
+  }
+  f.rmse_m = std::sqrt(sq / static_cast<double>(body.size()));
+  return f;
+}
+
+// A 16 m rich wall along +y; the camera flies 6 m along x at 2 m/s (20 Hz), 2.5 m from it,
+// looking 45 deg towards it, with a gentle bob in height and yaw.
+Scenario wall_scene(Texture t) {
+  Scenario s = testing::bare_room({-10, -5, 0}, {10, 5, 4});
+  s.obstacles.push_back(box({0.0, 3.0, 1.5}, {16.0, 0.4, 3.0}, t));
+  return s;
+}
+std::vector<Eigen::Isometry3d> straight_flight() {
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < 60; ++i) {
+    const double t = 0.05 * i;
+    poses.push_back(body_pose({-4.0 + 2.0 * t, 0.3, 1.4 + 0.1 * std::sin(2.0 * t)}, 0.785 + 0.1 * std::sin(1.5 * t)));
+  }
+  return poses;
+}
+
+// Stated bound: RMSE below 5 cm over the 6 m flight, no lost frame, dozens of inliers.
+TEST(StereoVo, StraightFlightPastRichWallKeepsRmseBelow5cm) {
+  const Flight f = fly(wall_scene(Texture::kRich), straight_flight(), 3);
+  ASSERT_EQ(f.frames.size(), 60u);
+  EXPECT_EQ(f.lost, 0);
+  EXPECT_LT(f.rmse_m, 0.05);
+  EXPECT_LT((f.frames.back().T_world_cam.translation() - f.truth.back()).norm(), 0.10);
+  int min_matched = 1 << 30;
+  for (std::size_t i = 1; i < f.frames.size(); ++i) min_matched = std::min(min_matched, f.frames[i].matched);
+  EXPECT_GE(min_matched, 30);
+}
+
+// Facing a bare wall: nothing passes the absolute corner threshold, every frame is lost and
+// the pose is held at the start (the stated lost-state policy).
+TEST(StereoVo, TexturelessWallIsLost) {
+  const Scenario s = testing::bare_room({-10, -5, 0}, {10, 5, 4});
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < 20; ++i) poses.push_back(body_pose({6.0 + 0.1 * i, 0.0, 1.5}, 0.0));
+  const Flight f = fly(s, poses, 5);
+  ASSERT_EQ(f.frames.size(), 20u);
+  EXPECT_EQ(f.lost, 20);
+  for (const VoFrame& fr : f.frames) {
+    EXPECT_EQ(fr.matched, 0);
+    EXPECT_LT(fr.triangulated, 15);
+  }
+  // Held pose: the error is the distance flown while lost.
+  EXPECT_NEAR((f.frames.back().T_world_cam.translation() - f.truth.back()).norm(), 1.9, 1e-6);
+}
+
+TEST(StereoVo, SameInputSameOutput) {
+  const Flight a = fly(wall_scene(Texture::kRich), straight_flight(), 9);
+  const Flight b = fly(wall_scene(Texture::kRich), straight_flight(), 9);
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  for (std::size_t i = 0; i < a.frames.size(); ++i) {
+    EXPECT_EQ(a.frames[i].T_world_cam.matrix(), b.frames[i].T_world_cam.matrix());
+    EXPECT_EQ(a.frames[i].matched, b.frames[i].matched);
+  }
+}
+
+TEST(StereoVo, BadInputIsAnError) {
+  const PinholeCamera cam = PinholeCamera::from_spec(CameraSpec{});
+  StereoVoConfig c = vo_config(cam, StereoRig{});
+  auto vo = StereoVo::create(c);
+  ASSERT_TRUE(vo.has_value());
+  const cv::Mat img(cam.height_px, cam.width_px, CV_8UC1, cv::Scalar(128));
+  EXPECT_EQ(vo->process(img, img, 0.0).error().code, ErrorCode::kNotConfigured);
+  Eigen::Isometry3d nan_pose = Eigen::Isometry3d::Identity();
+  nan_pose(0, 3) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(vo->reset(nan_pose).has_value());
+  ASSERT_TRUE(vo->reset(Eigen::Isometry3d::Identity()).has_value());
+  EXPECT_FALSE(vo->process(cv::Mat(), img, 0.0).has_value());
+  EXPECT_FALSE(vo->process(img, cv::Mat(10, 10, CV_8UC1), 0.0).has_value());
+  EXPECT_FALSE(vo->process(cv::Mat(cam.height_px, cam.width_px, CV_32FC1), img, 0.0).has_value());
+  EXPECT_FALSE(vo->process(img, img, std::numeric_limits<double>::quiet_NaN()).has_value());
+  ASSERT_TRUE(vo->process(img, img, 1.0).has_value());
+  EXPECT_FALSE(vo->process(img, img, 1.0).has_value());  // time must increase
+  c.min_inliers = 2;
+  EXPECT_FALSE(StereoVo::create(c).has_value());
+  c = vo_config(cam, StereoRig{});
+  c.baseline_m = 0;
+  EXPECT_FALSE(StereoVo::create(c).has_value());
+}
+
+}  // namespace
+}  // namespace apace
