@@ -216,8 +216,8 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
       const cv::Mat K = camera_matrix(c);
       bool ok = false;
       try {
-        ok = cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, true, c.ransac_iterations,
-                                static_cast<float>(c.ransac_reprojection_px), 0.99, inliers, cv::SOLVEPNP_ITERATIVE);
+        ok = cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, c.ransac_iterations,
+                                static_cast<float>(c.ransac_reprojection_px), 0.99, inliers, cv::SOLVEPNP_AP3P);
         if (ok && static_cast<int>(inliers.size()) >= c.min_inliers) {
           // RANSAC selects the inliers; the pose is refined from the previous one. A map on
           // one plane (a wall) has two PnP solutions that explain the pixels about equally,
