@@ -1,0 +1,100 @@
+// apace-eval as a user runs it: usage errors (exit 2, one stderr line), and a small
+// two-run evaluation with its JSON rows and the files written with --out (determinism of the
+// runs themselves is tested in evaluation_test).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#ifndef APACE_TEST_LAUNCHER
+#define APACE_TEST_LAUNCHER ""
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("apace_eval_test_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+CliRun run(const std::string& args) {
+  const std::string err_file = temp_dir("stderr") + "/stderr.txt";
+  const std::string cmd = std::string(APACE_TEST_LAUNCHER) + APACE_BINARY_DIR + "/bin/apace-eval " + args + " 2>" + err_file;
+  CliRun r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = ::pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream e(err_file);
+  std::stringstream ss;
+  ss << e.rdbuf();
+  r.err = ss.str();
+  return r;
+}
+
+// A 12 x 6 x 3 m room with rich walls and a rich box, a 4 m flight.
+const char* kRoom =
+    "version: 1\nname: small\n"
+    "world: {min_m: [-6, -3, 0], max_m: [6, 3, 3], resolution_m: 0.1, walls_texture: rich}\n"
+    "obstacles:\n  - {center_m: [0.0, 1.2, 1.0], size_m: [1.5, 1.2, 2.0], yaw_rad: 0.0, texture: rich}\n"
+    "features: {density_per_m2: 2.0, seed: 1}\n"
+    "start: {position_m: [-2.0, 0.0, 1.2], yaw_rad: 0.0}\ngoal: {position_m: [2.0, 0.0, 1.2]}\n"
+    "limits: {v_max_mps: 2.0, a_max_mps2: 2.5}\n"
+    "camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz: 20.0, depth_m: 5.0}\n";
+
+TEST(ApaceEval, UsageErrorsExitTwo) {
+  EXPECT_EQ(run("--help").exit_code, 0);
+  const CliRun none = run("");
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.err.find("--scenario"), std::string::npos);
+  const std::string scenario = std::string(APACE_SOURCE_DIR) + "/scenarios/paper_room.yaml";
+  EXPECT_EQ(run("--scenario " + scenario + " --vmax fast").exit_code, 2);
+  EXPECT_EQ(run("--scenario " + scenario + " --runs 0").exit_code, 2);
+  EXPECT_EQ(run("--scenario " + scenario + " --planners nope --runs 1").exit_code, 2);
+  EXPECT_EQ(run("--scenario /nonexistent.yaml").exit_code, 2);
+}
+
+TEST(ApaceEval, SmallEvaluationWritesRowsTableAndCsvs) {
+  const std::string dir = temp_dir("small");
+  const std::string scenario = dir + "/small.yaml";
+  std::ofstream(scenario) << kRoom;
+  const CliRun r = run("--scenario " + scenario + " --planners pag --runs 2 --jobs 2 --seed 5 --no-plot --out " + dir + "/out");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* key : {"\"results\"", "\"planner\": \"pag\"", "\"vmax_mps\": 2", "\"length_m\"", "\"planning_time_s\"",
+                          "\"fail\": 0", "\"runs\": 2", "\"ge_avg_m\"", "\"ge_std_m\"", "\"rmse_avg_m\"", "\"rmse_std_m\"",
+                          "\"wrong_inlier_share\""}) {
+    EXPECT_NE(r.out.find(key), std::string::npos) << key << " in " << r.out;
+  }
+  EXPECT_NE(r.err.find("pag_v2 run 1"), std::string::npos);  // progress on stderr
+  for (const char* f : {"/out/results.json", "/out/table.md", "/out/scene.json", "/out/pag_v2_plan.csv",
+                        "/out/runs/pag_v2_run0.csv", "/out/runs/pag_v2_run1.csv"}) {
+    EXPECT_TRUE(fs::exists(dir + f)) << f;
+  }
+  std::ifstream csv(dir + "/out/runs/pag_v2_run0.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("t_s,x_true_m,y_true_m,z_true_m,x_est_m,y_est_m,z_est_m,error_m", 0), 0u);
+  std::ifstream md(dir + "/out/table.md");
+  std::stringstream ss;
+  ss << md.rdbuf();
+  EXPECT_NE(ss.str().find("| 2 m/s | pag |"), std::string::npos) << ss.str();
+}
+
+}  // namespace
