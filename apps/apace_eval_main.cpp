@@ -39,7 +39,8 @@ constexpr const char* kUsage =
     "  --texture-seed T    seed of the scene texture (default 1)\n"
     "  --out DIR           write table.md, results.json, per-run CSVs and plots there\n"
     "  --jobs N            runs simulated in parallel (default 1)\n"
-    "  --config FILE       planner parameters YAML (see config/planner.yaml)\n"
+    "  --config FILE       planner parameters YAML (see config/planner.yaml); default: the built-in\n"
+    "                      parameters with iteration budgets only (plans independent of machine load)\n"
     "  --no-plot           skip the PNG plots\n"
     "Prints {\"results\": [...]} on stdout. Exit 0 done, 1 a run failed to simulate, 2 bad input.\n";
 
@@ -177,7 +178,17 @@ int main(int argc, char** argv) {
   if (auto v = args->get("--seed"); v && !parse_u64(*v, &seed)) return fail("--seed: a non-negative integer");
   if (auto v = args->get("--texture-seed"); v && !parse_u64(*v, &texture_seed)) return fail("--texture-seed: a non-negative integer");
   if (auto v = args->get("--jobs"); v && (!parse_u64(*v, &jobs) || jobs < 1 || jobs > 64)) return fail("--jobs: 1..64");
+  // Plans are part of the experiment, so by default they must not depend on the machine's
+  // load: iteration budgets only (no wall-time limits, a far deadline). --config replaces this.
   PlannerConfig pconfig;
+  pconfig.deadline_s = 600.0;
+  pconfig.frontend.max_time_s = 0.0;
+  pconfig.position.budget.max_time_s = 0.0;
+  pconfig.pag_yaw.optimizer.budget.max_time_s = 0.0;
+  pconfig.apace.search_max_time_s = 0.0;
+  pconfig.apace.yaw_optimizer.budget.max_time_s = 0.0;
+  pconfig.paw.optimizer.budget.max_time_s = 0.0;
+  pconfig.paw.deadline_s = 600.0;
   if (const auto cfg = args->get("--config")) {
     auto loaded = load_planner_config(*cfg);
     if (!loaded) return fail(loaded.error().message);
@@ -275,8 +286,12 @@ int main(int argc, char** argv) {
     json.field("planner", r.planner).field("vmax_mps", r.vmax).field("plan_status", r.plan_status);
     json.field("length_m", r.length_m).field("planning_time_s", r.planning_time_s);
     json.field("fail", r.planned ? r.stats.fail : static_cast<int>(runs)).field("runs", static_cast<int>(runs));
-    json.field("ge_avg_m", r.stats.ge_avg_m).field("ge_std_m", r.stats.ge_std_m);
-    json.field("rmse_avg_m", r.stats.rmse_avg_m).field("rmse_std_m", r.stats.rmse_std_m);
+    if (r.planned) {
+      json.field("ge_avg_m", r.stats.ge_avg_m).field("ge_std_m", r.stats.ge_std_m);
+      json.field("rmse_avg_m", r.stats.rmse_avg_m).field("rmse_std_m", r.stats.rmse_std_m);
+    } else {  // nothing flown
+      json.key("ge_avg_m").null().key("ge_std_m").null().key("rmse_avg_m").null().key("rmse_std_m").null();
+    }
     if (r.planned) {
       json.field("wrong_inlier_share", r.stats.wrong_inlier_share).field("mean_matched", r.stats.mean_matched);
       json.field("lost_frame_share", r.stats.lost_share).field("eval_time_s", r.eval_time_s);
