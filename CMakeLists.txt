@@ -35,6 +35,7 @@ endif()
 
 add_subdirectory(modules)
 add_subdirectory(rt/tracing)
+add_subdirectory(drivers)
 add_subdirectory(apps)
 if(APACE_BUILD_TESTS)
   add_subdirectory(tests)
