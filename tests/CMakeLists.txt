@@ -43,3 +43,10 @@ if(NOT APACE_SANITIZER)
   apace_test_if(apace_planner apace_planner_timing_test SOURCES apace_planner_timing_test.cpp
     DEPS apace::planner apace::scenario LABELS timing)
 endif()
+# Cyphal/CAN (drivers/cyphal, drivers/link) and apace-can.
+apace_test_if(apace_autopilot_link cyphal_test SOURCES cyphal_test.cpp DEPS apace::autopilot_link apace_test_support)
+apace_test_if(apace_autopilot_link cyphal_property_test SOURCES cyphal_property_test.cpp DEPS apace::cyphal apace_test_support TIMEOUT 120)
+if(TARGET apace-can)
+  apace_test(apace_can_test SOURCES apace_can_test.cpp DEPS apace::autopilot_link apace_test_support LABELS integration TIMEOUT 120)
+  add_dependencies(apace_can_test apace-can)
+endif()
