@@ -136,6 +136,15 @@ std::string describe(const cy::Transfer& t, std::uint16_t setpoint_subject) {
     }
     return s + "uavcan.node.Heartbeat.1.0 MALFORMED (" + std::to_string(t.size) + " bytes)";
   }
+  if (t.id.subject_id == cy::kTimeSyncSubjectId) {
+    cy::TimeSync ts;
+    if (cy::deserialize(t.payload, t.size, &ts)) {
+      std::snprintf(body, sizeof(body), "uavcan.time.Synchronization.1.0 previous_transmission_timestamp_us=%llu",
+                    static_cast<unsigned long long>(ts.previous_transmission_timestamp_us));
+      return s + body;
+    }
+    return s + "uavcan.time.Synchronization.1.0 MALFORMED (" + std::to_string(t.size) + " bytes)";
+  }
   if (t.id.subject_id == setpoint_subject) {
     cy::SetpointNed sp;
     if (cy::deserialize(t.payload, t.size, &sp)) {
@@ -156,7 +165,7 @@ std::string describe(const cy::Transfer& t, std::uint16_t setpoint_subject) {
 
 cy::ReassemblerConfig decoder_config(std::uint16_t setpoint_subject) {
   cy::ReassemblerConfig rc;
-  rc.subscriptions = {{cy::kHeartbeatSubjectId, 12}, {setpoint_subject, 64}};
+  rc.subscriptions = {{cy::kHeartbeatSubjectId, 12}, {cy::kTimeSyncSubjectId, 7}, {setpoint_subject, 64}};
   rc.max_sessions = 64;
   return rc;
 }
@@ -459,14 +468,20 @@ int cmd_sim_autopilot(const std::vector<std::string>& pos, Options& o) {
   cy::Reassembler rx;
   if (auto st = rx.configure(decoder_config(subject)); !st) return usage_error(st.error().message);
   install_signals();
-  std::fprintf(stdout, "{\"event\":\"autopilot_ready\",\"node_id\":%u,\"pid\":%d}\n", node, getpid());
+  // The autopilot's clock: microseconds since its start (plus 1, never 0), i.e. the local
+  // CLOCK_MONOTONIC minus clock_origin_mono_us. It is the time master (uavcan.time.Synchronization).
+  const std::int64_t t0 = mono_us() - 1;
+  std::fprintf(stdout, "{\"event\":\"autopilot_ready\",\"node_id\":%u,\"pid\":%d,\"clock_origin_mono_us\":%lld}\n",
+               node, getpid(), static_cast<long long>(t0));
   std::fflush(stdout);
-  const std::int64_t t0 = mono_us();
+  std::uint8_t sync_tid = 0;
+  std::int64_t prev_sync_tx = 0;  // autopilot clock of the previous synchronization message
   const std::int64_t t_end = duration > 0 ? t0 + static_cast<std::int64_t>(duration * 1e6) : 0;
   std::int64_t next_hb = t0;
   std::uint8_t hb_tid = 0;
   std::uint64_t setpoints = 0, peer_heartbeats = 0, bad = 0;
   cy::SetpointNed last{};
+  std::int64_t last_ts_error_us = 0;
   while (!g_stop && !(t_end && mono_us() >= t_end)) {
     const std::int64_t now = mono_us();
     if (now >= next_hb) {
@@ -480,6 +495,18 @@ int cmd_sim_autopilot(const std::vector<std::string>& pos, Options& o) {
       const std::size_t n = cy::encode_transfer(id, hb_tid, buf, sizeof(buf), cy::kMtuFd, frames, 2);
       hb_tid = static_cast<std::uint8_t>((hb_tid + 1) % 32);
       for (std::size_t k = 0; k < n; ++k) (void)sock->send(frames[k]);
+      // Time synchronization: the time of the previous publication (0 if more than 1 s ago).
+      cy::TimeSync ts;
+      const std::int64_t ap_now = mono_us() - t0;
+      ts.previous_transmission_timestamp_us =
+          (prev_sync_tx > 0 && ap_now - prev_sync_tx <= 1'100'000) ? static_cast<std::uint64_t>(prev_sync_tx) : 0;
+      std::uint8_t sbuf[cy::kTimeSyncSize];
+      cy::serialize(ts, sbuf, sizeof(sbuf));
+      cy::MessageId sid{1, cy::kTimeSyncSubjectId, node, false};
+      const std::size_t sn = cy::encode_transfer(sid, sync_tid, sbuf, sizeof(sbuf), cy::kMtuFd, frames, 2);
+      sync_tid = static_cast<std::uint8_t>((sync_tid + 1) % 32);
+      prev_sync_tx = mono_us() - t0;  // just before it goes to the bus
+      for (std::size_t k = 0; k < sn; ++k) (void)sock->send(frames[k]);
       next_hb += 1'000'000;
     }
     CanFrame f;
@@ -495,7 +522,9 @@ int cmd_sim_autopilot(const std::vector<std::string>& pos, Options& o) {
     const cy::RxEvent e = rx.accept(f, &t);
     if (e == cy::RxEvent::kMalformed || e == cy::RxEvent::kCrcError) ++bad;
     if (e != cy::RxEvent::kTransfer) continue;
-    if (t.id.subject_id == cy::kHeartbeatSubjectId) {
+    if (t.id.subject_id == cy::kTimeSyncSubjectId) {
+      continue;
+    } else if (t.id.subject_id == cy::kHeartbeatSubjectId) {
       ++peer_heartbeats;
     } else if (t.id.subject_id == subject) {
       cy::SetpointNed sp;
@@ -510,14 +539,17 @@ int cmd_sim_autopilot(const std::vector<std::string>& pos, Options& o) {
       }
       ++setpoints;
       last = sp;
+      // How far the setpoint's timestamp is from the autopilot's clock now (small once the
+      // link knows the clock offset; the link's own clock before).
+      last_ts_error_us = (mono_us() - t0) - static_cast<std::int64_t>(sp.timestamp_us);
     }
   }
   std::fprintf(stdout,
                "{\"event\":\"autopilot_done\",\"setpoints\":%llu,\"last_seq\":%u,\"peer_heartbeats\":%llu,"
-               "\"malformed\":%llu,\"last_position_ned_m\":[%.3f,%.3f,%.3f]}\n",
+               "\"malformed\":%llu,\"last_timestamp_error_us\":%lld,\"last_position_ned_m\":[%.3f,%.3f,%.3f]}\n",
                static_cast<unsigned long long>(setpoints), last.sequence,
                static_cast<unsigned long long>(peer_heartbeats), static_cast<unsigned long long>(bad),
-               last.position_ned_m[0], last.position_ned_m[1], last.position_ned_m[2]);
+               static_cast<long long>(last_ts_error_us), last.position_ned_m[0], last.position_ned_m[1], last.position_ned_m[2]);
   return 0;
 }
 
@@ -581,13 +613,13 @@ int cmd_link(const std::vector<std::string>& pos, Options& o) {
   std::fprintf(stdout,
                "{\"event\":\"link_done\",\"state\":\"%s\",\"sent_frames\":%llu,\"sent_transfers\":%llu,"
                "\"received_frames\":%llu,\"received_transfers\":%llu,\"dropped\":%llu,\"malformed\":%llu,"
-               "\"bus_errors\":%llu,\"send_failures\":%llu,\"autopilot_uptime_s\":%u,\"time_offset_valid\":%s}\n",
+               "\"bus_errors\":%llu,\"send_failures\":%llu,\"autopilot_uptime_s\":%u,\"time_offset_valid\":%s,\"time_offset_us\":%lld}\n",
                dr::link_state_name(h.state), static_cast<unsigned long long>(c.sent_frames),
                static_cast<unsigned long long>(c.sent_transfers), static_cast<unsigned long long>(c.received_frames),
                static_cast<unsigned long long>(c.received_transfers), static_cast<unsigned long long>(c.dropped),
                static_cast<unsigned long long>(c.malformed), static_cast<unsigned long long>(c.bus_errors),
                static_cast<unsigned long long>(send_fail), link.autopilot().heartbeat.uptime_s,
-               h.time_offset_valid ? "true" : "false");
+               h.time_offset_valid ? "true" : "false", static_cast<long long>(h.time_offset_us));
   return exit_code;
 }
 

@@ -175,17 +175,26 @@ TEST_F(ApaceCan, SetpointsReachTheAutopilotInNed) {
   auto bus = start_bus();
   Process ap(dir_, "autopilot", {"sim-autopilot", iface_});
   ASSERT_TRUE(ap.wait_for("autopilot_ready", 5.0)) << ap.err();
-  Process link(dir_, "link", {"link", iface_, "--duration", "2", "--rate", "100"});
+  Process link(dir_, "link", {"link", iface_, "--duration", "3", "--rate", "100"});
   EXPECT_EQ(link.wait(10.0), 0) << link.err();
   EXPECT_EQ(ap.stop(SIGTERM, 5.0), 0) << ap.err();
   const std::string a = ap.out(), l = link.out();
   EXPECT_NE(l.find("\"state\":\"connected\""), std::string::npos) << l;
   const auto n = json_int(a, "autopilot_done", "setpoints");
-  EXPECT_GE(n, 150) << a;  // 2 s at 100 Hz, minus start-up
+  EXPECT_GE(n, 250) << a;  // 3 s at 100 Hz, minus start-up
   EXPECT_EQ(json_int(a, "autopilot_done", "malformed"), 0) << a;
   EXPECT_GE(json_int(a, "autopilot_done", "peer_heartbeats"), 2) << a;
   EXPECT_EQ(json_int(l, "link_done", "send_failures"), 0) << l;
   EXPECT_EQ(json_int(l, "link_done", "malformed"), 0) << l;
+  // Clock offset from uavcan.time.Synchronization: the autopilot's clock is CLOCK_MONOTONIC
+  // minus its origin, so the offset is minus the origin; later setpoints carry autopilot time.
+  EXPECT_NE(l.find("\"time_offset_valid\":true"), std::string::npos) << l;
+  const auto origin = json_int(a, "autopilot_ready", "clock_origin_mono_us");
+  const auto offset = json_int(l, "link_done", "time_offset_us");
+  EXPECT_NEAR(static_cast<double>(offset), static_cast<double>(-origin), 20'000.0) << l << a;
+  const auto ts_error = json_int(a, "autopilot_done", "last_timestamp_error_us");
+  EXPECT_GE(ts_error, -20'000) << a;
+  EXPECT_LE(ts_error, 50'000) << a;
   // First setpoint: ENU (3, 0, 2) facing north -> NED (0, 3, -2), yaw 0.
   const std::regex re(R"("position_ned_m":\[(-?[0-9.]+),(-?[0-9.]+),(-?[0-9.]+)\],"yaw_ned_rad":(-?[0-9.]+))");
   std::smatch m;

@@ -437,6 +437,23 @@ TEST(CyphalMessages, HeartbeatByteForByte) {
   EXPECT_EQ(cy::serialize(hb, b, 6), 0u);
 }
 
+TEST(CyphalMessages, TimeSynchronizationIsA56BitLittleEndianTimestamp) {
+  cy::TimeSync ts;
+  ts.previous_transmission_timestamp_us = 0x00A1B2C3D4E5F607ull;
+  std::uint8_t b[8] = {};
+  ASSERT_EQ(cy::serialize(ts, b, sizeof(b)), 7u);
+  const std::uint8_t want[7] = {0x07, 0xF6, 0xE5, 0xD4, 0xC3, 0xB2, 0xA1};
+  EXPECT_EQ(std::memcmp(b, want, 7), 0);
+  cy::TimeSync back;
+  ASSERT_TRUE(cy::deserialize(b, 7, &back));
+  EXPECT_EQ(back.previous_transmission_timestamp_us, ts.previous_transmission_timestamp_us);
+  ts.previous_transmission_timestamp_us = 0xFF00000000000001ull;  // truncated to 56 bits
+  ASSERT_EQ(cy::serialize(ts, b, sizeof(b)), 7u);
+  ASSERT_TRUE(cy::deserialize(b, 7, &back));
+  EXPECT_EQ(back.previous_transmission_timestamp_us, 1u);
+  EXPECT_FALSE(cy::deserialize(b, 6, &back));
+}
+
 TEST(CyphalMessages, SetpointLayoutMatchesTheReadmeTable) {
   cy::SetpointNed s;
   s.timestamp_us = 0x0102030405060708ull;

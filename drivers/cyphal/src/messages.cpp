@@ -55,6 +55,20 @@ const char* mode_name(Mode m) noexcept {
   return "reserved";
 }
 
+std::size_t serialize(const TimeSync& m, std::uint8_t* out, std::size_t cap) noexcept {
+  if (cap < kTimeSyncSize) return 0;
+  for (int i = 0; i < 7; ++i) out[i] = static_cast<std::uint8_t>(m.previous_transmission_timestamp_us >> (8 * i));
+  return kTimeSyncSize;
+}
+
+bool deserialize(const std::uint8_t* in, std::size_t size, TimeSync* out) noexcept {
+  if (size < kTimeSyncSize) return false;
+  std::uint64_t v = 0;
+  for (int i = 0; i < 7; ++i) v |= static_cast<std::uint64_t>(in[i]) << (8 * i);
+  out->previous_transmission_timestamp_us = v;
+  return true;
+}
+
 std::size_t serialize(const Heartbeat& m, std::uint8_t* out, std::size_t cap) noexcept {
   if (cap < kHeartbeatSize) return 0;
   put_u32(out, m.uptime_s);

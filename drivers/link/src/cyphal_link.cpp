@@ -1,5 +1,7 @@
 #include "apace/drivers/cyphal_link.hpp"
 
+#include <time.h>
+
 #include "apace/cyphal/transfer.hpp"
 #include "apace/drivers/frame_conversion.hpp"
 
@@ -49,7 +51,7 @@ Status CyphalLink::configure(const CyphalLinkConfig& config, std::int64_t now_us
     return make_error(ErrorCode::kInvalidArgument, "cyphal link: max_frames_per_poll must be >= 1");
   }
   cyphal::ReassemblerConfig rc;
-  rc.subscriptions = {{cyphal::kHeartbeatSubjectId, 12}};  // Heartbeat extent: 12 bytes
+  rc.subscriptions = {{cyphal::kHeartbeatSubjectId, 12}, {cyphal::kTimeSyncSubjectId, 7}};  // extents
   rc.max_sessions = 16;
   if (auto st = rx_.configure(rc); !st) return st;
   auto s = CanSocket::open(config.iface);
@@ -60,6 +62,8 @@ Status CyphalLink::configure(const CyphalLinkConfig& config, std::int64_t now_us
   next_heartbeat_us_ = now_us;
   autopilot_ = AutopilotState{};
   counters_ = LinkCounters{};
+  sync_prev_valid_ = false;
+  offset_valid_ = false;
   configured_ = true;
   return {};
 }
@@ -91,8 +95,9 @@ SendResult CyphalLink::send_setpoint(const SetpointEnu& sp, std::int64_t now_us)
   if (!configured_) return SendResult::kInvalid;
   (void)now_us;
   cyphal::SetpointNed m;
-  // Autopilot clock: not estimated yet, so the project clock is sent as it is (README).
-  m.timestamp_us = sp.time_us < 0 ? 0 : static_cast<std::uint64_t>(sp.time_us);
+  // In the autopilot's clock once the offset is known; the project clock until then (README).
+  const std::int64_t ts = sp.time_us + (offset_valid_ ? offset_us_ : 0);
+  m.timestamp_us = ts < 0 ? 0 : static_cast<std::uint64_t>(ts);
   const Vec3 p = enu_to_ned(sp.position_enu_m);
   const Vec3 v = enu_to_ned(sp.velocity_enu_mps);
   const Vec3 a = enu_to_ned(sp.acceleration_enu_mps2);
@@ -152,6 +157,17 @@ void CyphalLink::poll(std::int64_t now_us) noexcept {
     }
     if (e != cyphal::RxEvent::kTransfer) continue;
     ++counters_.received_transfers;
+    if (t.id.subject_id == cyphal::kTimeSyncSubjectId && !t.id.anonymous &&
+        t.id.source_node_id == config_.autopilot_node_id) {
+      // Local receive time from the frame's kernel timestamp (CLOCK_REALTIME), on CLOCK_MONOTONIC.
+      timespec rt{};
+      ::clock_gettime(CLOCK_REALTIME, &rt);
+      const std::int64_t real_now = static_cast<std::int64_t>(rt.tv_sec) * 1'000'000 + rt.tv_nsec / 1000;
+      std::int64_t lag = real_now - t.timestamp_us;
+      if (lag < 0 || lag > 1'000'000) lag = 0;
+      on_time_sync(t, now_us - lag);
+      continue;
+    }
     if (t.id.subject_id != cyphal::kHeartbeatSubjectId || t.id.anonymous) continue;
     cyphal::Heartbeat hb;
     if (!cyphal::deserialize(t.payload, t.size, &hb)) {
@@ -166,8 +182,32 @@ void CyphalLink::poll(std::int64_t now_us) noexcept {
   }
 }
 
+// uavcan.time.Synchronization slave (the DSDL's algorithm without clock adjustment): a message
+// carries the master's time of its previous publication; with consecutive transfer-IDs and at
+// most 1.5 s between the two, offset = that time - our receive time of the previous message.
+void CyphalLink::on_time_sync(const cyphal::Transfer& t, std::int64_t rx_us) noexcept {
+  cyphal::TimeSync m;
+  if (!cyphal::deserialize(t.payload, t.size, &m)) {
+    ++counters_.malformed;
+    return;
+  }
+  const bool consecutive = sync_prev_valid_ && t.transfer_id == ((sync_prev_tid_ + 1) % cyphal::kTransferIdModulo) &&
+                           rx_us - sync_prev_rx_us_ <= 1'500'000 && rx_us > sync_prev_rx_us_;
+  if (consecutive && m.previous_transmission_timestamp_us != 0) {
+    offset_us_ = static_cast<std::int64_t>(m.previous_transmission_timestamp_us) - sync_prev_rx_us_;
+    offset_valid_ = true;
+    offset_updated_us_ = rx_us;
+  }
+  sync_prev_valid_ = true;
+  sync_prev_tid_ = t.transfer_id;
+  sync_prev_rx_us_ = rx_us;
+}
+
 LinkHealth CyphalLink::health(std::int64_t now_us) const noexcept {
   LinkHealth h;
+  // The offset is trusted while synchronization messages keep coming (3 publication periods).
+  h.time_offset_valid = offset_valid_ && now_us - offset_updated_us_ <= 3'000'000;
+  h.time_offset_us = offset_us_;
   h.counters = counters_;
   h.counters.dropped += rx_.counters().unexpected;  // frames of transfers we could not complete
   h.bus_off = bus_off_;

@@ -5,6 +5,9 @@
 //    uavcan.node.Health.1.0 (uint2, byte 4), uavcan.node.Mode.1.0 (uint3, byte 5),
 //    uint8 vendor_specific_status_code (byte 6). Published at least once per second; a node
 //    not heard for 3 s (OFFLINE_TIMEOUT) is offline.
+//  - uavcan.time.Synchronization.1.0 on fixed subject 7168, 7 bytes: truncated uint56
+//    previous_transmission_timestamp_microsecond (the master's time of its PREVIOUS
+//    publication, 0 if none within a second), published at >= 1 Hz by the time master.
 //  - apace.SetpointNed (our own fixed layout, 56 bytes, table in drivers/README.md) on a
 //    configurable subject.
 // Decoding requires the full size; a shorter payload is malformed (CAN FD padding after the
@@ -17,6 +20,8 @@ namespace apace::cyphal {
 
 inline constexpr std::uint16_t kHeartbeatSubjectId = 7509;
 inline constexpr std::size_t kHeartbeatSize = 7;
+inline constexpr std::uint16_t kTimeSyncSubjectId = 7168;
+inline constexpr std::size_t kTimeSyncSize = 7;
 inline constexpr std::uint16_t kDefaultSetpointSubjectId = 1200;
 inline constexpr std::size_t kSetpointSize = 56;
 
@@ -43,6 +48,12 @@ struct SetpointNed {
   std::uint32_t sequence = 0;
 };
 
+struct TimeSync {
+  std::uint64_t previous_transmission_timestamp_us = 0;  // 56 bits on the wire
+};
+
+std::size_t serialize(const TimeSync& m, std::uint8_t* out, std::size_t cap) noexcept;
+bool deserialize(const std::uint8_t* in, std::size_t size, TimeSync* out) noexcept;
 std::size_t serialize(const Heartbeat& m, std::uint8_t* out, std::size_t cap) noexcept;  // bytes or 0
 bool deserialize(const std::uint8_t* in, std::size_t size, Heartbeat* out) noexcept;
 std::size_t serialize(const SetpointNed& m, std::uint8_t* out, std::size_t cap) noexcept;

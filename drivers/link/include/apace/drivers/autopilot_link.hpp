@@ -52,8 +52,8 @@ struct LinkHealth {
   bool bus_off = false;
   LinkCounters counters;
   std::int64_t heartbeat_age_us = -1;  // -1 when never heard
-  bool time_offset_valid = false;      // autopilot clock offset not estimated (see README)
-  std::int64_t time_offset_us = 0;
+  bool time_offset_valid = false;  // offset estimated and recent (uavcan.time.Synchronization)
+  std::int64_t time_offset_us = 0;  // autopilot clock - local CLOCK_MONOTONIC
 };
 
 class AutopilotLink {

@@ -1,6 +1,7 @@
 #pragma once
 // AutopilotLink over Cyphal/CAN: publishes uavcan.node.Heartbeat.1.0 (subject 7509) at 1 Hz
-// and apace.SetpointNed on a configurable subject; tracks the autopilot's heartbeat.
+// and apace.SetpointNed on a configurable subject; tracks the autopilot's heartbeat and, as a
+// uavcan.time.Synchronization.1.0 slave of the autopilot, the offset of the autopilot's clock.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -42,6 +43,7 @@ class CyphalLink final : public AutopilotLink {
   SendResult send_transfer(std::uint16_t subject, std::uint8_t priority, std::uint8_t* tid,
                            const std::uint8_t* payload, std::size_t size) noexcept;
   void publish_heartbeat(std::int64_t now_us) noexcept;
+  void on_time_sync(const cyphal::Transfer& t, std::int64_t now_us) noexcept;
 
   CyphalLinkConfig config_;
   CanSocket socket_;
@@ -57,6 +59,13 @@ class CyphalLink final : public AutopilotLink {
   std::uint32_t sequence_ = 0;
   bool bus_off_ = false;
   bool configured_ = false;
+  // uavcan.time.Synchronization slave state (local CLOCK_MONOTONIC of the previous message).
+  bool sync_prev_valid_ = false;
+  std::uint8_t sync_prev_tid_ = 0;
+  std::int64_t sync_prev_rx_us_ = 0;
+  bool offset_valid_ = false;
+  std::int64_t offset_us_ = 0;          // autopilot clock - local CLOCK_MONOTONIC
+  std::int64_t offset_updated_us_ = 0;
 };
 
 }  // namespace apace::drivers
