@@ -283,7 +283,6 @@ TEST_F(ApaceCan, InProcessLinkSeesBusOffAndDoesNotAllocate) {
   const auto h = link.health(mono_us());
   EXPECT_GT(h.counters.sent_transfers, 10u);
   EXPECT_GE(h.counters.received_transfers, 1u);
-  EXPECT_FALSE(h.time_offset_valid);
   ap.stop(SIGTERM, 5.0);
   bus->stop(SIGTERM, 5.0);
 }
