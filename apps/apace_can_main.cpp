@@ -53,8 +53,9 @@ constexpr const char* kUsage =
     "  replay FILE IFACE [--fast]\n"
     "      sends the frames of a candump log with their original spacing (--fast: at once)\n"
     "  decode FILE [--setpoint-subject N]\n"
-    "      decoded transfers of a candump log; malformed lines and rejected frames reported\n"
-    "      with line numbers; exit 1 if there are any\n"
+    "      decoded transfers of a candump log; malformed lines and rejected frames (bad ID or\n"
+    "      tail, CRC) reported with line numbers, exit 1 if there are any; frames out of\n"
+    "      sequence (log starts inside a transfer, lost frames) are noted\n"
     "  sim-autopilot IFACE [--node-id N] [--setpoint-subject N] [--duration S]\n"
     "      simulated autopilot: Heartbeat at 1 Hz, decodes setpoints, prints a JSON summary\n"
     "  link IFACE [--rate HZ] [--duration S] [--until-lost] [--node-id N] [--autopilot-node-id N]\n"
@@ -399,7 +400,7 @@ int cmd_decode(const std::vector<std::string>& pos, Options& o) {
   cy::Reassembler rx;
   if (auto st = rx.configure(decoder_config(subject)); !st) return usage_error(st.error().message);
   int rejected = 0;
-  std::uint64_t transfers = 0, heartbeats = 0, setpoints = 0;
+  std::uint64_t transfers = 0, heartbeats = 0, setpoints = 0, out_of_sequence = 0;
   for (const auto& l : lines) {
     cy::Transfer t;
     const cy::RxEvent e = rx.accept(l.rec.frame, &t);
@@ -413,14 +414,19 @@ int cmd_decode(const std::vector<std::string>& pos, Options& o) {
       heartbeats += t.id.subject_id == cy::kHeartbeatSubjectId;
       setpoints += t.id.subject_id == subject;
       std::cout << d << "\n";
-    } else if (e == cy::RxEvent::kMalformed || e == cy::RxEvent::kCrcError || e == cy::RxEvent::kUnexpected) {
+    } else if (e == cy::RxEvent::kMalformed || e == cy::RxEvent::kCrcError) {
       std::cerr << pos[1] << ":" << l.number << ": frame rejected: " << cy::rx_event_name(e) << "\n";
       ++rejected;
+    } else if (e == cy::RxEvent::kUnexpected) {
+      // Not malformed: a log that starts inside a transfer, or frames lost on the bus.
+      std::cerr << pos[1] << ":" << l.number << ": note: frame out of sequence (transfer start not seen)\n";
+      ++out_of_sequence;
     }
   }
   std::cout << "{\"lines\":" << lines.size() + static_cast<std::size_t>(malformed) << ",\"frames\":" << lines.size()
             << ",\"transfers\":" << transfers << ",\"heartbeats\":" << heartbeats << ",\"setpoints\":" << setpoints
-            << ",\"malformed_lines\":" << malformed << ",\"rejected_frames\":" << rejected << "}\n";
+            << ",\"malformed_lines\":" << malformed << ",\"rejected_frames\":" << rejected
+            << ",\"out_of_sequence_frames\":" << out_of_sequence << "}\n";
   return (malformed || rejected) ? 1 : 0;
 }
 

@@ -350,6 +350,17 @@ TEST_F(ApaceCan, DecodeReportsTruncatedAndCorruptLogsWithLineNumbers) {
   EXPECT_EQ(c.exit_code, 1);
   EXPECT_NE(c.err.find("corrupt.candump:7: malformed line"), std::string::npos) << c.err;
   EXPECT_NE(c.err.find("frame rejected: crc_error"), std::string::npos) << c.err;
+  // A log that starts inside a transfer (the first four frames cut off) is not malformed.
+  {
+    std::ofstream out(dir_ / "midway.candump");
+    std::size_t first = 0;
+    while (first < lines.size() && lines[first].find(" 0864B02A#") == std::string::npos) ++first;
+    for (std::size_t i = first + 4; i < lines.size(); ++i) out << lines[i] << "\n";
+  }
+  const auto m = apace::testing::run_tool("apace-can", "decode " + (dir_ / "midway.candump").string());
+  EXPECT_EQ(m.exit_code, 0) << m.err;
+  EXPECT_NE(m.err.find("note: frame out of sequence"), std::string::npos) << m.err;
+  EXPECT_EQ(json_int(m.out, "\"lines\"", "out_of_sequence_frames"), 5) << m.out;
   const auto missing = apace::testing::run_tool("apace-can", "decode " + (dir_ / "none.candump").string());
   EXPECT_EQ(missing.exit_code, 2);
   const auto bad = apace::testing::run_tool("apace-can", "frobnicate");
