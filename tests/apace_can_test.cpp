@@ -58,6 +58,15 @@ class Process {
       const int e = ::open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       dup2(o, 1);
       dup2(e, 2);
+      const std::string launcher = APACE_TEST_LAUNCHER;
+      if (!launcher.empty()) {
+        // Cross builds: through the emulator; `exec` keeps the PID (qemu-user delivers signals
+        // to the program it runs).
+        std::string cmd = "exec " + launcher + "'" + exe + "'";
+        for (const auto& a : args) cmd += " '" + a + "'";
+        execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+        _exit(127);
+      }
       std::vector<char*> argv;
       argv.push_back(const_cast<char*>(exe.c_str()));
       for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
