@@ -34,6 +34,7 @@ if(APACE_BUILD_BENCH)
 endif()
 
 add_subdirectory(modules)
+add_subdirectory(rt)
 add_subdirectory(apps)
 if(APACE_BUILD_TESTS)
   add_subdirectory(tests)

@@ -1,0 +1,121 @@
+// apace-goal: sends one goal (fly to a position) or a hold / land command on rt/apace/goal.
+//   apace-goal --config FILE (--goal X,Y,Z | --hold | --land) [--id N] [--domain N] [--wait S] [--linger S]
+// Waits up to --wait seconds (default 5) for the planner's reader, writes the goal (reliable,
+// transient local), waits for its acknowledgement and keeps the writer alive --linger
+// seconds (default 0) so a planner that restarts meanwhile still receives it.
+// Exit 0 when acknowledged, 1 when no reader matched or no acknowledgement came, 2 bad usage.
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include "apace/app/cli.hpp"
+#include "apace/rt/process_common.hpp"
+
+namespace {
+constexpr const char* kUsage =
+    "usage: apace-goal --config FILE (--goal X,Y,Z | --hold | --land) [--id N] [--domain N] [--wait S] [--linger S]\n"
+    "  --goal X,Y,Z   fly to this position (ENU map frame, metres)\n"
+    "  --hold         hold the current position\n"
+    "  --land         land (for now: hold; landing belongs to the flight state machine)\n"
+    "  --id N         goal id (default: milliseconds of CLOCK_REALTIME modulo 2^31, so each call differs)\n"
+    "  --wait S       seconds to wait for the planner to match (default 5)\n"
+    "  --linger S     seconds to keep the goal available after it was acknowledged (default 0)\n"
+    "Exit 0 when acknowledged, 1 when no planner matched or acknowledged, 2 for bad usage.\n";
+
+int usage_error(const std::string& m) {
+  std::cerr << "apace-goal: " << m << "\n";
+  return 2;
+}
+bool parse_double(const std::string& s, double* v) {
+  char* end = nullptr;
+  *v = std::strtod(s.c_str(), &end);
+  return end != s.c_str() && *end == '\0';
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace apace;
+  using namespace apace::rt;
+  const CliSpec spec{"apace-goal", kUsage, {"--config", "--goal", "--id", "--domain", "--wait", "--linger"},
+                     {"--hold", "--land"}};
+  int code = 0;
+  const auto args = parse_cli(argc, argv, spec, &code);
+  if (!args) return code;
+  if (!args->positional.empty()) return usage_error("unexpected argument '" + args->positional.front() + "'");
+  CommonOptions options;
+  const auto config = args->get("--config");
+  if (!config) return usage_error("--config FILE is required (see --help)");
+  options.config_path = *config;
+  const int modes = (args->get("--goal") ? 1 : 0) + (args->has("--hold") ? 1 : 0) + (args->has("--land") ? 1 : 0);
+  if (modes != 1) return usage_error("exactly one of --goal X,Y,Z, --hold, --land is required");
+  msg::Goal goal{};
+  goal.command = static_cast<std::uint8_t>(args->has("--hold")   ? msg::GoalCommand::kHold
+                                           : args->has("--land") ? msg::GoalCommand::kLand
+                                                                 : msg::GoalCommand::kFlyTo);
+  if (const auto g = args->get("--goal")) {
+    std::stringstream ss(*g);
+    std::string part;
+    int i = 0;
+    while (std::getline(ss, part, ',')) {
+      if (i >= 3 || !parse_double(part, &goal.position_m[i])) return usage_error("--goal: expected X,Y,Z, got '" + *g + "'");
+      ++i;
+    }
+    if (i != 3) return usage_error("--goal: expected X,Y,Z, got '" + *g + "'");
+  }
+  double wait_s = 5.0, linger_s = 0.0, v = 0.0;
+  if (const auto w = args->get("--wait")) {
+    if (!parse_double(*w, &v) || v < 0 || v > 3600) return usage_error("--wait: seconds in [0, 3600]");
+    wait_s = v;
+  }
+  if (const auto l = args->get("--linger")) {
+    if (!parse_double(*l, &v) || v < 0 || v > 86400) return usage_error("--linger: seconds in [0, 86400]");
+    linger_s = v;
+  }
+  if (const auto d = args->get("--domain")) {
+    if (!parse_double(*d, &v) || v < 0 || v > 230 || v != static_cast<int>(v)) return usage_error("--domain: integer in [0, 230]");
+    options.domain_override = static_cast<int>(v);
+  }
+  goal.goal_id = static_cast<std::uint32_t>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count() %
+      2147483647);
+  if (const auto id = args->get("--id")) {
+    if (!parse_double(*id, &v) || v < 1 || v > 4294967295.0) return usage_error("--id: integer >= 1");
+    goal.goal_id = static_cast<std::uint32_t>(v);
+  }
+  stamp(goal.header, msg::kFrameMapEnu, 1, monotonic_ns());
+  if (check(goal) != Rejection::kNone) return usage_error("goal has non-finite values");
+
+  constexpr std::string_view kName = "apace-goal";
+  auto cfg = load_with_overrides(options);
+  if (!cfg) return usage_error(cfg.error().message);
+  auto transport = open_transport(kName, *cfg);
+  if (!transport) {
+    log_line(kName, "error", transport.error().message);
+    return 1;
+  }
+  auto topic = Topic<msg::Goal>::create(transport->participant);
+  if (!topic) return usage_error(topic.error().message);
+  auto writer = Writer<msg::Goal>::create(transport->participant, *topic);
+  if (!writer) return usage_error(writer.error().message);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+  while (writer->matched_readers() == 0 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (writer->matched_readers() == 0) {
+    log_line(kName, "error", "no planner subscribed to rt/apace/goal within " + std::to_string(wait_s) + " s");
+    return 1;
+  }
+  goal.header.stamp_ns = monotonic_ns();
+  if (auto w = writer->write(goal); !w) {
+    log_line(kName, "error", describe(w.error()));
+    return 1;
+  }
+  if (const dds_return_t rc = dds_wait_for_acks(writer->get(), DDS_SECS(5)); rc != DDS_RETCODE_OK) {
+    log_line(kName, "error", std::string("goal not acknowledged: ") + dds_strretcode(rc));
+    return 1;
+  }
+  log_line(kName, "info", "goal " + std::to_string(goal.goal_id) + " acknowledged");
+  if (linger_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(linger_s));
+  return 0;
+}

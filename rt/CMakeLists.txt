@@ -1,0 +1,19 @@
+# Real-time runtime (see rt/README.md). Needs Debian's cyclonedds-dev (ddsc, idlc).
+find_package(CycloneDDS REQUIRED)
+
+# Message types: rt/msg/apace_msgs.idl compiled by idlc (C backend, final extensibility).
+idlc_generate(TARGET apace_msgs_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/msg/apace_msgs.idl
+  DEFAULT_EXTENSIBILITY final)
+add_library(apace_msgs STATIC)
+target_link_libraries(apace_msgs PUBLIC apace_msgs_idl CycloneDDS::ddsc)
+
+# Transport and runtime: DDS wrappers, QoS table, RouDi probe, syscalls, scheduling, loops.
+apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.cpp
+  src/histogram.cpp src/periodic_loop.cpp src/schedule.cpp src/messages.cpp
+  src/trajectory_sampler.cpp src/setpoint_generator.cpp
+  DEPS apace_msgs apace::bspline apace::core Threads::Threads)
+
+# Process bodies (mains in apps/ are thin): simulated VIO, planner, setpoint publisher.
+apace_library(rt_processes SOURCES src/process_config.cpp src/process_common.cpp src/odometry_source.cpp src/trajectory_message.cpp
+  src/vio_process.cpp src/planner_process.cpp src/setpoint_process.cpp
+  DEPS apace::rt apace::planner apace::scenario)

@@ -1,0 +1,59 @@
+#pragma once
+// The real-time processes' configuration (config/rt.yaml documents every key). Strict:
+// unknown keys and out-of-range values are errors naming the key and the file. Relative
+// paths are resolved against the folder of the file that names them.
+#include <cstdint>
+#include <string>
+
+#include "apace/core/error.hpp"
+
+namespace apace::rt {
+
+struct DdsSettings {
+  std::uint32_t domain_id = 0;
+  std::string udp_config;   // Cyclone XML for UDP (loopback for tests, the vehicle's interface in deployment)
+  std::string shm_config;   // Cyclone XML with SharedMemory enabled
+  bool shared_memory = false;
+};
+
+struct VioSettings {
+  std::string source = "simulated";  // only "simulated" until modules/vio lands
+  double rate_hz = 100.0;
+  double position_noise_m = 0.0;     // standard deviation per axis
+  double velocity_noise_mps = 0.0;
+  std::uint64_t seed = 1;
+};
+
+struct PlannerSettings {
+  std::string method = "apace";      // apace | paw | pag (make_planner)
+  std::string planner_config;        // planner YAML; empty: built-in defaults
+  double replan_period_s = 0.5;
+  double expected_latency_s = 0.1;   // a new trajectory starts this long after planning begins
+  double goal_tolerance_m = 0.2;     // closer than this at rest: no new plan
+  double max_start_deviation_m = 0.5;  // current trajectory further than this from odometry: plan from odometry
+};
+
+struct SetpointSettings {
+  double rate_hz = 100.0;
+  double max_trajectory_age_s = 1.0;
+  double max_odometry_age_s = 0.2;
+  double max_jump_m = 0.5;
+};
+
+struct ProcessConfig {
+  std::string source_path;
+  std::string scenario;              // map + feature cloud (planner) and start pose (simulated VIO)
+  std::string schedule;              // config/schedule.yaml; empty: no real-time settings
+  std::string log_dir = "out/rt";    // histograms at shutdown (relative: to the working directory)
+  double status_period_s = 1.0;      // loop status topic
+  DdsSettings dds;
+  VioSettings vio;
+  PlannerSettings planner;
+  SetpointSettings setpoint;
+};
+
+Result<ProcessConfig> load_process_config(const std::string& path);
+Result<ProcessConfig> parse_process_config(const std::string& text, const std::string& source_name,
+                                           const std::string& base_dir);
+
+}  // namespace apace::rt

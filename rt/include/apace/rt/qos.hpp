@@ -1,0 +1,41 @@
+#pragma once
+// The one QoS table: every topic names a profile; every profile is defined here.
+#include <dds/dds.h>
+
+#include <cstdint>
+#include <string_view>
+
+namespace apace::rt {
+
+enum class QosProfile {
+  kSensorData,      // best effort, volatile, keep last 1: newest wins (odometry, features, setpoints)
+  kSharedMemoryStream,  // reliable, volatile, keep last 1: large frames; the QoS Cyclone 0.10's iceoryx path requires
+  kLatchedState,    // reliable, transient local, keep last 1: a late joiner gets the latest (trajectory, goal)
+  kStatus,          // reliable, volatile, keep last 4 (planner and loop status)
+};
+
+struct QosSpec {
+  bool reliable = false;
+  bool transient_local = false;
+  std::int32_t depth = 1;
+  std::int64_t max_blocking_ns = 0;  // reliable writers: how long a write may block on a full history
+};
+
+QosSpec qos_spec(QosProfile profile) noexcept;
+std::string_view qos_name(QosProfile profile) noexcept;
+
+// dds_qos_t owned for one create call.
+class QosHandle {
+ public:
+  explicit QosHandle(dds_qos_t* q) : q_(q) {}
+  QosHandle(const QosHandle&) = delete;
+  QosHandle& operator=(const QosHandle&) = delete;
+  ~QosHandle() { dds_delete_qos(q_); }
+  const dds_qos_t* get() const noexcept { return q_; }
+
+ private:
+  dds_qos_t* q_;
+};
+QosHandle make_qos(QosProfile profile);
+
+}  // namespace apace::rt

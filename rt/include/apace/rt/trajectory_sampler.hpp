@@ -1,0 +1,29 @@
+#pragma once
+// Samples a trajectory message (uniform cubic B-splines for position and yaw, the same
+// convention as modules/bspline) at an absolute CLOCK_MONOTONIC time, straight from the
+// message arrays: no allocation, no copies into dynamic matrices.
+#include <cstdint>
+
+#include "apace/rt/messages.hpp"
+
+namespace apace::rt {
+
+struct TrajectorySample {
+  double position_m[3] = {0, 0, 0};
+  double velocity_mps[3] = {0, 0, 0};
+  double acceleration_mps2[3] = {0, 0, 0};
+  double yaw_rad = 0.0;
+  double yaw_rate_radps = 0.0;
+  bool has_yaw = false;
+  double t_s = 0.0;          // time since the trajectory's start, clamped to [0, duration]
+  bool finished = false;     // now is past the end
+};
+
+double trajectory_duration_s(const msg::Trajectory& m) noexcept;
+// m must have passed check(). Before the start the start state is returned; after the end
+// the end position with zero velocity and acceleration.
+TrajectorySample sample_trajectory(const msg::Trajectory& m, std::uint64_t now_ns) noexcept;
+// The same at time t_s after the trajectory's start.
+TrajectorySample sample_trajectory_at(const msg::Trajectory& m, double t_s) noexcept;
+
+}  // namespace apace::rt

@@ -1,0 +1,88 @@
+#include "apace/rt/messages.hpp"
+
+#include <cmath>
+
+namespace apace::rt {
+
+std::string_view rejection_name(Rejection r) noexcept {
+  switch (r) {
+    case Rejection::kNone: return "none";
+    case Rejection::kVersion: return "wrong_version";
+    case Rejection::kNonFinite: return "non_finite";
+    case Rejection::kRange: return "out_of_range";
+  }
+  return "?";
+}
+
+namespace {
+template <class T, std::size_t N>
+bool finite(const T (&a)[N], std::size_t n = N) noexcept {
+  for (std::size_t i = 0; i < n && i < N; ++i)
+    if (!std::isfinite(a[i])) return false;
+  return true;
+}
+bool finite(double v) noexcept { return std::isfinite(v); }
+}  // namespace
+
+void stamp(msg::Header& h, std::uint8_t frame, std::uint64_t seq, std::uint64_t stamp_ns) noexcept {
+  h.version = msg::kVersion;
+  h.frame = frame;
+  h.seq = seq;
+  h.stamp_ns = stamp_ns;
+}
+
+Rejection check(const msg::Odometry& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (!finite(m.position_m) || !finite(m.orientation_xyzw) || !finite(m.velocity_mps) ||
+      !finite(m.angular_velocity_radps) || !finite(m.pose_covariance) || !finite(m.velocity_covariance))
+    return Rejection::kNonFinite;
+  const double qn = m.orientation_xyzw[0] * m.orientation_xyzw[0] + m.orientation_xyzw[1] * m.orientation_xyzw[1] +
+                    m.orientation_xyzw[2] * m.orientation_xyzw[2] + m.orientation_xyzw[3] * m.orientation_xyzw[3];
+  if (std::abs(qn - 1.0) > 1e-3 || m.estimator_state > 3) return Rejection::kRange;
+  return Rejection::kNone;
+}
+
+Rejection check(const msg::Goal& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (!finite(m.position_m) || !finite(m.yaw_rad)) return Rejection::kNonFinite;
+  if (m.command > 2) return Rejection::kRange;
+  return Rejection::kNone;
+}
+
+Rejection check(const msg::Trajectory& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (m.num_position_points < 4 || m.num_position_points > msg::kMaxControlPoints ||
+      m.num_yaw_points > msg::kMaxControlPoints || (m.num_yaw_points != 0 && m.num_yaw_points != m.num_position_points))
+    return Rejection::kRange;
+  if (!finite(m.knot_span_s) || !finite(m.position_m, 3u * m.num_position_points) || !finite(m.yaw_rad, m.num_yaw_points))
+    return Rejection::kNonFinite;
+  if (!(m.knot_span_s > 1e-4 && m.knot_span_s < 100.0)) return Rejection::kRange;
+  return Rejection::kNone;
+}
+
+Rejection check(const msg::Setpoint& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (!finite(m.position_m) || !finite(m.velocity_mps) || !finite(m.acceleration_mps2) || !finite(m.yaw_rad) ||
+      !finite(m.yaw_rate_radps))
+    return Rejection::kNonFinite;
+  if (m.mode > 2) return Rejection::kRange;
+  return Rejection::kNone;
+}
+
+Rejection check(const msg::Features& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (m.count > msg::kMaxFeatures) return Rejection::kRange;
+  for (std::uint32_t i = 0; i < m.count; ++i) {
+    const auto& f = m.features[i];
+    if (!std::isfinite(f.u_px) || !std::isfinite(f.v_px) || !std::isfinite(f.disparity_px)) return Rejection::kNonFinite;
+  }
+  return Rejection::kNone;
+}
+
+Rejection check(const msg::CameraFrames& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (m.width_px != msg::kImageWidthPx || m.height_px != msg::kImageHeightPx) return Rejection::kRange;
+  return Rejection::kNone;
+}
+
+}  // namespace apace::rt

@@ -1,0 +1,78 @@
+#include "apace/rt/process_config.hpp"
+
+#include <filesystem>
+
+#include "apace/core/yaml_reader.hpp"
+
+namespace apace::rt {
+
+namespace {
+std::string resolve(const std::string& p, const std::string& base_dir) {
+  if (p.empty() || std::filesystem::path(p).is_absolute() || base_dir.empty()) return p;
+  return (std::filesystem::path(base_dir) / p).lexically_normal().string();
+}
+
+Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
+  ProcessConfig c;
+  c.source_path = doc.source();
+  const YamlNode root = doc.root();
+  root.required("version").integer(1, 1);
+  c.scenario = resolve(root.required("scenario").string(), base_dir);
+  if (auto n = root.optional("schedule")) c.schedule = resolve(n->string(), base_dir);
+  if (auto n = root.optional("log_dir")) c.log_dir = n->string();
+  c.status_period_s = root.number_or("status_period_s", c.status_period_s, 0.05, 60.0);
+
+  const YamlNode dds = root.required("dds");
+  c.dds.domain_id = static_cast<std::uint32_t>(dds.number_or("domain_id", 0, 0, 230));
+  c.dds.udp_config = resolve(dds.required("udp_config").string(), base_dir);
+  c.dds.shm_config = resolve(dds.required("shm_config").string(), base_dir);
+  if (auto n = dds.optional("shared_memory")) c.dds.shared_memory = n->boolean();
+  dds.finish();
+
+  if (auto vio = root.optional("vio")) {
+    if (auto n = vio->optional("source")) c.vio.source = n->choice<std::string>({{"simulated", "simulated"}});
+    c.vio.rate_hz = vio->number_or("rate_hz", c.vio.rate_hz, 1.0, 1000.0);
+    c.vio.position_noise_m = vio->number_or("position_noise_m", c.vio.position_noise_m, 0.0, 1.0);
+    c.vio.velocity_noise_mps = vio->number_or("velocity_noise_mps", c.vio.velocity_noise_mps, 0.0, 1.0);
+    if (auto n = vio->optional("seed")) c.vio.seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
+    vio->finish();
+  }
+  if (auto pl = root.optional("planner")) {
+    if (auto n = pl->optional("method"))
+      c.planner.method = n->choice<std::string>({{"apace", "apace"}, {"paw", "paw"}, {"pag", "pag"}});
+    if (auto n = pl->optional("planner_config")) c.planner.planner_config = resolve(n->string(), base_dir);
+    c.planner.replan_period_s = pl->number_or("replan_period_s", c.planner.replan_period_s, 0.05, 10.0);
+    c.planner.expected_latency_s = pl->number_or("expected_latency_s", c.planner.expected_latency_s, 0.0, 1.0);
+    c.planner.goal_tolerance_m = pl->number_or("goal_tolerance_m", c.planner.goal_tolerance_m, 0.01, 5.0);
+    c.planner.max_start_deviation_m =
+        pl->number_or("max_start_deviation_m", c.planner.max_start_deviation_m, 0.01, 10.0);
+    pl->finish();
+  }
+  if (auto sp = root.optional("setpoint")) {
+    c.setpoint.rate_hz = sp->number_or("rate_hz", c.setpoint.rate_hz, 1.0, 1000.0);
+    c.setpoint.max_trajectory_age_s = sp->number_or("max_trajectory_age_s", c.setpoint.max_trajectory_age_s, 0.01, 60.0);
+    c.setpoint.max_odometry_age_s = sp->number_or("max_odometry_age_s", c.setpoint.max_odometry_age_s, 0.005, 10.0);
+    c.setpoint.max_jump_m = sp->number_or("max_jump_m", c.setpoint.max_jump_m, 0.001, 10.0);
+    sp->finish();
+  }
+  root.finish();
+  if (!doc.ok()) return Unexpected<Error>{doc.error()};
+  if (c.setpoint.max_trajectory_age_s <= c.planner.replan_period_s)
+    return make_error(ErrorCode::kInvalidArgument,
+                      c.source_path + ": setpoint.max_trajectory_age_s: must exceed planner.replan_period_s (" +
+                          std::to_string(c.planner.replan_period_s) + "), got " +
+                          std::to_string(c.setpoint.max_trajectory_age_s));
+  return c;
+}
+}  // namespace
+
+Result<ProcessConfig> parse_process_config(const std::string& text, const std::string& source_name,
+                                           const std::string& base_dir) {
+  return read(YamlDoc::from_string(text, source_name), base_dir);
+}
+
+Result<ProcessConfig> load_process_config(const std::string& path) {
+  return read(YamlDoc::from_file(path), std::filesystem::path(path).parent_path().string());
+}
+
+}  // namespace apace::rt

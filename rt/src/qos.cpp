@@ -1,0 +1,35 @@
+#include "apace/rt/qos.hpp"
+
+namespace apace::rt {
+
+QosSpec qos_spec(QosProfile profile) noexcept {
+  switch (profile) {
+    case QosProfile::kSensorData: return {false, false, 1, 0};
+    case QosProfile::kSharedMemoryStream: return {true, false, 1, 0};
+    case QosProfile::kLatchedState: return {true, true, 1, 10'000'000};
+    case QosProfile::kStatus: return {true, false, 4, 0};
+  }
+  return {};
+}
+
+std::string_view qos_name(QosProfile profile) noexcept {
+  switch (profile) {
+    case QosProfile::kSensorData: return "sensor_data";
+    case QosProfile::kSharedMemoryStream: return "shm_stream";
+    case QosProfile::kLatchedState: return "latched_state";
+    case QosProfile::kStatus: return "status";
+  }
+  return "?";
+}
+
+QosHandle make_qos(QosProfile profile) {
+  const QosSpec s = qos_spec(profile);
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, s.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
+                       s.max_blocking_ns);
+  dds_qset_durability(q, s.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, s.depth);
+  return QosHandle(q);
+}
+
+}  // namespace apace::rt

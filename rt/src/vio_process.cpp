@@ -1,0 +1,105 @@
+// apace-vio: for now the SIMULATED odometry source (SimulatedOdometrySource: perfect tracking
+// of the last setpoint plus noise) at vio.rate_hz, and an empty features topic. The image
+// source and the modules/vio estimator plug in behind OdometrySource.
+#include <sstream>
+
+#include "apace/rt/odometry_source.hpp"
+#include "apace/rt/processes.hpp"
+#include "apace/scenario/scenario.hpp"
+
+namespace apace::rt {
+
+int run_vio(const CommonOptions& options) {
+  constexpr std::string_view kName = "apace-vio";
+  auto cfg = load_with_overrides(options);
+  if (!cfg) {
+    log_line(kName, "error", cfg.error().message);
+    return 2;
+  }
+  auto scenario = load_scenario(cfg->scenario);
+  if (!scenario) {
+    log_line(kName, "error", scenario.error().message);
+    return 2;
+  }
+  const auto& stop = install_stop_signals();
+  auto transport = open_transport(kName, *cfg);
+  if (!transport) {
+    log_line(kName, "error", transport.error().message);
+    return 1;
+  }
+  const Participant& pp = transport->participant;
+  auto sp_topic = Topic<msg::Setpoint>::create(pp);
+  auto odom_topic = Topic<msg::Odometry>::create(pp);
+  auto feat_topic = Topic<msg::Features>::create(pp);
+  auto status_topic = Topic<msg::LoopStatus>::create(pp);
+  if (const Status s = first_error(sp_topic, odom_topic, feat_topic, status_topic); !s) {
+    log_line(kName, "error", s.error().message);
+    return 1;
+  }
+  auto sp_reader = Reader<msg::Setpoint>::create(pp, *sp_topic);
+  auto odom_writer = Writer<msg::Odometry>::create(pp, *odom_topic);
+  auto feat_writer = Writer<msg::Features>::create(pp, *feat_topic);
+  auto status_writer = Writer<msg::LoopStatus>::create(pp, *status_topic);
+  if (const Status s = first_error(sp_reader, odom_writer, feat_writer, status_writer); !s) {
+    log_line(kName, "error", s.error().message);
+    return 1;
+  }
+  log_line(kName, "warn", "odometry source: SIMULATED (perfect tracking of the last setpoint + noise), not visual odometry");
+
+  const double start[3] = {scenario->start_position_m.x(), scenario->start_position_m.y(),
+                           scenario->start_position_m.z()};
+  SimulatedOdometrySource source(start, scenario->start_yaw_rad, cfg->vio.position_noise_m,
+                                 cfg->vio.velocity_noise_mps, cfg->vio.seed);
+  OdometrySource& odometry = source;
+  msg::Setpoint sp{};
+  msg::Odometry odom{};
+  msg::LoopStatus status{};
+  ReceiveCounters sp_rx;
+  std::uint64_t dds_errors = 0, status_seq = 0, feat_seq = 0, tick = 0;
+
+  apply_schedule_entry(kName, "loop", *cfg);
+  PeriodicLoop loop(static_cast<std::int64_t>(1e9 / cfg->vio.rate_hz));
+  const auto status_period_ns = static_cast<std::uint64_t>(cfg->status_period_s * 1e9);
+  const std::uint64_t end_ns = stop_time_ns(options.duration_s);
+  std::uint64_t next_status_ns = monotonic_ns() + status_period_ns;
+  std::atomic<bool> done{false};
+
+  auto body = [&](std::uint64_t now_ns) noexcept {
+    if (stop.load(std::memory_order_relaxed) || (end_ns != 0 && now_ns >= end_ns)) {
+      done.store(true, std::memory_order_relaxed);
+      return;
+    }
+    auto r = take_latest_valid(*sp_reader, sp, sp_rx);
+    if (!r) ++dds_errors;
+    else if (*r) source.track(sp);
+    if (odometry.estimate(now_ns, odom)) {
+      if (!odom_writer->publish([&](msg::Odometry& out) noexcept { out = odom; })) ++dds_errors;
+    }
+    if (++tick % 5 == 0) {  // features at a fifth of the odometry rate; none until modules/vio
+      auto w = feat_writer->publish([&](msg::Features& f) noexcept {
+        stamp(f.header, msg::kFrameCameraLeft, ++feat_seq, now_ns);
+        f.image_stamp_ns = now_ns;
+        f.count = 0;
+      });
+      if (!w) ++dds_errors;
+    }
+    if (now_ns >= next_status_ns) {
+      next_status_ns += status_period_ns;
+      fill_loop_status(status, kName, "loop", ++status_seq, now_ns, loop, sp_rx.rejected(), odom_writer->counters());
+      if (!status_writer->write(status)) ++dds_errors;
+    }
+  };
+  auto r = loop.run(body, done);
+  if (!r) log_line(kName, "error", r.error().text());
+  std::ostringstream extra;
+  extra << "\"odometry_source\":\"simulated\",\"setpoints_received\":" << sp_rx.accepted
+        << ",\"dropped\":" << sp_rx.rejected() << ",\"writes\":{\"loaned\":" << odom_writer->counters().loaned
+        << ",\"copied\":" << odom_writer->counters().copied << "},\"dds_errors\":" << dds_errors;
+  auto path = write_histograms(cfg->log_dir, kName, "loop", loop.stats(), extra.str());
+  if (path) log_line(kName, "info", "histograms: " + *path);
+  else log_line(kName, "warn", path.error().message);
+  log_line(kName, "info", "stopped: " + extra.str());
+  return r ? 0 : 1;
+}
+
+}  // namespace apace::rt
