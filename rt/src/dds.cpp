@@ -17,11 +17,13 @@ Result<Participant> Participant::create(const ParticipantOptions& options) {
   if (!options.config_file.empty()) {
     const std::string uri = "file://" + options.config_file;
     const dds_entity_t d = dds_create_domain(options.domain_id, uri.c_str());
-    if (d < 0)
+    // PRECONDITION_NOT_MET: this process already created the domain (a second participant
+    // in it shares that domain and its configuration).
+    if (d < 0 && d != DDS_RETCODE_PRECONDITION_NOT_MET)
       return make_error(ErrorCode::kIoError, "domain " + std::to_string(options.domain_id) + " with " +
                                                  options.config_file + ": " +
                                                  describe(DdsError{d, dds_strretcode(d), "dds_create_domain"}));
-    p.domain_ = Entity(d);
+    if (d > 0) p.domain_ = Entity(d);
   }
   const dds_entity_t pp = dds_create_participant(options.domain_id, nullptr, nullptr);
   if (pp < 0)

@@ -1,0 +1,74 @@
+// No heap allocation (global operator new, counted per thread) in the setpoint loop's
+// steady state: taking samples, the generator, the DDS hand-off (copy path) and the loop
+// itself, after start-up. Cyclone's own C allocations (malloc inside ddsc) are outside what
+// this counter sees; Cyclone's loan path (SHM) is what avoids serialization copies.
+#include <gtest/gtest.h>
+
+#include "support/alloc_counter.hpp"
+#include "apace/rt/messages.hpp"
+#include "apace/rt/periodic_loop.hpp"
+#include "apace/rt/setpoint_generator.hpp"
+#include "apace/rt/trajectory_sampler.hpp"
+#include "rt_test_support.hpp"
+
+namespace apace::rt {
+namespace {
+
+TEST(RtAlloc, SetpointLoopAllocatesNothingAfterStartUp) {
+  auto p = Participant::create({testing::test_domain(), testing::udp_config()});
+  ASSERT_TRUE(p) << p.error().message;
+  auto traj_topic = Topic<msg::Trajectory>::create(*p);
+  auto odom_topic = Topic<msg::Odometry>::create(*p);
+  auto sp_topic = Topic<msg::Setpoint>::create(*p);
+  ASSERT_TRUE(traj_topic && odom_topic && sp_topic);
+  auto traj_w = Writer<msg::Trajectory>::create(*p, *traj_topic);
+  auto odom_w = Writer<msg::Odometry>::create(*p, *odom_topic);
+  auto traj_r = Reader<msg::Trajectory>::create(*p, *traj_topic);
+  auto odom_r = Reader<msg::Odometry>::create(*p, *odom_topic);
+  auto sp_w = Writer<msg::Setpoint>::create(*p, *sp_topic);
+  auto sp_r = Reader<msg::Setpoint>::create(*p, *sp_topic);
+  ASSERT_TRUE(traj_w && odom_w && traj_r && odom_r && sp_w && sp_r);
+
+  msg::Trajectory traj{};
+  traj.knot_span_s = 0.2;
+  traj.num_position_points = 8;
+  traj.num_yaw_points = 8;
+  for (int i = 0; i < 8; ++i) traj.position_m[3 * i] = 0.1 * i;
+  SetpointGenerator gen(SetpointLimits{});
+  msg::Trajectory traj_in{};
+  msg::Odometry odom{}, odom_in{};
+  odom.orientation_xyzw[3] = 1.0;
+  msg::Setpoint sp{}, sp_in{};
+  ReceiveCounters rx;
+  std::uint64_t seq = 0, published = 0, received = 0;
+  auto iteration = [&](std::uint64_t now) noexcept {
+    ++seq;
+    stamp(traj.header, msg::kFrameMapEnu, seq, now);
+    traj.start_time_ns = now;
+    stamp(odom.header, msg::kFrameMapEnu, seq, now);
+    (void)traj_w->write(traj);
+    (void)odom_w->write(odom);
+    if (auto r = take_latest_valid(*traj_r, traj_in, rx); r && *r) gen.set_trajectory(traj_in);
+    if (auto r = take_latest_valid(*odom_r, odom_in, rx); r && *r) gen.set_odometry(odom_in);
+    if (gen.step(now, sp) && sp_w->publish([&](msg::Setpoint& out) noexcept { out = sp; })) ++published;
+    if (auto r = take_latest_valid(*sp_r, sp_in, rx); r && *r) ++received;
+  };
+  // Start-up: first samples through every path (Cyclone sets up its caches).
+  PeriodicLoop warm(1'000'000);
+  std::atomic<bool> stop{false};
+  ASSERT_TRUE(warm.run(iteration, stop, 50));
+  PeriodicLoop loop(1'000'000);  // 1 kHz: the test stays short
+  apace::testing::AllocationCounter counter;
+  auto r = loop.run(iteration, stop, 300);
+  const std::size_t allocations = counter.count();
+  ASSERT_TRUE(r);
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(loop.stats().iterations, 300u);
+  EXPECT_GE(published, 300u);
+  EXPECT_GT(received, 200u);
+  EXPECT_GT(gen.counters().tracking, 0u);
+  EXPECT_EQ(rx.rejected(), 0u);
+}
+
+}  // namespace
+}  // namespace apace::rt

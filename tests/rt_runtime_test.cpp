@@ -1,0 +1,202 @@
+// rt/ runtime pieces: syscall wrapper, latency histogram, schedule table, RouDi probe and
+// transport choice, process configuration.
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <pthread.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "apace/rt/histogram.hpp"
+#include "apace/rt/process_config.hpp"
+#include "apace/rt/schedule.hpp"
+#include "apace/rt/shm_probe.hpp"
+#include "apace/rt/syscall.hpp"
+
+namespace apace::rt {
+namespace {
+
+TEST(RtSyscall, RetriesEintrAndReportsErrno) {
+  int calls = 0;
+  auto r = sys_call("fake", [&] {
+    ++calls;
+    if (calls < 3) {
+      errno = EINTR;
+      return -1;
+    }
+    return 42;
+  });
+  ASSERT_TRUE(r);
+  EXPECT_EQ(*r, 42);
+  EXPECT_EQ(calls, 3);
+
+  auto e = sys_call("close", [] { return ::close(-1); });
+  ASSERT_FALSE(e);
+  EXPECT_EQ(e.error().err, EBADF);
+  EXPECT_EQ(e.error().text(), "close: Bad file descriptor");
+
+  int rc_calls = 0;
+  auto rc = sys_call_rc("fake_rc", [&] { return ++rc_calls < 2 ? EINTR : EPERM; });
+  ASSERT_FALSE(rc);
+  EXPECT_EQ(rc.error().err, EPERM);
+  EXPECT_EQ(rc_calls, 2);
+  EXPECT_EQ(rc.error().text(), "fake_rc: Operation not permitted");
+}
+
+TEST(RtHistogram, BucketEdgesAndQuantiles) {
+  EXPECT_EQ(LatencyHistogram::bucket_of(0), 0);
+  EXPECT_EQ(LatencyHistogram::bucket_of(999), 0);
+  EXPECT_EQ(LatencyHistogram::bucket_of(1000), 1);   // [1, 2) us
+  EXPECT_EQ(LatencyHistogram::bucket_of(1999), 1);
+  EXPECT_EQ(LatencyHistogram::bucket_of(2000), 2);   // [2, 4) us
+  EXPECT_EQ(LatencyHistogram::bucket_of(50'000), 6);  // 50 us in [32, 64)
+  EXPECT_EQ(LatencyHistogram::bucket_of(INT64_MAX), LatencyHistogram::kBuckets - 1);
+  for (int i = 1; i < LatencyHistogram::kBuckets - 1; ++i) {
+    EXPECT_EQ(LatencyHistogram::bucket_of(LatencyHistogram::bucket_lower_ns(i)), i);
+    EXPECT_EQ(LatencyHistogram::bucket_of(LatencyHistogram::bucket_upper_ns(i) - 1), i);
+  }
+
+  LatencyHistogram h;
+  EXPECT_EQ(h.quantile_upper_ns(0.5), 0);
+  for (int i = 0; i < 99; ++i) h.record(10'000);  // 10 us -> [8, 16) us
+  h.record(3'000'000);                            // one 3 ms outlier
+  h.record(-5);                                   // early wake-up: counted as 0
+  EXPECT_EQ(h.count(), 101u);
+  EXPECT_EQ(h.max_ns(), 3'000'000);
+  EXPECT_EQ(h.min_ns(), 0);
+  EXPECT_EQ(h.quantile_upper_ns(0.5), 16'000);
+  EXPECT_EQ(h.quantile_upper_ns(1.0), 3'000'000);  // max is exact
+  const std::string json = h.to_json();
+  EXPECT_NE(json.find("\"count\":101"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"p50_upper_ns\":16000"), std::string::npos) << json;
+}
+
+TEST(RtSchedule, ParsesTheShippedTable) {
+  auto s = load_schedule(std::string(APACE_SOURCE_DIR) + "/config/schedule.yaml");
+  ASSERT_TRUE(s) << s.error().message;
+  const ThreadSchedule* sp = s->find("apace-setpoint", "loop");
+  ASSERT_NE(sp, nullptr);
+  EXPECT_DOUBLE_EQ(sp->period_s, 0.01);
+  EXPECT_GT(sp->priority, 0);
+  EXPECT_NE(s->find("apace-planner", "plan"), nullptr);
+  EXPECT_EQ(s->find("apace-planner", "nope"), nullptr);
+}
+
+TEST(RtSchedule, StrictErrorsNameTheKey) {
+  auto unknown = parse_schedule("version: 1\nthreads:\n  - {process: a, thread: b, priority: 1, cpu: 0, prio: 3}\n", "s.yaml");
+  ASSERT_FALSE(unknown);
+  EXPECT_NE(unknown.error().message.find("threads[0]"), std::string::npos) << unknown.error().message;
+  EXPECT_NE(unknown.error().message.find("prio"), std::string::npos) << unknown.error().message;
+  auto range = parse_schedule("version: 1\nthreads:\n  - {process: a, thread: b, priority: 99, cpu: 0}\n", "s.yaml");
+  ASSERT_FALSE(range);
+  EXPECT_NE(range.error().message.find("threads[0].priority"), std::string::npos) << range.error().message;
+  auto dup = parse_schedule(
+      "version: 1\nthreads:\n  - {process: a, thread: b, priority: 1, cpu: 0}\n  - {process: a, thread: b, priority: 2, cpu: 0}\n",
+      "s.yaml");
+  ASSERT_FALSE(dup);
+  EXPECT_NE(dup.error().message.find("duplicate"), std::string::npos) << dup.error().message;
+}
+
+TEST(RtSchedule, ApplyReportsEachSetting) {
+  Schedule s;
+  s.lock_memory = false;
+  s.prefault_stack_kib = 64;
+  cpu_set_t mine;
+  CPU_ZERO(&mine);
+  ASSERT_EQ(pthread_getaffinity_np(pthread_self(), sizeof mine, &mine), 0);
+  int first = 0;
+  while (!CPU_ISSET(first, &mine)) ++first;
+  ThreadSchedule t{"p", "t", 0.01, 0, first};  // SCHED_OTHER, a CPU this process may use
+  const ScheduleReport r = apply_schedule(s, t);
+  EXPECT_TRUE(r.refused.empty()) << r.refused.front();
+  ASSERT_EQ(r.applied.size(), 2u);
+  EXPECT_EQ(r.applied[1], "cpu " + std::to_string(first));
+  // A CPU that does not exist is refused with the errno text, and the rest still applies.
+  ThreadSchedule bad{"p", "t", 0.01, 0, 1023};
+  const ScheduleReport rb = apply_schedule(s, bad);
+  ASSERT_EQ(rb.refused.size(), 1u);
+  EXPECT_NE(rb.refused[0].find("CPU affinity 1023: pthread_setaffinity_np: Invalid argument"), std::string::npos)
+      << rb.refused[0];
+  pthread_setaffinity_np(pthread_self(), sizeof mine, &mine);
+}
+
+TEST(RtShmProbe, AbsentStaleAndRunningRoudi) {
+  const auto dir = std::filesystem::temp_directory_path() / ("apace_probe_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string sock = (dir / "roudi").string(), mgmt = (dir / "iceoryx_mgmt").string();
+  RoudiProbe p = probe_roudi(sock, mgmt);
+  EXPECT_FALSE(p.running);
+  EXPECT_NE(p.detail.find("no RouDi socket"), std::string::npos) << p.detail;
+
+  // A bound datagram socket stands in for RouDi's.
+  const int fd = ::socket(AF_UNIX, SOCK_DGRAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, sock.c_str(), sizeof(addr.sun_path) - 1);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0);
+  p = probe_roudi(sock, mgmt);
+  EXPECT_FALSE(p.running);  // no management segment yet
+  std::ofstream(mgmt) << "x";
+  p = probe_roudi(sock, mgmt);
+  EXPECT_TRUE(p.running) << p.detail;
+  EXPECT_TRUE(p.same_user);
+  ::close(fd);
+  // Socket file left behind by a dead RouDi: refuses connections.
+  p = probe_roudi(sock, mgmt);
+  EXPECT_FALSE(p.running);
+  EXPECT_NE(p.detail.find("does not accept connections"), std::string::npos) << p.detail;
+  std::filesystem::remove_all(dir);
+
+  const TransportChoice udp = choose_transport(false, "u.xml", "s.xml", RoudiProbe{});
+  EXPECT_FALSE(udp.shared_memory);
+  EXPECT_EQ(udp.config_file, "u.xml");
+  EXPECT_TRUE(udp.warning.empty());
+  const TransportChoice fallback = choose_transport(true, "u.xml", "s.xml", RoudiProbe{false, false, "no RouDi socket"});
+  EXPECT_FALSE(fallback.shared_memory);
+  EXPECT_EQ(fallback.config_file, "u.xml");
+  EXPECT_NE(fallback.warning.find("using UDP"), std::string::npos);
+  const TransportChoice other_user = choose_transport(true, "u.xml", "s.xml", RoudiProbe{true, false, "uid 5"});
+  EXPECT_FALSE(other_user.shared_memory);
+  const TransportChoice shm = choose_transport(true, "u.xml", "s.xml", RoudiProbe{true, true, ""});
+  EXPECT_TRUE(shm.shared_memory);
+  EXPECT_EQ(shm.config_file, "s.xml");
+}
+
+TEST(RtProcessConfig, ShippedConfigParsesAndResolvesPaths) {
+  auto c = load_process_config(std::string(APACE_SOURCE_DIR) + "/config/rt.yaml");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_TRUE(std::filesystem::exists(c->scenario)) << c->scenario;
+  EXPECT_TRUE(std::filesystem::exists(c->dds.udp_config)) << c->dds.udp_config;
+  EXPECT_TRUE(std::filesystem::exists(c->dds.shm_config)) << c->dds.shm_config;
+  EXPECT_TRUE(std::filesystem::exists(c->schedule)) << c->schedule;
+  EXPECT_DOUBLE_EQ(c->setpoint.rate_hz, 100.0);
+  EXPECT_EQ(c->vio.source, "simulated");
+}
+
+TEST(RtProcessConfig, StrictErrorsNameTheKey) {
+  const std::string base = "version: 1\nscenario: s.yaml\ndds: {udp_config: u.xml, shm_config: s.xml}\n";
+  ASSERT_TRUE(parse_process_config(base, "rt.yaml", "/cfg"));
+  EXPECT_EQ(parse_process_config(base, "rt.yaml", "/cfg")->scenario, "/cfg/s.yaml");
+  auto unknown = parse_process_config(base + "setpoint: {rate_hz: 50, max_jmp_m: 1}\n", "rt.yaml", "");
+  ASSERT_FALSE(unknown);
+  EXPECT_NE(unknown.error().message.find("max_jmp_m"), std::string::npos) << unknown.error().message;
+  auto range = parse_process_config(base + "setpoint: {rate_hz: 5000}\n", "rt.yaml", "");
+  ASSERT_FALSE(range);
+  EXPECT_NE(range.error().message.find("setpoint.rate_hz"), std::string::npos) << range.error().message;
+  auto source = parse_process_config(base + "vio: {source: camera}\n", "rt.yaml", "");
+  ASSERT_FALSE(source);
+  EXPECT_NE(source.error().message.find("vio.source"), std::string::npos) << source.error().message;
+  auto ages = parse_process_config(base + "planner: {replan_period_s: 1.0}\nsetpoint: {max_trajectory_age_s: 0.5}\n",
+                                   "rt.yaml", "");
+  ASSERT_FALSE(ages);
+  EXPECT_NE(ages.error().message.find("setpoint.max_trajectory_age_s"), std::string::npos) << ages.error().message;
+}
+
+}  // namespace
+}  // namespace apace::rt
