@@ -32,12 +32,14 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   set(APACE_EMULATED_TIMEOUT_SCALE 4 CACHE STRING "Test timeouts are multiplied by this under the emulator")
 endif()
 
-# apace_test(NAME SOURCES ... DEPS ... [LABELS ...]): a GoogleTest executable; each case is a ctest test.
+# apace_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s] [RESOURCE_LOCK name]): a GoogleTest
+# executable; each case is a ctest test. RESOURCE_LOCK serializes its cases with every other test
+# holding the same lock (e.g. "roudi": one iceoryx RouDi per machine).
 function(apace_test name)
   if(NOT APACE_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(A "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(A "" "TIMEOUT;RESOURCE_LOCK" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${A_SOURCES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${A_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
@@ -61,8 +63,12 @@ function(apace_test name)
     set(discovery_timeout 120)
     math(EXPR A_TIMEOUT "${A_TIMEOUT} * ${APACE_EMULATED_TIMEOUT_SCALE}")
   endif()
+  set(extra_properties)
+  if(A_RESOURCE_LOCK)
+    set(extra_properties RESOURCE_LOCK ${A_RESOURCE_LOCK})
+  endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT ${discovery_timeout}
-    PROPERTIES LABELS "${labels}" TIMEOUT ${A_TIMEOUT})
+    PROPERTIES LABELS "${labels}" TIMEOUT ${A_TIMEOUT} ${extra_properties})
 endfunction()
 
 # The cross toolchain's configure path (APACE_SYSROOT, emulator, missing-sysroot error) against a

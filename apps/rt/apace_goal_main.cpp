@@ -1,9 +1,12 @@
 // apace-goal: sends one goal (fly to a position) or a hold / land command on rt/apace/goal.
 //   apace-goal --config FILE (--goal X,Y,Z | --hold | --land) [--id N] [--domain N] [--wait S] [--linger S]
 // Waits up to --wait seconds (default 5) for the planner's reader, writes the goal (reliable,
-// transient local), waits for its acknowledgement and keeps the writer alive --linger
-// seconds (default 0) so a planner that restarts meanwhile still receives it.
-// Exit 0 when acknowledged, 1 when no reader matched or no acknowledgement came, 2 bad usage.
+// transient local) and re-sends it every 0.25 s until the planner's status names its goal id
+// (an application-level acknowledgement: over shared memory a sample written right after
+// discovery matched can precede iceoryx's own connection), then keeps the writer alive
+// --linger seconds (default 0) so a planner that restarts meanwhile still receives it.
+// Exit 0 when the planner took the goal, 1 when no planner matched or took it, 2 bad usage.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
@@ -99,6 +102,10 @@ int main(int argc, char** argv) {
   if (!topic) return usage_error(topic.error().message);
   auto writer = Writer<msg::Goal>::create(transport->participant, *topic);
   if (!writer) return usage_error(writer.error().message);
+  auto status_topic = Topic<msg::PlannerStatus>::create(transport->participant);
+  if (!status_topic) return usage_error(status_topic.error().message);
+  auto status_reader = Reader<msg::PlannerStatus>::create(transport->participant, *status_topic);
+  if (!status_reader) return usage_error(status_reader.error().message);
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
   while (writer->matched_readers() == 0 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -106,16 +113,32 @@ int main(int argc, char** argv) {
     log_line(kName, "error", "no planner subscribed to rt/apace/goal within " + std::to_string(wait_s) + " s");
     return 1;
   }
-  goal.header.stamp_ns = monotonic_ns();
-  if (auto w = writer->write(goal); !w) {
-    log_line(kName, "error", describe(w.error()));
+  bool taken = false;
+  auto next_send = std::chrono::steady_clock::now();
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(std::max(wait_s, 1.0));
+  while (!taken && std::chrono::steady_clock::now() < give_up) {
+    if (std::chrono::steady_clock::now() >= next_send) {
+      goal.header.stamp_ns = monotonic_ns();
+      if (auto w = writer->write(goal); !w) {
+        log_line(kName, "error", describe(w.error()));
+        return 1;
+      }
+      next_send += std::chrono::milliseconds(250);
+    }
+    msg::PlannerStatus st{};
+    for (;;) {
+      auto r = status_reader->take(st);
+      if (!r || !*r) break;
+      if (st.goal_id == goal.goal_id) taken = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!taken) {
+    log_line(kName, "error", "the planner did not report goal " + std::to_string(goal.goal_id) + " within " +
+                                 std::to_string(std::max(wait_s, 1.0)) + " s");
     return 1;
   }
-  if (const dds_return_t rc = dds_wait_for_acks(writer->get(), DDS_SECS(5)); rc != DDS_RETCODE_OK) {
-    log_line(kName, "error", std::string("goal not acknowledged: ") + dds_strretcode(rc));
-    return 1;
-  }
-  log_line(kName, "info", "goal " + std::to_string(goal.goal_id) + " acknowledged");
+  log_line(kName, "info", "goal " + std::to_string(goal.goal_id) + " taken by the planner");
   if (linger_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(linger_s));
   return 0;
 }

@@ -1,0 +1,111 @@
+// Integration (label integration): the real processes (apace-vio simulated, apace-planner,
+// apace-setpoint) over Cyclone DDS on loopback UDP. Goal in -> setpoints out; the planner
+// killed mid-run -> setpoints keep coming and hold within one period of the staleness
+// limit; restarted -> tracking resumes; bad messages dropped and counted. Every process is
+// started and stopped by PID with deadlines.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "rt_observer.hpp"
+
+namespace apace::rt::testing {
+namespace {
+
+constexpr double kPeriodS = 0.01;       // setpoint.rate_hz 100
+constexpr double kMaxTrajAgeS = 1.0;    // setpoint.max_trajectory_age_s
+
+TEST(RtProcesses, GoalInSetpointsOutUdp) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(1);
+  const std::string cfg = h.write_config(domain);
+  Observer obs(domain, udp_config());
+  const std::vector<std::string> args{"--config", cfg, "--duration", "60"};
+  const std::vector<pid_t> pids{h.start("apace-setpoint", args), h.start("apace-vio", args),
+                                 h.start("apace-planner", args)};
+  expect_goal_to_setpoints(h, obs, pids, false);
+}
+
+TEST(RtProcesses, PlannerKilledHoldsThenResumes) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(2);
+  const std::string cfg = h.write_config(domain);
+  Observer obs(domain, udp_config());
+  const std::vector<std::string> args{"--config", cfg, "--duration", "60"};
+  h.start("apace-setpoint", args);
+  h.start("apace-vio", args);
+  pid_t planner = h.start("apace-planner", args);
+  ASSERT_TRUE(obs.wait_ready(15.0)) << h.all_logs();
+  obs.send_goal(9.0, 0.0, 1.3, 1);
+  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 30; }, 15.0)) << h.all_logs();
+
+  // Kill the planner without warning.
+  h.stop(planner, SIGKILL, 2.0);
+  const std::uint64_t kill_ns = monotonic_ns();
+  obs.clear();
+  ASSERT_TRUE(obs.wait_for([&] { return obs.first_hold_index() >= 0; }, kMaxTrajAgeS + 3.0)) << h.all_logs();
+  obs.collect_for(0.3);
+  const auto sps = obs.setpoints();
+  const int hold = obs.first_hold_index();
+  ASSERT_GE(hold, 0);
+  // Setpoints never stopped: no gap longer than a few periods (loose: shared VM).
+  EXPECT_LT(obs.max_gap_s(), 0.25);
+  // The hold began within one period of the staleness limit (stamps are the loop's wake-up
+  // times; 20 ms slack for wake-up lateness on a shared VM).
+  const std::uint64_t last_traj_ns = obs.last_trajectory_stamp_ns();
+  ASSERT_GT(last_traj_ns, 0u);
+  ASSERT_LT(last_traj_ns, kill_ns);
+  const double hold_after_s = static_cast<double>(sps[hold].header.stamp_ns - last_traj_ns) * 1e-9;
+  EXPECT_GT(hold_after_s, kMaxTrajAgeS);
+  EXPECT_LT(hold_after_s, kMaxTrajAgeS + kPeriodS + 0.02) << "hold began " << hold_after_s << " s after the last trajectory";
+  // Held: one position, zero velocity, from then on.
+  for (std::size_t i = static_cast<std::size_t>(hold); i < sps.size(); ++i) {
+    EXPECT_EQ(sps[i].mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_DOUBLE_EQ(sps[i].position_m[d], sps[hold].position_m[d]);
+      EXPECT_EQ(sps[i].velocity_mps[d], 0.0);
+    }
+  }
+  const double held_x = sps[hold].position_m[0];
+
+  // Restart: the planner gets the goal again (transient local, the observer's writer lives on)
+  // and plans from the odometry at the held point; tracking resumes towards the goal.
+  planner = h.start("apace-planner", args);
+  obs.clear();
+  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 30; }, 15.0)) << h.all_logs();
+  const auto resumed = obs.setpoints();
+  EXPECT_GT(resumed.back().position_m[0], held_x);
+  EXPECT_LT(obs.max_step_m(), 0.5);  // no jump at the resume (setpoint.max_jump_m)
+  obs.expect_all_finite();
+}
+
+TEST(RtProcesses, BadMessagesAreDroppedAndCounted) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(3);
+  const std::string cfg = h.write_config(domain);
+  Observer obs(domain, udp_config());
+  const std::vector<std::string> args{"--config", cfg, "--duration", "60"};
+  h.start("apace-setpoint", args);
+  h.start("apace-vio", args);
+  h.start("apace-planner", args);
+  ASSERT_TRUE(obs.wait_ready(15.0)) << h.all_logs();
+  obs.send_goal(9.0, 0.0, 1.3, 1);
+  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 20; }, 15.0)) << h.all_logs();
+  // Bursts of odometry with a wrong version and with NaN, and trajectories with NaN control
+  // points, interleaved with the good stream.
+  for (int i = 0; i < 40; ++i) {
+    obs.send_bad_odometry(i % 2 == 0);
+    obs.send_bad_trajectory();
+    obs.collect_for(0.01);
+  }
+  obs.clear();
+  ASSERT_TRUE(obs.wait_for([&] { return obs.setpoint_process_dropped() > 0; }, 3.0)) << h.all_logs();
+  obs.collect_for(0.3);
+  obs.expect_all_finite();
+  EXPECT_GT(obs.tracking_count(), 10);  // still tracking the good trajectory
+  EXPECT_LT(obs.max_step_m(), 0.5);
+}
+
+}  // namespace
+}  // namespace apace::rt::testing
