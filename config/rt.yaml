@@ -12,6 +12,7 @@ dds:
   udp_config: cyclonedds.xml              # tests / development (loopback); the vehicle: cyclonedds-deploy.xml
   shm_config: cyclonedds-shm.xml          # used when shared_memory and RouDi runs
   shared_memory: false                    # --shm sets it
+  roudi_config: roudi.toml                # apace-launch --shm starts iox-roudi -c this
 
 vio:
   source: simulated                       # the only source until modules/vio lands

@@ -107,5 +107,35 @@ TEST(RtProcesses, BadMessagesAreDroppedAndCounted) {
   EXPECT_LT(obs.max_step_m(), 0.5);
 }
 
+// apace-launch starts the three processes, forwards SIGTERM to them, stops them by PID and
+// reports where each process's histograms went.
+TEST(RtProcesses, LaunchSupervisesAndForwardsSigterm) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(6);
+  const std::string cfg = h.write_config(domain);
+  Observer obs(domain, udp_config());
+  const pid_t launch = h.start("apace-launch", {"--config", cfg, "--duration", "60"});
+  ASSERT_TRUE(obs.wait_ready(15.0)) << h.all_logs();
+  obs.send_goal(9.0, 0.0, 1.3, 1);
+  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 20; }, 15.0)) << h.all_logs();
+  const std::string started = h.log_of(launch);
+  std::vector<pid_t> children;
+  for (const char* name : {"apace-vio", "apace-planner", "apace-setpoint"}) {
+    const std::string key = std::string("started ") + name + " pid ";
+    const auto at = started.find(key);
+    ASSERT_NE(at, std::string::npos) << started;
+    children.push_back(static_cast<pid_t>(std::stol(started.substr(at + key.size()))));
+  }
+  EXPECT_EQ(h.stop(launch, SIGTERM, 15.0), 0) << h.all_logs();
+  for (pid_t c : children) EXPECT_NE(::kill(c, 0), 0) << "child " << c << " still runs";
+  const std::string log = ProcessHarness::read(h.dir() / "apace-launch.1.log");
+  EXPECT_NE(log.find("signal received: stopping"), std::string::npos) << log;
+  for (const char* f : {"apace-vio-loop", "apace-planner-plan", "apace-setpoint-loop"}) {
+    const std::string line = std::string(f) + " histograms: " + (h.dir() / "histograms").string() + "/" + f +
+                             "-histograms.json\"";
+    EXPECT_NE(log.find(line), std::string::npos) << line << "\n" << log;
+  }
+}
+
 }  // namespace
 }  // namespace apace::rt::testing

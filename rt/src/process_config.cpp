@@ -27,6 +27,8 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
   c.dds.udp_config = resolve(dds.required("udp_config").string(), base_dir);
   c.dds.shm_config = resolve(dds.required("shm_config").string(), base_dir);
   if (auto n = dds.optional("shared_memory")) c.dds.shared_memory = n->boolean();
+  c.dds.roudi_config = resolve("roudi.toml", base_dir);
+  if (auto n = dds.optional("roudi_config")) c.dds.roudi_config = resolve(n->string(), base_dir);
   dds.finish();
 
   if (auto vio = root.optional("vio")) {

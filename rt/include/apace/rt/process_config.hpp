@@ -14,6 +14,7 @@ struct DdsSettings {
   std::string udp_config;   // Cyclone XML for UDP (loopback for tests, the vehicle's interface in deployment)
   std::string shm_config;   // Cyclone XML with SharedMemory enabled
   bool shared_memory = false;
+  std::string roudi_config; // iox-roudi -c FILE (apace-launch --shm); default roudi.toml beside this file
 };
 
 struct VioSettings {

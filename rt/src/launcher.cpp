@@ -1,0 +1,165 @@
+#include "apace/rt/launcher.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <thread>
+#include <vector>
+
+#include "apace/rt/shm_probe.hpp"
+
+extern char** environ;
+
+namespace apace::rt {
+
+namespace {
+constexpr std::string_view kName = "apace-launch";
+
+struct Child {
+  std::string name;
+  pid_t pid = -1;
+  bool exited = false;
+  int status = 0;
+};
+
+pid_t spawn(const std::string& exe, const std::vector<std::string>& args) {
+  std::vector<std::string> argv_s{exe};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  return pid;
+}
+
+// Reaps child if it exited; true while it runs.
+bool alive(Child& c) {
+  if (c.exited) return false;
+  const pid_t r = waitpid(c.pid, &c.status, WNOHANG);
+  if (r == c.pid) c.exited = true;
+  return !c.exited;
+}
+
+// SIGTERM, wait, SIGKILL: by PID, only processes this launcher started.
+void stop(Child& c, double timeout_s) {
+  if (!alive(c)) return;
+  ::kill(c.pid, SIGTERM);
+  const std::uint64_t end = monotonic_ns() + static_cast<std::uint64_t>(timeout_s * 1e9);
+  while (alive(c) && monotonic_ns() < end) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (alive(c)) {
+    log_line(kName, "warn", c.name + " (pid " + std::to_string(c.pid) + ") ignored SIGTERM: SIGKILL");
+    ::kill(c.pid, SIGKILL);
+    waitpid(c.pid, &c.status, 0);
+    c.exited = true;
+    c.status = -1;
+  }
+}
+
+bool clean_exit(const Child& c) { return c.exited && c.status != -1 && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0; }
+}  // namespace
+
+int run_launcher(const LaunchOptions& options) {
+  auto cfg = load_with_overrides(options.common);
+  if (!cfg) {
+    log_line(kName, "error", cfg.error().message);
+    return 2;
+  }
+  const auto& stop_flag = install_stop_signals();
+  std::vector<Child> children;
+  Child roudi{"iox-roudi"};
+  bool started_roudi = false;
+
+  if (cfg->dds.shared_memory) {
+    RoudiProbe probe = probe_roudi();
+    if (probe.running && !probe.same_user) {
+      log_line(kName, "error", "shared memory: " + probe.detail + "; RouDi and the processes must run as one user");
+      return 2;
+    }
+    if (probe.running) {
+      log_line(kName, "info", "shared memory: using the RouDi already running (this user's); it is not stopped here");
+    } else {
+      if (!std::filesystem::exists(options.roudi_binary)) {
+        log_line(kName, "error", options.roudi_binary + " not found (scripts/install-deps installs iceoryx)");
+        return 2;
+      }
+      roudi.pid = spawn(options.roudi_binary, {"-c", cfg->dds.roudi_config, "-l", "warning"});
+      if (roudi.pid <= 0) {
+        log_line(kName, "error", "cannot start " + options.roudi_binary);
+        return 1;
+      }
+      started_roudi = true;
+      log_line(kName, "info", "started iox-roudi pid " + std::to_string(roudi.pid) + " -c " + cfg->dds.roudi_config);
+      const std::uint64_t end = monotonic_ns() + 5'000'000'000ull;
+      while (!(probe = probe_roudi()).running && alive(roudi) && monotonic_ns() < end)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (!probe.running || !probe.same_user) {
+        log_line(kName, "error", "RouDi did not come up for this user: " + probe.detail);
+        stop(roudi, options.stop_timeout_s);
+        return 1;
+      }
+    }
+  }
+
+  std::vector<std::string> args{"--config", options.common.config_path, "--domain", std::to_string(cfg->dds.domain_id),
+                                "--log-dir", cfg->log_dir};
+  if (cfg->dds.shared_memory) args.push_back("--shm");
+  int rc = 0;
+  for (const char* name : {"apace-vio", "apace-planner", "apace-setpoint"}) {
+    Child c{name};
+    c.pid = spawn((std::filesystem::path(options.bin_dir) / name).string(), args);
+    if (c.pid <= 0) {
+      log_line(kName, "error", std::string("cannot start ") + name + " from " + options.bin_dir);
+      rc = 1;
+      break;
+    }
+    log_line(kName, "info", std::string("started ") + name + " pid " + std::to_string(c.pid));
+    children.push_back(c);
+  }
+
+  const std::uint64_t end_ns = stop_time_ns(options.common.duration_s);
+  while (rc == 0 && !stop_flag.load()) {
+    if (end_ns != 0 && monotonic_ns() >= end_ns) break;
+    for (auto& c : children) {
+      if (!alive(c)) {
+        log_line(kName, "error", c.name + " (pid " + std::to_string(c.pid) + ") exited early (" +
+                                     (WIFEXITED(c.status) ? "status " + std::to_string(WEXITSTATUS(c.status))
+                                                          : "signal " + std::to_string(WTERMSIG(c.status))) +
+                                     "): stopping everything");
+        rc = 1;
+      }
+    }
+    if (started_roudi && !alive(roudi)) {
+      log_line(kName, "error", "iox-roudi exited: stopping everything");
+      rc = 1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (stop_flag.load()) log_line(kName, "info", "signal received: stopping");
+
+  // Processes first (reverse start order), RouDi last.
+  for (auto it = children.rbegin(); it != children.rend(); ++it) {
+    const bool was_running = !it->exited;
+    stop(*it, options.stop_timeout_s);
+    if (was_running && !clean_exit(*it)) {
+      log_line(kName, "warn", it->name + " did not stop cleanly");
+      rc = rc == 0 ? 1 : rc;
+    }
+  }
+  if (started_roudi) {
+    stop(roudi, options.stop_timeout_s);
+    log_line(kName, "info", "stopped iox-roudi pid " + std::to_string(roudi.pid));
+  }
+  for (const char* f : {"apace-vio-loop", "apace-planner-plan", "apace-setpoint-loop"}) {
+    const auto path = std::filesystem::path(cfg->log_dir) / (std::string(f) + "-histograms.json");
+    log_line(kName, "info", std::string(f) + " histograms: " +
+                                (std::filesystem::exists(path) ? path.string() : path.string() + " (missing)"));
+  }
+  return rc;
+}
+
+}  // namespace apace::rt
