@@ -10,7 +10,7 @@ target_link_libraries(apace_msgs PUBLIC apace_msgs_idl CycloneDDS::ddsc)
 # Transport and runtime: DDS wrappers, QoS table, RouDi probe, syscalls, scheduling, loops.
 apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.cpp
   src/histogram.cpp src/periodic_loop.cpp src/schedule.cpp src/messages.cpp
-  src/trajectory_sampler.cpp src/setpoint_generator.cpp
+  src/trajectory_sampler.cpp src/setpoint_generator.cpp src/flight_state.cpp
   DEPS apace_msgs apace::bspline apace::core Threads::Threads)
 
 # Process bodies (mains in apps/ are thin): simulated VIO, planner, setpoint publisher.
