@@ -107,6 +107,20 @@ TEST(RtProcesses, BadMessagesAreDroppedAndCounted) {
   EXPECT_LT(obs.max_step_m(), 0.5);
 }
 
+// A bad configuration: exit status 2 and one line naming the key, for every process.
+TEST(RtProcesses, BadConfigExitsTwoNamingTheKey) {
+  ProcessHarness h;
+  std::string cfg = h.write_config(test_domain(7), "  max_jump_mm: 1\n");
+  for (const char* name : {"apace-setpoint", "apace-vio", "apace-planner", "apace-launch"}) {
+    const pid_t pid = h.start(name, {"--config", cfg});
+    const std::uint64_t end = monotonic_ns() + 10'000'000'000ull;
+    while (h.running(pid) && monotonic_ns() < end) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const std::string log = h.log_of(pid);
+    EXPECT_EQ(h.stop(pid), 2) << name << ": " << log;
+    EXPECT_NE(log.find("setpoint: unknown key 'max_jump_mm'"), std::string::npos) << name << ": " << log;
+  }
+}
+
 // apace-launch starts the three processes, forwards SIGTERM to them, stops them by PID and
 // reports where each process's histograms went.
 TEST(RtProcesses, LaunchSupervisesAndForwardsSigterm) {

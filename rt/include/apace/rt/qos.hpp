@@ -9,7 +9,8 @@ namespace apace::rt {
 
 enum class QosProfile {
   kSensorData,      // best effort, volatile, keep last 1: newest wins (odometry, features, setpoints)
-  kSharedMemoryStream,  // reliable, volatile, keep last 1: large frames; the QoS Cyclone 0.10's iceoryx path requires
+  kSharedMemoryStream,  // reliable, volatile, keep last 1: large frames (a lost fragment never half-delivers a
+                        // frame); the writer QoS Cyclone's shared-memory documentation lists
   kLatchedState,    // reliable, transient local, keep last 1: a late joiner gets the latest (trajectory, goal)
   kStatus,          // reliable, volatile, keep last 4 (planner and loop status)
 };
