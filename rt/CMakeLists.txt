@@ -4,8 +4,11 @@ find_package(CycloneDDS REQUIRED)
 # Message types: rt/msg/apace_msgs.idl compiled by idlc (C backend, final extensibility).
 idlc_generate(TARGET apace_msgs_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/msg/apace_msgs.idl
   DEFAULT_EXTENSIBILITY final)
+# The generated apace_msgs.c is compiled once, here: apace_msgs_idl carries it as an INTERFACE
+# source, so it is linked PRIVATE (a PUBLIC link would compile it into every consumer).
 add_library(apace_msgs STATIC)
-target_link_libraries(apace_msgs PUBLIC apace_msgs_idl CycloneDDS::ddsc)
+target_link_libraries(apace_msgs PRIVATE apace_msgs_idl PUBLIC CycloneDDS::ddsc)
+target_include_directories(apace_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 
 # Transport and runtime: DDS wrappers, QoS table, RouDi probe, syscalls, scheduling, loops.
 apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.cpp
