@@ -1,5 +1,15 @@
 # Real-time runtime (see rt/README.md). Needs Debian's cyclonedds-dev (ddsc, idlc).
-find_package(CycloneDDS REQUIRED)
+if(CMAKE_CROSSCOMPILING)
+  # The arm64 sysroot (scripts/install-deps --cross arm64) does not carry Cyclone DDS yet: the
+  # target build then leaves rt/ and everything that needs it out, with a warning.
+  find_package(CycloneDDS QUIET)
+  if(NOT CycloneDDS_FOUND)
+    message(WARNING "rt/: Cyclone DDS not found in the sysroot: the real-time processes are not built for the target")
+    return()
+  endif()
+else()
+  find_package(CycloneDDS REQUIRED)
+endif()
 
 # Message types: rt/msg/apace_msgs.idl compiled by idlc (C backend, final extensibility).
 idlc_generate(TARGET apace_msgs_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/msg/apace_msgs.idl
