@@ -39,10 +39,15 @@ class ProcessHarness {
 
   const std::filesystem::path& dir() const { return dir_; }
 
-  // The process config for this test: loopback DDS, the paper room, PAG (fast and
-  // deterministic enough for a shared CI machine), no schedule (no SCHED_FIFO on CI).
+  // The process config for this test: loopback DDS, the paper room, PAG (fast on a shared CI
+  // machine) with generous time budgets (like the planner tests: a Debug + sanitizer build
+  // plans far slower than the 0.25 s deadline allows; the deadline itself is tested with the
+  // planner), no schedule (no SCHED_FIFO on CI).
   std::string write_config(std::uint32_t domain, const std::string& extra_setpoint = "") const {
     const std::string src = APACE_SOURCE_DIR;
+    const auto planner_path = dir_ / "planner.yaml";
+    std::ofstream(planner_path) << "version: 1\ndeadline_s: 10.0\nfrontend: {max_time_s: 5.0}\n"
+                                   "position: {max_time_s: 5.0}\npag_yaw: {max_time_s: 5.0}\n";
     const auto path = dir_ / "rt.yaml";
     std::ofstream f(path);
     f << "version: 1\n"
@@ -51,7 +56,8 @@ class ProcessHarness {
       << "status_period_s: 0.2\n"
       << "dds:\n  domain_id: " << domain << "\n  udp_config: " << src << "/config/cyclonedds.xml\n"
       << "  shm_config: " << src << "/config/cyclonedds-shm.xml\n"
-      << "planner:\n  method: pag\n  replan_period_s: 0.3\n  expected_latency_s: 0.05\n"
+      << "planner:\n  method: pag\n  planner_config: " << planner_path.string()
+      << "\n  replan_period_s: 0.3\n  expected_latency_s: 0.05\n"
       << "setpoint:\n  rate_hz: 100\n  max_trajectory_age_s: 1.0\n  max_odometry_age_s: 0.3\n  max_jump_m: 0.5\n"
       << extra_setpoint;
     return path.string();

@@ -100,8 +100,9 @@ int run_planner(const CommonOptions& options) {
   std::atomic<bool> done{false};
   std::string last_logged_error;
 
-  auto publish_current = [&](std::uint64_t now_ns) {
-    stamp(current.header, msg::kFrameMapEnu, ++traj_seq, now_ns);
+  // Stamped when published (after planning), so its age at the setpoint is the transport's.
+  auto publish_current = [&](std::uint64_t) {
+    stamp(current.header, msg::kFrameMapEnu, ++traj_seq, monotonic_ns());
     if (!traj_writer->write(current)) ++dds_errors;
   };
 
