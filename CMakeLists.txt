@@ -42,6 +42,7 @@ endif()
 
 add_subdirectory(modules)
 if(NOT APACE_MODULES_ONLY)
+  add_subdirectory(rt)
   add_subdirectory(rt/tracing)
   add_subdirectory(drivers)
   add_subdirectory(hil)

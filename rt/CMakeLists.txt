@@ -1,0 +1,32 @@
+# Real-time runtime (see rt/README.md). Needs Debian's cyclonedds-dev (ddsc, idlc).
+if(CMAKE_CROSSCOMPILING)
+  # The arm64 sysroot (scripts/install-deps --cross arm64) does not carry Cyclone DDS yet: the
+  # target build then leaves rt/ and everything that needs it out, with a warning.
+  find_package(CycloneDDS QUIET)
+  if(NOT CycloneDDS_FOUND)
+    message(WARNING "rt/: Cyclone DDS not found in the sysroot: the real-time processes are not built for the target")
+    return()
+  endif()
+else()
+  find_package(CycloneDDS REQUIRED)
+endif()
+
+# Message types: rt/msg/apace_msgs.idl compiled by idlc (C backend, final extensibility).
+idlc_generate(TARGET apace_msgs_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/msg/apace_msgs.idl
+  DEFAULT_EXTENSIBILITY final)
+# The generated apace_msgs.c is compiled once, here: apace_msgs_idl carries it as an INTERFACE
+# source, so it is linked PRIVATE (a PUBLIC link would compile it into every consumer).
+add_library(apace_msgs STATIC)
+target_link_libraries(apace_msgs PRIVATE apace_msgs_idl PUBLIC CycloneDDS::ddsc)
+target_include_directories(apace_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+
+# Transport and runtime: DDS wrappers, QoS table, RouDi probe, syscalls, scheduling, loops.
+apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.cpp
+  src/histogram.cpp src/periodic_loop.cpp src/schedule.cpp src/messages.cpp
+  src/trajectory_sampler.cpp src/setpoint_generator.cpp src/flight_state.cpp
+  DEPS apace_msgs apace::bspline apace::core Threads::Threads)
+
+# Process bodies (mains in apps/ are thin): simulated VIO, planner, setpoint publisher.
+apace_library(rt_processes SOURCES src/process_config.cpp src/process_common.cpp src/odometry_source.cpp src/trajectory_message.cpp src/launcher.cpp
+  src/vio_process.cpp src/planner_process.cpp src/setpoint_process.cpp
+  DEPS apace::rt apace::planner apace::scenario)
