@@ -56,5 +56,6 @@ if(APACE_BUILD_BENCH AND NOT APACE_MODULES_ONLY)
 endif()
 if(NOT APACE_MODULES_ONLY)
   include(ApacePackaging)
-  apace_install_programs(apace-plan apace-profile apace-eval apace-can apace-bench)
+  apace_install_programs(apace-plan apace-profile apace-eval apace-can apace-vio apace-planner apace-setpoint
+    apace-goal apace-launch apace-latency apace-bench)
 endif()

@@ -74,3 +74,12 @@ if(TARGET apace-setpoint AND TARGET apace-vio AND TARGET apace-planner)
   add_dependencies(rt_shm_test apace-setpoint apace-vio apace-planner)
 endif()
 apace_test_if(apace_rt rt_flight_state_test SOURCES rt_flight_state_test.cpp DEPS apace::rt)
+
+# Packaging: staged install, systemd units, Debian package (needs every process built).
+find_program(APACE_SYSTEMD_ANALYZE systemd-analyze)
+if(TARGET apace-planner AND TARGET apace-setpoint AND TARGET apace-vio AND TARGET apace-plan AND APACE_SYSTEMD_ANALYZE)
+  apace_test(packaging_test SOURCES packaging_test.cpp LABELS integration TIMEOUT 300)
+  target_compile_definitions(packaging_test PRIVATE APACE_CMAKE_COMMAND="${CMAKE_COMMAND}"
+                                                    APACE_CPACK_COMMAND="${CMAKE_CPACK_COMMAND}")
+  add_dependencies(packaging_test apace-planner apace-setpoint apace-vio apace-plan apace-profile)
+endif()

@@ -55,7 +55,8 @@ TEST(Packaging, StagedInstallHasUnitsThatSystemdAccepts) {
   const Output install = run(std::string(APACE_CMAKE_COMMAND) + " --install " + APACE_BINARY_DIR + " --prefix " + prefix.string());
   ASSERT_EQ(install.code, 0) << install.text;
   for (const char* f : {"bin/apace-vio", "bin/apace-planner", "bin/apace-setpoint", "bin/apace-plan",
-                        "share/apace/config/rt.yaml", "share/apace/config/roudi.toml", "share/apace/scenarios/paper_room.yaml",
+                        "share/apace/config/rt-deploy.yaml", "share/apace/config/roudi.toml",
+                        "share/apace/config/cyclonedds-deploy-udp.xml", "share/apace/scenarios/paper_room.yaml",
                         "share/apace/plot_plan.py"}) {
     EXPECT_TRUE(fs::exists(prefix / f)) << f;
   }
@@ -73,6 +74,11 @@ TEST(Packaging, StagedInstallHasUnitsThatSystemdAccepts) {
       EXPECT_NE(text.find("CPUAffinity="), std::string::npos) << u;
     }
   }
+  // The installed process runs from the installed config (its relative paths resolve there).
+  const Output planner = run("cd " + scratch("run").string() + " && timeout -s KILL 60 " + prefix.string() +
+                             "/bin/apace-planner --config " + prefix.string() + "/share/apace/config/rt-deploy.yaml --duration 1");
+  EXPECT_EQ(planner.code, 0) << planner.text;
+  EXPECT_NE(planner.text.find("share/apace/scenarios/paper_room.yaml"), std::string::npos) << planner.text;
   const Output verify = run("systemd-analyze verify" + units);
   EXPECT_EQ(verify.code, 0) << verify.text;
   for (const std::string& u : kUnits) EXPECT_EQ(verify.text.find(u), std::string::npos) << verify.text;
