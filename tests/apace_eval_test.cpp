@@ -2,27 +2,18 @@
 // two-run evaluation with its JSON rows and the files written with --out (determinism of the
 // runs themselves is tested in evaluation_test).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
-#ifndef APACE_TEST_LAUNCHER
-#define APACE_TEST_LAUNCHER ""
-#endif
+#include "support/run_tool.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CliRun {
-  int exit_code = -1;
-  std::string out, err;
-};
+using CliRun = apace::testing::ToolResult;
 
 std::string temp_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("apace_eval_test_" + std::to_string(::getpid())) / name;
@@ -31,23 +22,7 @@ std::string temp_dir(const std::string& name) {
   return d.string();
 }
 
-CliRun run(const std::string& args) {
-  const std::string err_file = temp_dir("stderr") + "/stderr.txt";
-  const std::string cmd = std::string(APACE_TEST_LAUNCHER) + APACE_BINARY_DIR + "/bin/apace-eval " + args + " 2>" + err_file;
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream e(err_file);
-  std::stringstream ss;
-  ss << e.rdbuf();
-  r.err = ss.str();
-  return r;
-}
+CliRun run(const std::string& args) { return apace::testing::run_tool("apace-eval", args); }
 
 // A 12 x 6 x 3 m room with rich walls and a rich box, a 4 m flight.
 const char* kRoom =
