@@ -9,6 +9,7 @@
 
 #include "apace/planner/planner_config.hpp"
 #include "apace/rt/processes.hpp"
+#include "apace/rt/tracing.hpp"
 #include "apace/rt/trajectory_message.hpp"
 #include "apace/rt/trajectory_sampler.hpp"
 #include "apace/scenario/scenario.hpp"
@@ -54,6 +55,7 @@ int run_planner(const CommonOptions& options) {
     log_line(kName, "error", planner.error().message);
     return 2;
   }
+  install_lttng_tracing();  // plan and stage boundaries as LTTng events, when built in
   const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
   if (!transport) {
