@@ -180,15 +180,7 @@ int main(int argc, char** argv) {
   if (auto v = args->get("--jobs"); v && (!parse_u64(*v, &jobs) || jobs < 1 || jobs > 64)) return fail("--jobs: 1..64");
   // Plans are part of the experiment, so by default they must not depend on the machine's
   // load: iteration budgets only (no wall-time limits, a far deadline). --config replaces this.
-  PlannerConfig pconfig;
-  pconfig.deadline_s = 600.0;
-  pconfig.frontend.max_time_s = 0.0;
-  pconfig.position.budget.max_time_s = 0.0;
-  pconfig.pag_yaw.optimizer.budget.max_time_s = 0.0;
-  pconfig.apace.search_max_time_s = 0.0;
-  pconfig.apace.yaw_optimizer.budget.max_time_s = 0.0;
-  pconfig.paw.optimizer.budget.max_time_s = 0.0;
-  pconfig.paw.deadline_s = 600.0;
+  PlannerConfig pconfig = iteration_budgets_only(PlannerConfig{});
   if (const auto cfg = args->get("--config")) {
     auto loaded = load_planner_config(*cfg);
     if (!loaded) return fail(loaded.error().message);

@@ -56,10 +56,7 @@ int main(int argc, char** argv) {
   auto planner = make_planner(planner_name, *world, config);
   if (!planner) return fail(planner.error().message);
 
-  PlanRequest request;
-  request.start.position_m = scenario->start_position_m;
-  request.start_yaw_rad = scenario->start_yaw_rad;
-  request.goal_m = scenario->goal_position_m;
+  const PlanRequest request = scenario_request(*scenario);
   PlanResult result = (*planner)->plan(request);
 
   const auto out = args->get("--out");

@@ -111,10 +111,7 @@ int main(int argc, char** argv) {
   }
   auto world = build_world(*scenario);
   if (!world) return fail(world.error().message);
-  PlanRequest request;
-  request.start.position_m = scenario->start_position_m;
-  request.start_yaw_rad = scenario->start_yaw_rad;
-  request.goal_m = scenario->goal_position_m;
+  const PlanRequest request = scenario_request(*scenario);
 
   std::vector<PlannerProfile> profiles;
   for (const std::string& name : names) {

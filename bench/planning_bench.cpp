@@ -30,13 +30,6 @@ const Scenario& paper_room() {
   return s;
 }
 
-PlanRequest request_for(const Scenario& s) {
-  PlanRequest r;
-  r.start.position_m = s.start_position_m;
-  r.start_yaw_rad = s.start_yaw_rad;
-  r.goal_m = s.goal_position_m;
-  return r;
-}
 
 const PlanningWorld& world() {
   static const PlanningWorld w = *build_world(paper_room());
@@ -131,7 +124,7 @@ void BM_PlanPaperRoom(benchmark::State& state, const char* planner_name) {
     state.SkipWithError(planner.error().message.c_str());
     return;
   }
-  const PlanRequest req = request_for(s);
+  const PlanRequest req = scenario_request(s);
   PlanTimes times;
   for (auto _ : state) {
     PlanResult r = (*planner)->plan(req);
@@ -160,7 +153,7 @@ void BM_PlanPaperRoom10xDensity(benchmark::State& state) {
     state.SkipWithError(planner.error().message.c_str());
     return;
   }
-  const PlanRequest req = request_for(s);
+  const PlanRequest req = scenario_request(s);
   PlanTimes times;
   int misses = 0;
   for (auto _ : state) {

@@ -67,7 +67,7 @@ TEST(ApaceProfile, ProfilesTwoPlannersAndComparesAgainstABaseline) {
 }
 
 TEST(ApaceProfile, BadUsageIsExitTwoWithOneLine) {
-  for (const std::string args : {std::string("--plans 3"), "--scenario " + kScenario + " --plans zero",
+  for (const std::string& args : {std::string("--plans 3"), "--scenario " + kScenario + " --plans zero",
                                  "--scenario " + kScenario + " --planners nope --plans 1",
                                  "--scenario " + kScenario + " --compare /nonexistent.json"}) {
     const auto r = run_tool("apace-profile", args);

@@ -2,22 +2,12 @@
 // Planner configurations for tests: iteration budgets only (no wall-time limits, a far
 // deadline), so results do not depend on the machine's speed, its load or a sanitizer.
 #include "apace/planner/planner.hpp"
+#include "apace/planner/planner_config.hpp"
 #include "apace/scenario/scenario.hpp"
 
 namespace apace::testing {
 
-inline PlannerConfig iteration_budgets_only() {
-  PlannerConfig c;
-  c.deadline_s = 600.0;
-  c.frontend.max_time_s = 0.0;
-  c.position.budget.max_time_s = 0.0;
-  c.pag_yaw.optimizer.budget.max_time_s = 0.0;
-  c.apace.search_max_time_s = 0.0;
-  c.apace.yaw_optimizer.budget.max_time_s = 0.0;
-  c.paw.optimizer.budget.max_time_s = 0.0;
-  c.paw.deadline_s = 600.0;
-  return c;
-}
+inline PlannerConfig iteration_budgets_only() { return apace::iteration_budgets_only(PlannerConfig{}); }
 
 // The same for apace-plan --config.
 inline const char* kIterationBudgetsOnlyYaml =
@@ -29,12 +19,6 @@ inline const char* kIterationBudgetsOnlyYaml =
     "paw: {deadline_s: 600, max_time_s: 0}\n";
 
 // The scenario's own request: from its start (at rest) to its goal.
-inline PlanRequest request_for(const Scenario& s) {
-  PlanRequest r;
-  r.start.position_m = s.start_position_m;
-  r.start_yaw_rad = s.start_yaw_rad;
-  r.goal_m = s.goal_position_m;
-  return r;
-}
+inline PlanRequest request_for(const Scenario& s) { return scenario_request(s); }
 
 }  // namespace apace::testing

@@ -119,4 +119,16 @@ Result<PlannerConfig> parse_planner_config(const std::string& text, const std::s
   return read(doc);
 }
 
+PlannerConfig iteration_budgets_only(PlannerConfig c) {
+  c.deadline_s = 600.0;
+  c.frontend.max_time_s = 0.0;
+  c.position.budget.max_time_s = 0.0;
+  c.pag_yaw.optimizer.budget.max_time_s = 0.0;
+  c.apace.search_max_time_s = 0.0;
+  c.apace.yaw_optimizer.budget.max_time_s = 0.0;
+  c.paw.optimizer.budget.max_time_s = 0.0;
+  c.paw.deadline_s = 600.0;
+  return c;
+}
+
 }  // namespace apace

@@ -1,4 +1,5 @@
 #include "apace/planner/planning_world.hpp"
+#include "apace/planner/planner.hpp"
 
 #include <cmath>
 
@@ -16,6 +17,14 @@ Result<PlanningWorld> build_world(const Scenario& s) {
   world.camera = {s.camera.hfov_deg * M_PI / 180.0, s.camera.vfov_deg * M_PI / 180.0, s.camera.depth_m,
                   s.camera.rate_hz};
   return world;
+}
+
+PlanRequest scenario_request(const Scenario& s) {
+  PlanRequest r;
+  r.start.position_m = s.start_position_m;
+  r.start_yaw_rad = s.start_yaw_rad;
+  r.goal_m = s.goal_position_m;
+  return r;
 }
 
 }  // namespace apace

@@ -128,6 +128,9 @@ struct PlanResult {
   bool ok() const noexcept { return summary.status == ErrorCode::kOk && has_trajectory; }
 };
 
+// The scenario's own request: from its start (at rest, its start yaw) to its goal.
+PlanRequest scenario_request(const Scenario& scenario);
+
 class Planner {
  public:
   virtual ~Planner() = default;

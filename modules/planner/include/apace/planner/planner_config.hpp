@@ -12,4 +12,8 @@ namespace apace {
 Result<PlannerConfig> load_planner_config(const std::string& path);
 Result<PlannerConfig> parse_planner_config(const std::string& text, const std::string& source_name);
 
+// `config` with every wall-time limit removed and far deadlines: results then depend only on
+// the input, not on the machine's speed or load (deterministic replay, evaluation, tests).
+PlannerConfig iteration_budgets_only(PlannerConfig config);
+
 }  // namespace apace
