@@ -58,4 +58,5 @@ if(NOT APACE_MODULES_ONLY)
   include(ApacePackaging)
   apace_install_programs(apace-plan apace-profile apace-eval apace-can apace-vio apace-planner apace-setpoint
     apace-goal apace-launch apace-latency apace-bench)
+  apace_configure_deb_depends()
 endif()

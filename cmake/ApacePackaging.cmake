@@ -12,8 +12,19 @@ function(apace_install_programs)
   foreach(t ${ARGN})
     if(TARGET ${t})
       install(TARGETS ${t} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+      set_property(GLOBAL APPEND PROPERTY APACE_DEB_PROGRAMS "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/${t}")
     endif()
   endforeach()
+endfunction()
+
+# Cross builds: writes the cpack-time script that computes the arm64 Depends (call it after
+# the last apace_install_programs).
+function(apace_configure_deb_depends)
+  if(NOT CMAKE_CROSSCOMPILING)
+    return()
+  endif()
+  get_property(APACE_DEB_PROGRAMS GLOBAL PROPERTY APACE_DEB_PROGRAMS)
+  configure_file(${PROJECT_SOURCE_DIR}/cmake/ApaceDebDepends.cmake.in ${PROJECT_BINARY_DIR}/ApaceDebDepends.cmake @ONLY)
 endfunction()
 
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/PERFORMANCE.md
@@ -55,9 +66,11 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 if(CMAKE_CROSSCOMPILING)
   # dpkg-shlibdeps cannot inspect foreign binaries without the target's dpkg database: the
-  # run-time libraries are listed by hand (bookworm names; JetPack/Ubuntu 22.04 has the same).
+  # Depends come from cmake/ApaceDebDepends.cmake.in at cpack time.
   set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
-  set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.35), libstdc++6 (>= 12), libnlopt0, libyaml-cpp0.7")
+  set(APACE_DEB_DEPENDS "" CACHE STRING
+    "arm64 package Depends; empty: computed from the binaries and the sysroot's shlibs (JetPack roots: set it)")
+  set(CPACK_PROJECT_CONFIG_FILE ${PROJECT_BINARY_DIR}/ApaceDebDepends.cmake)
 else()
   execute_process(COMMAND dpkg --print-architecture OUTPUT_VARIABLE _apace_arch OUTPUT_STRIP_TRAILING_WHITESPACE
                   ERROR_QUIET)

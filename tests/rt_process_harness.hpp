@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -29,6 +30,10 @@ class ProcessHarness {
     dir_ = std::filesystem::temp_directory_path() / ("apace_rt_" + std::to_string(getpid()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
+    // Cross builds: apace-launch starts its processes through the same emulator.
+    std::string prefix = APACE_TEST_LAUNCHER;
+    std::erase(prefix, '\'');
+    if (!prefix.empty()) setenv("APACE_EXEC_PREFIX", prefix.c_str(), 1);
   }
   ~ProcessHarness() {
     stop_all();
@@ -76,11 +81,21 @@ class ProcessHarness {
     posix_spawn_file_actions_adddup2(&fa, 1, 2);
     std::vector<std::string> argv_s{exe};
     argv_s.insert(argv_s.end(), args.begin(), args.end());
+    std::string path = exe;
+    const std::string launcher = APACE_TEST_LAUNCHER;
+    if (!launcher.empty()) {
+      // Cross builds: an aarch64 child cannot be exec'd without binfmt_misc, so it runs
+      // through the emulator; `exec` keeps the PID (qemu-user delivers signals to its program).
+      std::string cmd = "exec " + launcher;
+      for (const auto& a : argv_s) cmd += "'" + a + "' ";
+      argv_s = {"/bin/sh", "-c", cmd};
+      path = "/bin/sh";
+    }
     std::vector<char*> argv;
     for (auto& a : argv_s) argv.push_back(a.data());
     argv.push_back(nullptr);
     pid_t pid = -1;
-    const int rc = posix_spawn(&pid, exe.c_str(), &fa, nullptr, argv.data(), environ);
+    const int rc = posix_spawn(&pid, path.c_str(), &fa, nullptr, argv.data(), environ);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) return -1;
     children_.push_back({pid, log, false, 0});

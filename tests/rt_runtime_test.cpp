@@ -13,6 +13,7 @@
 #include <fstream>
 
 #include "apace/rt/histogram.hpp"
+#include "apace/rt/launcher.hpp"
 #include "apace/rt/process_config.hpp"
 #include "apace/rt/schedule.hpp"
 #include "apace/rt/shm_probe.hpp"
@@ -200,3 +201,13 @@ TEST(RtProcessConfig, StrictErrorsNameTheKey) {
 
 }  // namespace
 }  // namespace apace::rt
+
+TEST(RtLauncher, ExecPrefixSplitsAtWhitespace) {
+  EXPECT_TRUE(apace::rt::split_exec_prefix(nullptr).empty());
+  EXPECT_TRUE(apace::rt::split_exec_prefix("  \t").empty());
+  const auto p = apace::rt::split_exec_prefix(" timeout -s KILL 900\t/usr/bin/qemu-aarch64  -L /opt/sysroot ");
+  ASSERT_EQ(p.size(), 7u);
+  EXPECT_EQ(p.front(), "timeout");
+  EXPECT_EQ(p[4], "/usr/bin/qemu-aarch64");
+  EXPECT_EQ(p.back(), "/opt/sysroot");
+}

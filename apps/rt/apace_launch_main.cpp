@@ -2,6 +2,7 @@
 // stops them by PID on SIGINT/SIGTERM or after --duration.
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 
 #include "apace/rt/launcher.hpp"
@@ -18,5 +19,6 @@ int main(int argc, char** argv) {
   std::error_code ec;
   launch.bin_dir = std::filesystem::read_symlink("/proc/self/exe", ec).parent_path().string();
   if (ec) launch.bin_dir = std::filesystem::path(argv[0]).parent_path().string();
+  launch.exec_prefix = apace::rt::split_exec_prefix(std::getenv("APACE_EXEC_PREFIX"));
   return apace::rt::run_launcher(launch);
 }

@@ -26,14 +26,16 @@ struct Child {
   int status = 0;
 };
 
-pid_t spawn(const std::string& exe, const std::vector<std::string>& args) {
-  std::vector<std::string> argv_s{exe};
+// `prefix` (e.g. an emulator command) runs in front of exe when it is not empty.
+pid_t spawn(const std::vector<std::string>& prefix, const std::string& exe, const std::vector<std::string>& args) {
+  std::vector<std::string> argv_s = prefix;
+  argv_s.push_back(exe);
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& a : argv_s) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = -1;
-  if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return -1;
+  if (posix_spawnp(&pid, argv_s[0].c_str(), nullptr, nullptr, argv.data(), environ) != 0) return -1;
   return pid;
 }
 
@@ -63,6 +65,22 @@ void stop(Child& c, double timeout_s) {
 bool clean_exit(const Child& c) { return c.exited && c.status != -1 && WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0; }
 }  // namespace
 
+std::vector<std::string> split_exec_prefix(const char* text) {
+  std::vector<std::string> out;
+  if (text == nullptr) return out;
+  std::string word;
+  for (const char* c = text;; ++c) {
+    if (*c == '\0' || *c == ' ' || *c == '\t' || *c == '\n') {
+      if (!word.empty()) out.push_back(word);
+      word.clear();
+      if (*c == '\0') break;
+    } else {
+      word += *c;
+    }
+  }
+  return out;
+}
+
 int run_launcher(const LaunchOptions& options) {
   auto cfg = load_with_overrides(options.common);
   if (!cfg) {
@@ -87,7 +105,7 @@ int run_launcher(const LaunchOptions& options) {
         log_line(kName, "error", options.roudi_binary + " not found (scripts/install-deps installs iceoryx)");
         return 2;
       }
-      roudi.pid = spawn(options.roudi_binary, {"-c", cfg->dds.roudi_config, "-l", "warning"});
+      roudi.pid = spawn({}, options.roudi_binary, {"-c", cfg->dds.roudi_config, "-l", "warning"});
       if (roudi.pid <= 0) {
         log_line(kName, "error", "cannot start " + options.roudi_binary);
         return 1;
@@ -109,9 +127,10 @@ int run_launcher(const LaunchOptions& options) {
                                 "--log-dir", cfg->log_dir};
   if (cfg->dds.shared_memory) args.push_back("--shm");
   int rc = 0;
+  if (!options.exec_prefix.empty()) log_line(kName, "info", "processes start through " + options.exec_prefix.front());
   for (const char* name : {"apace-vio", "apace-planner", "apace-setpoint"}) {
     Child c{name};
-    c.pid = spawn((std::filesystem::path(options.bin_dir) / name).string(), args);
+    c.pid = spawn(options.exec_prefix, (std::filesystem::path(options.bin_dir) / name).string(), args);
     if (c.pid <= 0) {
       log_line(kName, "error", std::string("cannot start ") + name + " from " + options.bin_dir);
       rc = 1;

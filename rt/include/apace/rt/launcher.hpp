@@ -4,6 +4,7 @@
 // stops everything it started by PID (processes first, RouDi last: RouDi SIGTERMs every
 // process still registered with it when it stops); prints where the histograms went.
 #include <string>
+#include <vector>
 
 #include "apace/rt/process_common.hpp"
 
@@ -14,7 +15,14 @@ struct LaunchOptions {
   std::string bin_dir;         // where the process executables are (apace-launch's folder)
   std::string roudi_binary = "/usr/bin/iox-roudi";
   double stop_timeout_s = 5.0; // SIGTERM, then SIGKILL after this
+  // Command run in front of each process executable (not RouDi), e.g. `qemu-aarch64 -L
+  // <sysroot>` when a cross build runs under emulation without binfmt_misc. From the
+  // environment variable APACE_EXEC_PREFIX (split at whitespace); empty on a vehicle.
+  std::vector<std::string> exec_prefix;
 };
+
+// Splits APACE_EXEC_PREFIX-style text at whitespace (no quoting: paths without spaces).
+std::vector<std::string> split_exec_prefix(const char* text);
 
 // Exit status: 0 after a clean stop (signal or --duration), 1 when a process failed or
 // exited early, 2 for a bad configuration or a RouDi of another user.
