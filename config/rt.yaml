@@ -34,3 +34,17 @@ setpoint:
   max_trajectory_age_s: 1.0               # older (header stamp): hold; must exceed planner.replan_period_s
   max_odometry_age_s: 0.2                 # older: hold
   max_jump_m: 0.5                         # a larger step between setpoints: hold
+  link:                                   # apace-setpoint also hands every setpoint to an autopilot link
+    kind: none                            # none | cyphal | px4 (drivers/README.md)
+    status_rate_hz: 10.0                  # rt/apace/autopilot/status while a link is on [0.5, 100]
+    cyphal:                               # kind: cyphal (Cyphal/CAN v1.0)
+      interface: can0                     # SocketCAN interface, or unix:PATH (apace-can bus unix:PATH)
+      node_id: 42                         # ours [0, 127]
+      autopilot_node_id: 1                # whose uavcan.node.Heartbeat is tracked; != node_id
+      subject_id: 1200                    # apace.SetpointNed [0, 8191], not 7509
+      mtu: 64                             # 64 (CAN FD) | 8 (classic CAN)
+    px4:                                  # kind: px4 (uXRCE-DDS agent topics, PX4 v1.15 messages)
+      namespace: ""                       # "" or e.g. px4_1 (topics /px4_1/fmu/...)
+      topic_suffix: ""                    # "" for v1.15; newer PX4 releases: e.g. _v1
+      offboard_rate_hz: 10.0              # OffboardControlMode [2.5, 100]; PX4 needs > 2 Hz
+      status_timeout_s: 1.0               # vehicle_status older: stale; twice as old: lost [0.1, 10]

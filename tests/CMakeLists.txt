@@ -83,3 +83,20 @@ if(TARGET apace-planner AND TARGET apace-setpoint AND TARGET apace-vio AND TARGE
                                                     APACE_CPACK_COMMAND="${CMAKE_CPACK_COMMAND}")
   add_dependencies(packaging_test apace-planner apace-setpoint apace-vio apace-plan apace-profile)
 endif()
+
+# apace-setpoint -> autopilot links (drivers/setpoint_link): Cyphal over the virtual bus.
+if(TARGET apace_setpoint_link AND TARGET apace-can AND TARGET apace-setpoint)
+  apace_test(setpoint_link_test SOURCES setpoint_link_test.cpp DEPS apace::setpoint_link apace_test_support
+    LABELS integration TIMEOUT 120)
+  add_dependencies(setpoint_link_test apace-can apace-setpoint apace-vio)
+endif()
+if(TARGET apace_px4_link AND APACE_BUILD_TESTS)
+  # Stands where PX4 + the uXRCE-DDS agent would (setpoint_link_test starts it).
+  add_executable(px4_peer support/px4_peer_main.cpp)
+  set_target_properties(px4_peer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  target_link_libraries(px4_peer PRIVATE apace::px4_link)
+  apace_warnings(px4_peer)
+  if(TARGET setpoint_link_test)
+    add_dependencies(setpoint_link_test px4_peer)
+  endif()
+endif()

@@ -52,7 +52,7 @@ TEST(RtQos, OneTablePerProfile) {
 
   // What Cyclone gets is what the table says.
   for (QosProfile p : {QosProfile::kSensorData, QosProfile::kSharedMemoryStream, QosProfile::kLatchedState,
-                       QosProfile::kStatus}) {
+                       QosProfile::kStatus, QosProfile::kSensorDataLatched}) {
     const QosSpec s = qos_spec(p);
     QosHandle q = make_qos(p);
     dds_reliability_kind_t rel{};

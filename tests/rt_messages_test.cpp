@@ -35,6 +35,7 @@ TEST(RtMessages, FixedSizeRos2Names) {
   expect_named<msg::PlannerStatus>("apace_msgs::msg::dds_::PlannerStatus_");
   expect_named<msg::Setpoint>("apace_msgs::msg::dds_::Setpoint_");
   expect_named<msg::LoopStatus>("apace_msgs::msg::dds_::LoopStatus_");
+  expect_named<msg::AutopilotStatus>("apace_msgs::msg::dds_::AutopilotStatus_");
 }
 
 TEST(RtMessages, ArraySizesMatchConstants) {
@@ -138,7 +139,7 @@ TEST(RtMessages, RoudiMempoolsHoldEveryMessage) {
   for (std::size_t p : pools) EXPECT_EQ(p % 64, 0u) << p;
   for (std::size_t size : {sizeof(msg::CameraFrames), sizeof(msg::Features), sizeof(msg::Odometry), sizeof(msg::Goal),
                            sizeof(msg::Trajectory), sizeof(msg::PlannerStatus), sizeof(msg::Setpoint),
-                           sizeof(msg::LoopStatus)}) {
+                           sizeof(msg::LoopStatus), sizeof(msg::AutopilotStatus)}) {
     bool fits = false;
     for (std::size_t p : pools) fits = fits || p >= size + kHeaderAllowance;
     EXPECT_TRUE(fits) << "no mempool holds a " << size << "-byte message";
@@ -186,7 +187,7 @@ TEST(RtMessages, Ros2MsgFilesMatchIdl) {
   const std::filesystem::path src(APACE_SOURCE_DIR);
   const std::string idl = read_text(src / "rt/msg/apace_msgs.idl");
   for (const char* name : {"Header", "CameraFrames", "Feature", "Features", "Odometry", "Goal", "Trajectory",
-                           "PlannerStatus", "Setpoint", "LoopStatus"}) {
+                           "PlannerStatus", "Setpoint", "LoopStatus", "AutopilotStatus"}) {
     const auto path = src / "rt/msg/ros2" / (std::string(name) + ".msg");
     ASSERT_TRUE(std::filesystem::exists(path)) << path;
     const auto want = idl_fields(idl, name);

@@ -198,5 +198,50 @@ TEST(RtProcessConfig, StrictErrorsNameTheKey) {
   EXPECT_NE(ages.error().message.find("setpoint.max_trajectory_age_s"), std::string::npos) << ages.error().message;
 }
 
+// setpoint.link: the shipped default is none; each backend's keys parse and are checked.
+TEST(RtProcessConfig, SetpointLinkSection) {
+  const std::string base = "version: 1\nscenario: s.yaml\ndds: {udp_config: u.xml, shm_config: s.xml}\n";
+  auto shipped = load_process_config(std::string(APACE_SOURCE_DIR) + "/config/rt.yaml");
+  ASSERT_TRUE(shipped) << shipped.error().message;
+  EXPECT_EQ(shipped->setpoint.link.kind, "none");
+  EXPECT_EQ(shipped->setpoint.link.cyphal.subject_id, 1200);
+  EXPECT_EQ(shipped->setpoint.link.px4.topic_suffix, "");
+
+  auto cy = parse_process_config(base + "setpoint:\n  link:\n    kind: cyphal\n    status_rate_hz: 20\n"
+                                        "    cyphal: {interface: unix:/tmp/bus, node_id: 10, autopilot_node_id: 3, "
+                                        "subject_id: 1300, mtu: 8}\n",
+                                 "rt.yaml", "");
+  ASSERT_TRUE(cy) << cy.error().message;
+  EXPECT_EQ(cy->setpoint.link.kind, "cyphal");
+  EXPECT_DOUBLE_EQ(cy->setpoint.link.status_rate_hz, 20.0);
+  EXPECT_EQ(cy->setpoint.link.cyphal.interface, "unix:/tmp/bus");
+  EXPECT_EQ(cy->setpoint.link.cyphal.node_id, 10);
+  EXPECT_EQ(cy->setpoint.link.cyphal.autopilot_node_id, 3);
+  EXPECT_EQ(cy->setpoint.link.cyphal.subject_id, 1300);
+  EXPECT_EQ(cy->setpoint.link.cyphal.mtu, 8);
+
+  auto px = parse_process_config(base + "setpoint: {link: {kind: px4, px4: {namespace: px4_1, topic_suffix: _v1, "
+                                        "offboard_rate_hz: 20}}}\n",
+                                 "rt.yaml", "");
+  ASSERT_TRUE(px) << px.error().message;
+  EXPECT_EQ(px->setpoint.link.px4.topic_namespace, "px4_1");
+  EXPECT_EQ(px->setpoint.link.px4.topic_suffix, "_v1");
+  EXPECT_DOUBLE_EQ(px->setpoint.link.px4.offboard_rate_hz, 20.0);
+
+  const auto error_of = [&](const std::string& link) {
+    auto r = parse_process_config(base + "setpoint: {link: " + link + "}\n", "rt.yaml", "");
+    return r ? std::string("parsed") : r.error().message;
+  };
+  EXPECT_NE(error_of("{kind: mavlink}").find("setpoint.link.kind"), std::string::npos) << error_of("{kind: mavlink}");
+  EXPECT_NE(error_of("{kind: cyphal, cyphal: {node_id: 200}}").find("setpoint.link.cyphal.node_id"), std::string::npos);
+  EXPECT_NE(error_of("{cyphal: {node_id: 5, autopilot_node_id: 5}}").find("autopilot_node_id"), std::string::npos);
+  EXPECT_NE(error_of("{cyphal: {subject_id: 7509}}").find("setpoint.link.cyphal.subject_id"), std::string::npos);
+  EXPECT_NE(error_of("{cyphal: {mtu: 16}}").find("setpoint.link.cyphal.mtu"), std::string::npos);
+  EXPECT_NE(error_of("{cyphal: {interfce: can0}}").find("interfce"), std::string::npos);
+  EXPECT_NE(error_of("{px4: {topic_suffix: v1}}").find("setpoint.link.px4.topic_suffix"), std::string::npos);
+  EXPECT_NE(error_of("{px4: {namespace: a/b}}").find("setpoint.link.px4.namespace"), std::string::npos);
+  EXPECT_NE(error_of("{px4: {offboard_rate_hz: 1}}").find("setpoint.link.px4.offboard_rate_hz"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace apace::rt

@@ -85,4 +85,10 @@ Rejection check(const msg::CameraFrames& m) noexcept {
   return Rejection::kNone;
 }
 
+Rejection check(const msg::AutopilotStatus& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (m.link > 2 || m.link_state > 3) return Rejection::kRange;
+  return Rejection::kNone;
+}
+
 }  // namespace apace::rt

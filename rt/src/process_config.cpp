@@ -1,5 +1,6 @@
 #include "apace/rt/process_config.hpp"
 
+#include <cctype>
 #include <filesystem>
 
 #include "apace/core/yaml_reader.hpp"
@@ -10,6 +11,51 @@ namespace {
 std::string resolve(const std::string& p, const std::string& base_dir) {
   if (p.empty() || std::filesystem::path(p).is_absolute() || base_dir.empty()) return p;
   return (std::filesystem::path(base_dir) / p).lexically_normal().string();
+}
+
+bool plain_name(const std::string& s) {
+  for (const char ch : s)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_') return false;
+  return true;
+}
+
+// setpoint.link (the values only; drivers/ builds the link from them).
+void read_link(const YamlNode& n, LinkSettings& l) {
+  if (auto k = n.optional("kind"))
+    l.kind = k->choice<std::string>({{"none", "none"}, {"cyphal", "cyphal"}, {"px4", "px4"}});
+  l.status_rate_hz = n.number_or("status_rate_hz", l.status_rate_hz, 0.5, 100.0);
+  if (auto cy = n.optional("cyphal")) {
+    if (auto i = cy->optional("interface")) {
+      l.cyphal.interface = i->string();
+      if (l.cyphal.interface.empty() || l.cyphal.interface == "unix:") i->fail("must name a CAN interface or unix:PATH");
+    }
+    if (auto v = cy->optional("node_id")) l.cyphal.node_id = static_cast<std::uint8_t>(v->integer(0, 127));
+    if (auto v = cy->optional("autopilot_node_id")) {
+      l.cyphal.autopilot_node_id = static_cast<std::uint8_t>(v->integer(0, 127));
+      if (l.cyphal.autopilot_node_id == l.cyphal.node_id) v->fail("must differ from node_id");
+    }
+    if (auto v = cy->optional("subject_id")) {
+      l.cyphal.subject_id = static_cast<std::uint16_t>(v->integer(0, 8191));
+      if (l.cyphal.subject_id == 7509) v->fail("7509 is uavcan.node.Heartbeat's subject");
+    }
+    if (auto v = cy->optional("mtu")) l.cyphal.mtu = v->choice<int>({{"64", 64}, {"8", 8}});
+    cy->finish();
+  }
+  if (auto px = n.optional("px4")) {
+    if (auto v = px->optional("namespace")) {
+      l.px4.topic_namespace = v->string();
+      if (!plain_name(l.px4.topic_namespace)) v->fail("letters, digits and '_' only");
+    }
+    if (auto v = px->optional("topic_suffix")) {
+      l.px4.topic_suffix = v->string();
+      const std::string& t = l.px4.topic_suffix;
+      if (!t.empty() && (t[0] != '_' || !plain_name(t))) v->fail("empty or '_' then letters/digits (e.g. _v1)");
+    }
+    l.px4.offboard_rate_hz = px->number_or("offboard_rate_hz", l.px4.offboard_rate_hz, 2.5, 100.0);
+    l.px4.status_timeout_s = px->number_or("status_timeout_s", l.px4.status_timeout_s, 0.1, 10.0);
+    px->finish();
+  }
+  n.finish();
 }
 
 Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
@@ -55,6 +101,7 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     c.setpoint.max_trajectory_age_s = sp->number_or("max_trajectory_age_s", c.setpoint.max_trajectory_age_s, 0.01, 60.0);
     c.setpoint.max_odometry_age_s = sp->number_or("max_odometry_age_s", c.setpoint.max_odometry_age_s, 0.005, 10.0);
     c.setpoint.max_jump_m = sp->number_or("max_jump_m", c.setpoint.max_jump_m, 0.001, 10.0);
+    if (auto link = sp->optional("link")) read_link(*link, c.setpoint.link);
     sp->finish();
   }
   root.finish();

@@ -8,6 +8,7 @@ QosSpec qos_spec(QosProfile profile) noexcept {
     case QosProfile::kSharedMemoryStream: return {true, false, 1, 0};
     case QosProfile::kLatchedState: return {true, true, 1, 10'000'000};
     case QosProfile::kStatus: return {true, false, 4, 0};
+    case QosProfile::kSensorDataLatched: return {false, true, 1, 0};
   }
   return {};
 }
@@ -18,6 +19,7 @@ std::string_view qos_name(QosProfile profile) noexcept {
     case QosProfile::kSharedMemoryStream: return "shm_stream";
     case QosProfile::kLatchedState: return "latched_state";
     case QosProfile::kStatus: return "status";
+    case QosProfile::kSensorDataLatched: return "sensor_data_latched";
   }
   return "?";
 }

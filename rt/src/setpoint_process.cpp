@@ -1,6 +1,12 @@
 // apace-setpoint: a periodic loop (setpoint.rate_hz) that takes the latest valid trajectory
 // and odometry without waiting for them, samples the trajectory at the current time and
-// publishes the setpoint (SetpointGenerator holds on stale or bad input).
+// publishes the setpoint (SetpointGenerator holds on stale or bad input). With
+// setpoint.link configured, every setpoint also goes to the autopilot link (a SetpointSink
+// built by the main's factory) and the link's view of the autopilot goes out on
+// rt/apace/autopilot/status; link state changes are logged as they happen.
+#include <unistd.h>
+
+#include <cstring>
 #include <sstream>
 
 #include "apace/rt/processes.hpp"
@@ -8,7 +14,7 @@
 
 namespace apace::rt {
 
-int run_setpoint(const CommonOptions& options) {
+int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_sink) {
   constexpr std::string_view kName = "apace-setpoint";
   auto cfg = load_with_overrides(options);
   if (!cfg) {
@@ -39,6 +45,32 @@ int run_setpoint(const CommonOptions& options) {
     return 1;
   }
 
+  const LinkSettings& link_cfg = cfg->setpoint.link;
+  std::unique_ptr<SetpointSink> sink;
+  if (link_cfg.kind != "none") {
+    if (!make_sink) {
+      log_line(kName, "error", "setpoint.link.kind " + link_cfg.kind + ": this build has no autopilot links");
+      return 2;
+    }
+    auto s = make_sink(link_cfg, pp);
+    if (!s) {
+      log_line(kName, "error", "setpoint.link (" + link_cfg.kind + "): " + s.error().message);
+      return 1;
+    }
+    sink = std::move(*s);
+    log_line(kName, "info", "autopilot link: " + link_cfg.kind);
+  }
+  auto ap_topic = Topic<msg::AutopilotStatus>::create(pp);
+  if (!ap_topic) {
+    log_line(kName, "error", ap_topic.error().message);
+    return 1;
+  }
+  auto ap_writer = Writer<msg::AutopilotStatus>::create(pp, *ap_topic);
+  if (!ap_writer) {
+    log_line(kName, "error", ap_writer.error().message);
+    return 1;
+  }
+
   SetpointLimits limits;
   limits.max_trajectory_age_ns = static_cast<std::int64_t>(cfg->setpoint.max_trajectory_age_s * 1e9);
   limits.max_odometry_age_ns = static_cast<std::int64_t>(cfg->setpoint.max_odometry_age_s * 1e9);
@@ -50,12 +82,18 @@ int run_setpoint(const CommonOptions& options) {
   msg::LoopStatus status{};
   ReceiveCounters traj_rx, odom_rx;
   std::uint64_t dds_errors = 0, status_seq = 0;
+  msg::AutopilotStatus ap{}, ap_prev{};
+  ap_prev.link_state = static_cast<std::uint8_t>(msg::AutopilotLinkState::kWaiting);
+  std::uint64_t ap_seq = 0, link_refused = 0;
+  char change_line[256];
 
   apply_schedule_entry(kName, "loop", *cfg);
   PeriodicLoop loop(static_cast<std::int64_t>(1e9 / cfg->setpoint.rate_hz));
   const std::uint64_t status_period_ns = static_cast<std::uint64_t>(cfg->status_period_s * 1e9);
   const std::uint64_t end_ns = stop_time_ns(options.duration_s);
   std::uint64_t next_status_ns = monotonic_ns() + status_period_ns;
+  const std::uint64_t ap_period_ns = static_cast<std::uint64_t>(1e9 / link_cfg.status_rate_hz);
+  std::uint64_t next_ap_ns = monotonic_ns();
   std::atomic<bool> done{false};
   log_line(kName, "info", "running at " + std::to_string(cfg->setpoint.rate_hz) + " Hz");
 
@@ -70,8 +108,30 @@ int run_setpoint(const CommonOptions& options) {
     auto o = take_latest_valid(*odom_reader, odom, odom_rx);
     if (!o) ++dds_errors;
     else if (*o) generator.set_odometry(odom);
+    if (sink) sink->poll(now_ns);
     if (generator.step(now_ns, sp)) {
       if (!sp_writer->publish([&](msg::Setpoint& out) noexcept { out = sp; })) ++dds_errors;
+      if (sink && !sink->send(sp, now_ns)) ++link_refused;
+    }
+    if (sink && now_ns >= next_ap_ns) {
+      next_ap_ns += ap_period_ns;
+      if (next_ap_ns <= now_ns) next_ap_ns = now_ns + ap_period_ns;
+      sink->status(now_ns, ap);
+      stamp(ap.header, msg::kFrameMapEnu, ++ap_seq, now_ns);
+      if (!ap_writer->write(ap)) ++dds_errors;
+      if (ap.link_state != ap_prev.link_state) {
+        // A status change: one line on stderr without allocating (log_line would).
+        const bool bad = ap.link_state >= static_cast<std::uint8_t>(msg::AutopilotLinkState::kStale);
+        const std::string_view prefix =
+            bad ? "apace-setpoint level=warn msg=\"" : "apace-setpoint level=info msg=\"";
+        std::memcpy(change_line, prefix.data(), prefix.size());
+        const std::size_t n = prefix.size() + describe_link_change(ap_prev, ap, change_line + prefix.size(),
+                                                                   sizeof(change_line) - prefix.size() - 2);
+        change_line[n] = '"';
+        change_line[n + 1] = '\n';
+        (void)!::write(STDERR_FILENO, change_line, n + 2);
+      }
+      ap_prev = ap;
     }
     if (now_ns >= next_status_ns) {
       next_status_ns += status_period_ns;
@@ -93,6 +153,12 @@ int run_setpoint(const CommonOptions& options) {
         << ",\"invalid\":" << traj_rx.rejected_invalid + odom_rx.rejected_invalid << "},\"writes\":{\"loaned\":"
         << sp_writer->counters().loaned << ",\"copied\":" << sp_writer->counters().copied
         << "},\"dds_errors\":" << dds_errors;
+  if (sink) {
+    sink->status(monotonic_ns(), ap);
+    extra << ",\"link\":{\"kind\":\"" << link_cfg.kind << "\",\"state\":" << static_cast<int>(ap.link_state)
+          << ",\"setpoints_sent\":" << ap.setpoints_sent << ",\"send_failures\":" << ap.send_failures
+          << ",\"refused\":" << link_refused << ",\"malformed\":" << ap.malformed << "}";
+  }
   auto path = write_histograms(cfg->log_dir, kName, "loop", loop.stats(), extra.str());
   if (path)
     log_line(kName, "info", "histograms: " + *path);

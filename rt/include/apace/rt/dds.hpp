@@ -82,10 +82,12 @@ struct MessageTraits;
 template <class T>
 class Topic {
  public:
-  static Result<Topic> create(const Participant& p) {
-    const dds_entity_t t =
-        dds_create_topic(p.get(), MessageTraits<T>::descriptor(), MessageTraits<T>::kTopic, nullptr, nullptr);
-    if (t < 0) return make_error(ErrorCode::kIoError, std::string("topic ") + MessageTraits<T>::kTopic + ": " +
+  static Result<Topic> create(const Participant& p) { return create(p, MessageTraits<T>::kTopic); }
+  // Under another name than MessageTraits<T>::kTopic (topics named at run time: PX4's
+  // namespaced and versioned topics).
+  static Result<Topic> create(const Participant& p, const std::string& name) {
+    const dds_entity_t t = dds_create_topic(p.get(), MessageTraits<T>::descriptor(), name.c_str(), nullptr, nullptr);
+    if (t < 0) return make_error(ErrorCode::kIoError, "topic " + name + ": " +
                                                           describe(DdsError{t, dds_strretcode(t), "dds_create_topic"}));
     Topic topic;
     topic.entity_ = Entity(t);

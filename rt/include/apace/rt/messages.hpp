@@ -21,6 +21,7 @@ using Trajectory = apace_msgs_msg_dds__Trajectory_;
 using PlannerStatus = apace_msgs_msg_dds__PlannerStatus_;
 using Setpoint = apace_msgs_msg_dds__Setpoint_;
 using LoopStatus = apace_msgs_msg_dds__LoopStatus_;
+using AutopilotStatus = apace_msgs_msg_dds__AutopilotStatus_;
 
 inline constexpr std::uint16_t kVersion = apace_msgs_msg_MSG_VERSION;
 inline constexpr std::uint32_t kImageWidthPx = apace_msgs_msg_IMAGE_WIDTH_PX;
@@ -36,6 +37,8 @@ enum class EstimatorState : std::uint8_t { kInitializing = 0, kTracking = 1, kDe
 enum class OdometrySource : std::uint8_t { kSimulated = 0, kVisualOdometry = 1 };
 enum class GoalCommand : std::uint8_t { kFlyTo = 0, kHold = 1, kLand = 2 };
 enum class SetpointMode : std::uint8_t { kTracking = 0, kHolding = 1, kIdle = 2 };
+enum class AutopilotLinkKind : std::uint8_t { kNone = 0, kCyphal = 1, kPx4 = 2 };
+enum class AutopilotLinkState : std::uint8_t { kWaiting = 0, kConnected = 1, kStale = 2, kLost = 3 };
 }  // namespace msg
 
 #define APACE_RT_MESSAGE(T, ctype, topic, profile)                                        \
@@ -53,6 +56,7 @@ APACE_RT_MESSAGE(msg::Trajectory, apace_msgs_msg_dds__Trajectory_, "rt/apace/pla
 APACE_RT_MESSAGE(msg::PlannerStatus, apace_msgs_msg_dds__PlannerStatus_, "rt/apace/planner/status", QosProfile::kStatus)
 APACE_RT_MESSAGE(msg::Setpoint, apace_msgs_msg_dds__Setpoint_, "rt/apace/setpoint", QosProfile::kSensorData)
 APACE_RT_MESSAGE(msg::LoopStatus, apace_msgs_msg_dds__LoopStatus_, "rt/apace/loop_status", QosProfile::kStatus)
+APACE_RT_MESSAGE(msg::AutopilotStatus, apace_msgs_msg_dds__AutopilotStatus_, "rt/apace/autopilot/status", QosProfile::kStatus)
 #undef APACE_RT_MESSAGE
 
 // Why a received sample was rejected.
@@ -67,6 +71,7 @@ Rejection check(const msg::Trajectory& m) noexcept;
 Rejection check(const msg::Setpoint& m) noexcept;
 Rejection check(const msg::Features& m) noexcept;
 Rejection check(const msg::CameraFrames& m) noexcept;
+Rejection check(const msg::AutopilotStatus& m) noexcept;
 
 // Fills a header with the current version.
 void stamp(msg::Header& h, std::uint8_t frame, std::uint64_t seq, std::uint64_t stamp_ns) noexcept;

@@ -34,11 +34,34 @@ struct PlannerSettings {
   double max_start_deviation_m = 0.5;  // current trajectory further than this from odometry: plan from odometry
 };
 
+// setpoint.link: where apace-setpoint hands each setpoint besides rt/apace/setpoint. Plain
+// values only: the links themselves live in drivers/ (rt never depends on drivers/).
+struct CyphalLinkSettings {
+  std::string interface = "can0";      // SocketCAN interface or unix:PATH (apace-can bus)
+  std::uint8_t node_id = 42;           // ours
+  std::uint8_t autopilot_node_id = 1;  // whose heartbeat is tracked
+  std::uint16_t subject_id = 1200;     // apace.SetpointNed
+  int mtu = 64;                        // 64 CAN FD, 8 classic CAN
+};
+struct Px4LinkSettings {
+  std::string topic_namespace;         // "" or e.g. "px4_1" (multi-vehicle: /px4_1/fmu/...)
+  std::string topic_suffix;            // "" for PX4 v1.15 message names; e.g. "_v1" for newer
+  double offboard_rate_hz = 10.0;      // OffboardControlMode; PX4 needs more than 2 Hz
+  double status_timeout_s = 1.0;       // vehicle_status older: stale; twice this: lost
+};
+struct LinkSettings {
+  std::string kind = "none";           // none | cyphal | px4
+  double status_rate_hz = 10.0;        // rt/apace/autopilot/status
+  CyphalLinkSettings cyphal;
+  Px4LinkSettings px4;
+};
+
 struct SetpointSettings {
   double rate_hz = 100.0;
   double max_trajectory_age_s = 1.0;
   double max_odometry_age_s = 0.2;
   double max_jump_m = 0.5;
+  LinkSettings link;
 };
 
 struct ProcessConfig {

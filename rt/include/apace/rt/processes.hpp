@@ -2,11 +2,14 @@
 // The bodies of the real-time processes; apps/ mains parse the command line and call these.
 // Each returns the process exit status (0 clean stop, 1 runtime failure, 2 bad config).
 #include "apace/rt/process_common.hpp"
+#include "apace/rt/setpoint_sink.hpp"
 
 namespace apace::rt {
 
 int run_vio(const CommonOptions& options);       // apace-vio (simulated odometry source for now)
 int run_planner(const CommonOptions& options);   // apace-planner
-int run_setpoint(const CommonOptions& options);  // apace-setpoint
+// apace-setpoint. With setpoint.link.kind other than none, make_sink builds the autopilot
+// link (drivers/, passed in by the main); without a factory such a config is an error.
+int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_sink = {});
 
 }  // namespace apace::rt

@@ -13,6 +13,8 @@ enum class QosProfile {
                         // frame); the writer QoS Cyclone's shared-memory documentation lists
   kLatchedState,    // reliable, transient local, keep last 1: a late joiner gets the latest (trajectory, goal)
   kStatus,          // reliable, volatile, keep last 4 (planner and loop status)
+  kSensorDataLatched,  // best effort, transient local, keep last 1: what PX4's uXRCE-DDS client
+                       // writes on fmu/out (our readers of vehicle_status / vehicle_odometry)
 };
 
 struct QosSpec {

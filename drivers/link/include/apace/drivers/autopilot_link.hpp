@@ -32,11 +32,35 @@ const char* link_state_name(LinkState s) noexcept;
 enum class SendResult : std::uint8_t { kOk = 0, kWouldBlock, kBusOff, kIoError, kInvalid };
 const char* send_result_name(SendResult r) noexcept;
 
+// What the autopilot reports of itself beyond being alive: PX4's vehicle_status (the px4
+// link). A Cyphal heartbeat carries no arming or mode state: `known` stays false there.
+struct VehicleState {
+  bool known = false;
+  bool armed = false;     // arming_state == ARMING_STATE_ARMED (2)
+  bool offboard = false;  // nav_state == NAVIGATION_STATE_OFFBOARD (14)
+  bool failsafe = false;
+  std::uint8_t arming_state = 0;
+  std::uint8_t nav_state = 0;
+  std::uint64_t timestamp_us = 0;  // the autopilot's clock (µs since its boot)
+};
+
+// The autopilot's own estimate (PX4 vehicle_odometry), in its frames (NED, FRD body).
+struct VehicleOdometryNed {
+  bool known = false;
+  std::int64_t received_us = 0;    // local CLOCK_MONOTONIC
+  std::uint64_t timestamp_us = 0;  // autopilot clock
+  std::array<float, 3> position_ned_m{};
+  std::array<float, 4> q_frd_to_ned_wxyz{};
+  std::array<float, 3> velocity_ned_mps{};
+};
+
 struct AutopilotState {
   bool heard = false;
   std::uint8_t node_id = 0;
   cyphal::Heartbeat heartbeat;
-  std::int64_t last_heartbeat_us = 0;  // local CLOCK_MONOTONIC
+  std::int64_t last_heartbeat_us = 0;  // local CLOCK_MONOTONIC of the last heartbeat / vehicle_status
+  VehicleState vehicle;
+  VehicleOdometryNed odometry;
 };
 
 struct LinkCounters {

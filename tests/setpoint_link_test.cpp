@@ -1,0 +1,333 @@
+// Integration (label integration): apace-setpoint hands its setpoints to an autopilot link.
+//  - Cyphal: the real apace-setpoint (with apace-vio as odometry source) -> Cyphal/CAN over the
+//    Unix virtual bus (`apace-can bus`, started here) -> `apace-can sim-autopilot`, which
+//    decodes the setpoints and answers with heartbeats. The autopilot is then killed: the
+//    link reports loss within three heartbeat periods (rt/apace/autopilot/status and the log)
+//    while the setpoints keep coming at rate.
+//  - In-process: the setpoint loop with the link active allocates nothing after start-up.
+// Every process is started and stopped by PID with deadlines.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <regex>
+#include <sstream>
+
+#include "apace/drivers/cyphal_link.hpp"
+#include "apace/drivers/frame_conversion.hpp"
+#include "apace/drivers/px4_link.hpp"
+#include "apace/drivers/setpoint_link.hpp"
+#include "apace/rt/setpoint_generator.hpp"
+#include "rt_observer.hpp"
+#include "support/alloc_counter.hpp"
+
+namespace apace::rt::testing {
+namespace {
+
+namespace dr = apace::drivers;
+
+// Collects rt/apace/autopilot/status on its own participant.
+class StatusWatcher {
+ public:
+  StatusWatcher(std::uint32_t domain) {
+    p_ = must(Participant::create({domain, udp_config()}));
+    topic_ = must(Topic<msg::AutopilotStatus>::create(p_));
+    reader_ = must(Reader<msg::AutopilotStatus>::create(p_, topic_));
+  }
+  void poll() {
+    msg::AutopilotStatus s{};
+    for (;;) {
+      auto r = reader_.take(s);
+      if (!r || !*r) break;
+      if (check(s) == Rejection::kNone) statuses_.push_back(s);
+    }
+  }
+  // The first status in `state` at or after index `from`, or -1 within the timeout.
+  int wait_state(msg::AutopilotLinkState state, double timeout_s, std::size_t from = 0) {
+    const std::uint64_t end = monotonic_ns() + static_cast<std::uint64_t>(timeout_s * 1e9);
+    for (;;) {
+      poll();
+      for (std::size_t i = from; i < statuses_.size(); ++i)
+        if (statuses_[i].link_state == static_cast<std::uint8_t>(state)) return static_cast<int>(i);
+      if (monotonic_ns() >= end) return -1;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  const std::vector<msg::AutopilotStatus>& all() const { return statuses_; }
+
+ private:
+  Participant p_;
+  Topic<msg::AutopilotStatus> topic_;
+  Reader<msg::AutopilotStatus> reader_;
+  std::vector<msg::AutopilotStatus> statuses_;
+};
+
+bool wait_log(ProcessHarness& h, pid_t pid, const std::string& what, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (h.log_of(pid).find(what) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return h.log_of(pid).find(what) != std::string::npos;
+}
+
+// The first line of `text` containing `key` (empty when none).
+std::string line_with(const std::string& text, const std::string& key) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.find(key) != std::string::npos) return line;
+  return "";
+}
+double json_number(const std::string& line, const std::string& field) {
+  const std::regex re("\"" + field + "\":(-?[0-9.]+)");
+  std::smatch m;
+  return std::regex_search(line, m, re) ? std::stod(m[1]) : std::nan("");
+}
+std::vector<double> json_array(const std::string& line, const std::string& field) {
+  const std::regex re("\"" + field + "\":\\[(-?[0-9.]+),(-?[0-9.]+),(-?[0-9.]+)\\]");
+  std::smatch m;
+  if (!std::regex_search(line, m, re)) return {};
+  return {std::stod(m[1]), std::stod(m[2]), std::stod(m[3])};
+}
+
+TEST(SetpointLink, CyphalSetpointsReachTheAutopilotInNedAndLossIsDetected) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(21);
+  const std::string iface = "unix:" + (h.dir() / "bus.sock").string();
+  const pid_t bus = h.start("apace-can", {"bus", iface});
+  ASSERT_TRUE(wait_log(h, bus, "bus_ready", 5.0)) << h.all_logs();
+  const pid_t ap = h.start("apace-can", {"sim-autopilot", iface});
+  ASSERT_TRUE(wait_log(h, ap, "autopilot_ready", 5.0)) << h.all_logs();
+
+  const std::string cfg = h.write_config(domain, "  link:\n    kind: cyphal\n    status_rate_hz: 50\n"
+                                                 "    cyphal: {interface: " + iface + ", node_id: 42, "
+                                                 "autopilot_node_id: 1, subject_id: 1200, mtu: 64}\n");
+  Observer obs(domain, udp_config());
+  StatusWatcher status(domain);
+  const std::vector<std::string> args{"--config", cfg, "--duration", "60"};
+  const pid_t setpoint = h.start("apace-setpoint", args);
+  h.start("apace-vio", args);
+
+  // Connected: the setpoint process hears the autopilot's heartbeat.
+  const int connected = status.wait_state(msg::AutopilotLinkState::kConnected, 15.0);
+  ASSERT_GE(connected, 0) << h.all_logs();
+  EXPECT_EQ(status.all()[static_cast<std::size_t>(connected)].link, static_cast<std::uint8_t>(msg::AutopilotLinkKind::kCyphal));
+  EXPECT_FALSE(status.all()[static_cast<std::size_t>(connected)].state_known);  // heartbeats carry no arming state
+  ASSERT_TRUE(wait_log(h, ap, "first_setpoint", 10.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_for([&] { return obs.setpoints().size() > 50; }, 10.0)) << h.all_logs();
+
+  // The autopilot decoded the setpoint the process published (idle at the simulated VIO's
+  // start pose, ENU (-9, 0, 1.3) facing east) in NED: (0, -9, -1.3), yaw pi/2.
+  const msg::Setpoint& enu = obs.setpoints().front();
+  const dr::Vec3 ned = dr::enu_to_ned({enu.position_m[0], enu.position_m[1], enu.position_m[2]});
+  const std::regex re(R"("position_ned_m":\[(-?[0-9.]+),(-?[0-9.]+),(-?[0-9.]+)\],"yaw_ned_rad":(-?[0-9.]+))");
+  std::smatch m;
+  const std::string ap_log = h.log_of(ap);
+  ASSERT_TRUE(std::regex_search(ap_log, m, re)) << ap_log;
+  EXPECT_NEAR(std::stod(m[1]), ned[0], 1e-3);
+  EXPECT_NEAR(std::stod(m[2]), ned[1], 1e-3);
+  EXPECT_NEAR(std::stod(m[3]), ned[2], 1e-3);
+  EXPECT_NEAR(std::stod(m[1]), 0.0, 1e-3);
+  EXPECT_NEAR(std::stod(m[2]), -9.0, 1e-3);
+  EXPECT_NEAR(std::stod(m[3]), -1.3, 1e-3);
+  EXPECT_NEAR(std::stod(m[4]), dr::yaw_enu_to_ned(enu.yaw_rad), 1e-3);
+  EXPECT_NEAR(std::stod(m[4]), M_PI / 2, 1e-3);
+
+  // Kill the autopilot without a word.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  const std::size_t before = status.all().size();
+  const std::uint64_t killed_ns = monotonic_ns();
+  h.stop(ap, SIGKILL, 2.0);
+  obs.clear();
+  const int stale = status.wait_state(msg::AutopilotLinkState::kStale, 5.0, before);
+  const int lost = status.wait_state(msg::AutopilotLinkState::kLost, 6.0, before);
+  ASSERT_GE(lost, 0) << h.all_logs();
+  EXPECT_GE(stale, 0) << "stale before lost";
+  EXPECT_LT(stale, lost);
+  const double after_s = static_cast<double>(status.all()[static_cast<std::size_t>(lost)].header.stamp_ns - killed_ns) * 1e-9;
+  RecordProperty("loss_detected_after_s", std::to_string(after_s));
+  EXPECT_LE(after_s, 3.0) << "three heartbeat periods";
+  EXPECT_GT(after_s, 0.5);
+  EXPECT_TRUE(wait_log(h, setpoint, "autopilot link lost", 2.0)) << h.log_of(setpoint);
+
+  // The setpoint loop runs on at rate (100 Hz) with the autopilot gone.
+  obs.clear();
+  obs.collect_for(1.0);
+  EXPECT_GT(obs.setpoints().size(), 80u);
+  EXPECT_LT(obs.max_gap_s(), 0.25);
+  EXPECT_TRUE(h.running(setpoint));
+  EXPECT_EQ(h.stop(setpoint), 0) << h.log_of(setpoint);
+}
+
+// PX4 uXRCE-DDS backend: a separate Cyclone process (px4_peer) subscribes by PX4's topic names
+// and sees our writers' type names, TrajectorySetpoint fields in NED with NaN jerk and PX4-clock
+// timestamps, and OffboardControlMode faster than PX4's 2 Hz; its fake vehicle_status drives
+// the link's reported state, and its exit is detected as loss.
+TEST(SetpointLink, Px4TopicsTypesFieldsAndVehicleStatus) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(24);
+  const pid_t peer = h.start_path(std::string(APACE_BINARY_DIR) + "/tests/px4_peer", "px4_peer",
+                                  {"--domain", std::to_string(domain), "--config", udp_config(), "--duration", "8"});
+  ASSERT_TRUE(wait_log(h, peer, "peer_ready", 5.0)) << h.all_logs();
+  const std::string cfg = h.write_config(domain, "  link:\n    kind: px4\n    status_rate_hz: 50\n"
+                                                 "    px4: {offboard_rate_hz: 10, status_timeout_s: 0.5}\n");
+  StatusWatcher status(domain);
+  const std::vector<std::string> args{"--config", cfg, "--duration", "60"};
+  const pid_t setpoint = h.start("apace-setpoint", args);
+  h.start("apace-vio", args);
+
+  const int connected = status.wait_state(msg::AutopilotLinkState::kConnected, 15.0);
+  ASSERT_GE(connected, 0) << h.all_logs();
+  const msg::AutopilotStatus c = status.all()[static_cast<std::size_t>(connected)];
+  EXPECT_EQ(c.link, static_cast<std::uint8_t>(msg::AutopilotLinkKind::kPx4));
+  EXPECT_TRUE(c.state_known);
+  EXPECT_TRUE(c.armed);
+  EXPECT_TRUE(c.offboard);
+  EXPECT_FALSE(c.failsafe);
+  EXPECT_EQ(c.px4_arming_state, 2);
+  EXPECT_EQ(c.px4_nav_state, 14);
+  EXPECT_GT(c.px4_status_timestamp_us, 0u);
+  EXPECT_TRUE(wait_log(h, setpoint, "autopilot link connected", 2.0)) << h.log_of(setpoint);
+
+  ASSERT_TRUE(wait_log(h, peer, "peer_done", 15.0)) << h.all_logs();
+  const std::string out = h.log_of(peer);
+  // Topic and type names as PX4's uxrce_dds_client and px4_msgs have them.
+  EXPECT_NE(out.find(R"("topic":"rt/fmu/in/trajectory_setpoint","type":"px4_msgs::msg::dds_::TrajectorySetpoint_")"),
+            std::string::npos) << out;
+  EXPECT_NE(out.find(R"("topic":"rt/fmu/in/offboard_control_mode","type":"px4_msgs::msg::dds_::OffboardControlMode_")"),
+            std::string::npos) << out;
+  // Setpoint fields: idle at the simulated VIO's start pose, ENU (-9, 0, 1.3) facing east ->
+  // NED (0, -9, -1.3), yaw pi/2, zero velocity and acceleration, jerk NaN (uncontrolled).
+  const std::string later = line_with(out, "\"event\":\"trajectory_setpoint\",\"n\":100");
+  ASSERT_FALSE(later.empty()) << out;
+  const auto pos = json_array(later, "position");
+  ASSERT_EQ(pos.size(), 3u) << later;
+  EXPECT_NEAR(pos[0], 0.0, 1e-3);
+  EXPECT_NEAR(pos[1], -9.0, 1e-3);
+  EXPECT_NEAR(pos[2], -1.3, 1e-3);
+  EXPECT_EQ(json_array(later, "velocity"), (std::vector<double>{0.0, 0.0, 0.0}));
+  EXPECT_EQ(json_array(later, "acceleration"), (std::vector<double>{0.0, 0.0, 0.0}));
+  EXPECT_NE(later.find("\"jerk_nan\":true"), std::string::npos) << later;
+  EXPECT_NEAR(json_number(later, "yaw"), M_PI / 2, 1e-4);
+  EXPECT_NEAR(json_number(later, "yawspeed"), 0.0, 1e-6);
+  // Timestamps in the autopilot's clock (µs since its boot), estimated from vehicle_status.
+  const double ts_error_us = json_number(later, "timestamp_error_us");
+  EXPECT_GE(ts_error_us, -20'000.0) << later;
+  EXPECT_LE(ts_error_us, 100'000.0) << later;
+  // OffboardControlMode: position + velocity + acceleration, continuously above 2 Hz.
+  const std::string mode = line_with(out, "\"event\":\"offboard_control_mode\"");
+  EXPECT_NE(mode.find(R"("position":1,"velocity":1,"acceleration":1,"attitude":0,"body_rate":0,"thrust_and_torque":0,"direct_actuator":0)"),
+            std::string::npos) << mode;
+  const std::string done = line_with(out, "peer_done");
+  EXPECT_GE(json_number(done, "offboard_modes"), 30.0) << done;  // 10 Hz over most of 8 s
+  EXPECT_LT(json_number(done, "max_offboard_gap_ms"), 500.0) << done;
+  EXPECT_GE(json_number(done, "setpoints"), 300.0) << done;
+
+  // The peer is gone: vehicle_status stops, the link reports loss (2 x status_timeout_s).
+  const std::size_t before = status.all().size();
+  const int lost = status.wait_state(msg::AutopilotLinkState::kLost, 5.0, before);
+  EXPECT_GE(lost, 0) << h.all_logs();
+  EXPECT_TRUE(h.running(setpoint));
+  EXPECT_EQ(h.stop(setpoint), 0) << h.log_of(setpoint);
+}
+
+TEST(SetpointLink, Px4TopicNamesTakeNamespaceAndVersionSuffix) {
+  EXPECT_EQ(dr::px4::topic_name("", "in", "trajectory_setpoint", ""), "rt/fmu/in/trajectory_setpoint");
+  EXPECT_EQ(dr::px4::topic_name("px4_1", "out", "vehicle_status", "_v1"), "rt/px4_1/fmu/out/vehicle_status_v1");
+  EXPECT_STREQ(MessageTraits<dr::px4::TrajectorySetpoint>::descriptor()->m_typename,
+               "px4_msgs::msg::dds_::TrajectorySetpoint_");
+  EXPECT_STREQ(MessageTraits<dr::px4::VehicleStatus>::descriptor()->m_typename, "px4_msgs::msg::dds_::VehicleStatus_");
+  EXPECT_EQ(qos_spec(MessageTraits<dr::px4::TrajectorySetpoint>::kQos).reliable, false);
+  EXPECT_EQ(qos_spec(MessageTraits<dr::px4::TrajectorySetpoint>::kQos).transient_local, false);
+  EXPECT_EQ(qos_spec(MessageTraits<dr::px4::VehicleStatus>::kQos).reliable, false);
+  EXPECT_EQ(qos_spec(MessageTraits<dr::px4::VehicleStatus>::kQos).transient_local, true);
+}
+
+
+// The setpoint loop's steady state with a link: DDS take, generator, DDS publish, link poll /
+// send and the autopilot status write; returns the allocations counted over 300 iterations.
+struct AllocRun {
+  std::size_t allocations = 0;
+  std::uint64_t handed = 0;
+  msg::AutopilotStatus last{};
+};
+AllocRun run_loop_with_link(const Participant& p, SetpointSink& sink) {
+  AllocRun out;
+  auto odom_topic = must(Topic<msg::Odometry>::create(p));
+  auto sp_topic = must(Topic<msg::Setpoint>::create(p));
+  auto ap_topic = must(Topic<msg::AutopilotStatus>::create(p));
+  auto odom_w = must(Writer<msg::Odometry>::create(p, odom_topic));
+  auto odom_r = must(Reader<msg::Odometry>::create(p, odom_topic));
+  auto sp_w = must(Writer<msg::Setpoint>::create(p, sp_topic));
+  auto ap_w = must(Writer<msg::AutopilotStatus>::create(p, ap_topic));
+  SetpointGenerator gen(SetpointLimits{});
+  msg::Odometry odom{}, odom_in{};
+  odom.orientation_xyzw[3] = 1.0;
+  msg::Setpoint sp{};
+  ReceiveCounters rx;
+  std::uint64_t seq = 0;
+  auto iteration = [&](std::uint64_t now) noexcept {
+    stamp(odom.header, msg::kFrameMapEnu, ++seq, now);
+    (void)odom_w.write(odom);
+    if (auto r = take_latest_valid(odom_r, odom_in, rx); r && *r) gen.set_odometry(odom_in);
+    sink.poll(now);
+    if (gen.step(now, sp)) {
+      (void)sp_w.publish([&](msg::Setpoint& o) noexcept { o = sp; });
+      if (sink.send(sp, now)) ++out.handed;
+    }
+    sink.status(now, out.last);
+    stamp(out.last.header, msg::kFrameMapEnu, seq, now);
+    (void)ap_w.write(out.last);
+  };
+  std::atomic<bool> stop{false};
+  PeriodicLoop warm(2'000'000);
+  EXPECT_TRUE(warm.run(iteration, stop, 250));  // start-up: caches, the autopilot heard
+  out.handed = 0;
+  PeriodicLoop loop(2'000'000);  // 500 Hz: short, and the bus hub keeps up
+  apace::testing::AllocationCounter counter;
+  EXPECT_TRUE(loop.run(iteration, stop, 300));
+  out.allocations = counter.count();
+  return out;
+}
+
+TEST(SetpointLink, LoopWithCyphalLinkAllocatesNothing) {
+  ProcessHarness h;
+  const std::string iface = "unix:" + (h.dir() / "bus.sock").string();
+  const pid_t bus = h.start("apace-can", {"bus", iface});
+  ASSERT_TRUE(wait_log(h, bus, "bus_ready", 5.0)) << h.all_logs();
+  const pid_t ap = h.start("apace-can", {"sim-autopilot", iface});
+  ASSERT_TRUE(wait_log(h, ap, "autopilot_ready", 5.0)) << h.all_logs();
+  auto p = must(Participant::create({test_domain(22), udp_config()}));
+  LinkSettings ls;
+  ls.kind = "cyphal";
+  ls.cyphal.interface = iface;
+  auto sink = dr::make_setpoint_sink(ls, p);
+  ASSERT_TRUE(sink) << sink.error().message;
+  const AllocRun r = run_loop_with_link(p, **sink);
+  EXPECT_EQ(r.allocations, 0u);
+  EXPECT_GE(r.handed, 290u);
+  EXPECT_EQ(r.last.link, static_cast<std::uint8_t>(msg::AutopilotLinkKind::kCyphal));
+  EXPECT_EQ(r.last.link_state, static_cast<std::uint8_t>(msg::AutopilotLinkState::kConnected)) << h.all_logs();
+}
+
+TEST(SetpointLink, LoopWithPx4LinkAllocatesNothing) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(23);
+  const pid_t peer = h.start_path(std::string(APACE_BINARY_DIR) + "/tests/px4_peer", "px4_peer",
+                                  {"--domain", std::to_string(domain), "--config", udp_config(), "--duration", "20"});
+  ASSERT_TRUE(wait_log(h, peer, "peer_ready", 5.0)) << h.all_logs();
+  auto p = must(Participant::create({domain, udp_config()}));
+  LinkSettings ls;
+  ls.kind = "px4";
+  auto sink = dr::make_setpoint_sink(ls, p);
+  ASSERT_TRUE(sink) << sink.error().message;
+  const AllocRun r = run_loop_with_link(p, **sink);
+  EXPECT_EQ(r.allocations, 0u);
+  EXPECT_GE(r.handed, 290u);
+  EXPECT_EQ(r.last.link, static_cast<std::uint8_t>(msg::AutopilotLinkKind::kPx4));
+  EXPECT_EQ(r.last.link_state, static_cast<std::uint8_t>(msg::AutopilotLinkState::kConnected)) << h.all_logs();
+  EXPECT_TRUE(r.last.armed);
+}
+
+}  // namespace
+}  // namespace apace::rt::testing
