@@ -70,6 +70,21 @@ bool wait_log(ProcessHarness& h, pid_t pid, const std::string& what, double time
   return h.log_of(pid).find(what) != std::string::npos;
 }
 
+// Starts apace-setpoint with `link_yaml` as its setpoint.link section, and apace-vio, and
+// waits for the link to report connected (into *connected). Returns apace-setpoint's PID
+// (-1 when the link never connected).
+pid_t start_linked_setpoint(ProcessHarness& h, std::uint32_t domain, const std::string& link_yaml,
+                            StatusWatcher& status, msg::AutopilotStatus* connected) {
+  const std::string cfg = h.write_config(domain, link_yaml);
+  const std::vector<std::string> args{"--config", cfg, "--duration", "60"};
+  const pid_t setpoint = h.start("apace-setpoint", args);
+  h.start("apace-vio", args);
+  const int i = status.wait_state(msg::AutopilotLinkState::kConnected, 15.0);
+  if (i < 0) return -1;
+  *connected = status.all()[static_cast<std::size_t>(i)];
+  return setpoint;
+}
+
 // The first line of `text` containing `key` (empty when none).
 std::string line_with(const std::string& text, const std::string& key) {
   std::istringstream in(text);
@@ -99,20 +114,18 @@ TEST(SetpointLink, CyphalSetpointsReachTheAutopilotInNedAndLossIsDetected) {
   const pid_t ap = h.start("apace-can", {"sim-autopilot", iface});
   ASSERT_TRUE(wait_log(h, ap, "autopilot_ready", 5.0)) << h.all_logs();
 
-  const std::string cfg = h.write_config(domain, "  link:\n    kind: cyphal\n    status_rate_hz: 50\n"
-                                                 "    cyphal: {interface: " + iface + ", node_id: 42, "
-                                                 "autopilot_node_id: 1, subject_id: 1200, mtu: 64}\n");
   Observer obs(domain, udp_config());
   StatusWatcher status(domain);
-  const std::vector<std::string> args{"--config", cfg, "--duration", "60"};
-  const pid_t setpoint = h.start("apace-setpoint", args);
-  h.start("apace-vio", args);
-
+  msg::AutopilotStatus c{};
+  const pid_t setpoint = start_linked_setpoint(h, domain,
+                                               "  link:\n    kind: cyphal\n    status_rate_hz: 50\n"
+                                               "    cyphal: {interface: " + iface + ", node_id: 42, "
+                                               "autopilot_node_id: 1, subject_id: 1200, mtu: 64}\n",
+                                               status, &c);
   // Connected: the setpoint process hears the autopilot's heartbeat.
-  const int connected = status.wait_state(msg::AutopilotLinkState::kConnected, 15.0);
-  ASSERT_GE(connected, 0) << h.all_logs();
-  EXPECT_EQ(status.all()[static_cast<std::size_t>(connected)].link, static_cast<std::uint8_t>(msg::AutopilotLinkKind::kCyphal));
-  EXPECT_FALSE(status.all()[static_cast<std::size_t>(connected)].state_known);  // heartbeats carry no arming state
+  ASSERT_GT(setpoint, 0) << h.all_logs();
+  EXPECT_EQ(c.link, static_cast<std::uint8_t>(msg::AutopilotLinkKind::kCyphal));
+  EXPECT_FALSE(c.state_known);  // heartbeats carry no arming state
   ASSERT_TRUE(wait_log(h, ap, "first_setpoint", 10.0)) << h.all_logs();
   ASSERT_TRUE(obs.wait_for([&] { return obs.setpoints().size() > 50; }, 10.0)) << h.all_logs();
 
@@ -169,16 +182,13 @@ TEST(SetpointLink, Px4TopicsTypesFieldsAndVehicleStatus) {
   const pid_t peer = h.start_path(std::string(APACE_BINARY_DIR) + "/tests/px4_peer", "px4_peer",
                                   {"--domain", std::to_string(domain), "--config", udp_config(), "--duration", "8"});
   ASSERT_TRUE(wait_log(h, peer, "peer_ready", 5.0)) << h.all_logs();
-  const std::string cfg = h.write_config(domain, "  link:\n    kind: px4\n    status_rate_hz: 50\n"
-                                                 "    px4: {offboard_rate_hz: 10, status_timeout_s: 0.5}\n");
   StatusWatcher status(domain);
-  const std::vector<std::string> args{"--config", cfg, "--duration", "60"};
-  const pid_t setpoint = h.start("apace-setpoint", args);
-  h.start("apace-vio", args);
-
-  const int connected = status.wait_state(msg::AutopilotLinkState::kConnected, 15.0);
-  ASSERT_GE(connected, 0) << h.all_logs();
-  const msg::AutopilotStatus c = status.all()[static_cast<std::size_t>(connected)];
+  msg::AutopilotStatus c{};
+  const pid_t setpoint = start_linked_setpoint(h, domain,
+                                               "  link:\n    kind: px4\n    status_rate_hz: 50\n"
+                                               "    px4: {offboard_rate_hz: 10, status_timeout_s: 0.5}\n",
+                                               status, &c);
+  ASSERT_GT(setpoint, 0) << h.all_logs();
   EXPECT_EQ(c.link, static_cast<std::uint8_t>(msg::AutopilotLinkKind::kPx4));
   EXPECT_TRUE(c.state_known);
   EXPECT_TRUE(c.armed);
@@ -327,6 +337,17 @@ TEST(SetpointLink, LoopWithPx4LinkAllocatesNothing) {
   EXPECT_EQ(r.last.link, static_cast<std::uint8_t>(msg::AutopilotLinkKind::kPx4));
   EXPECT_EQ(r.last.link_state, static_cast<std::uint8_t>(msg::AutopilotLinkState::kConnected)) << h.all_logs();
   EXPECT_TRUE(r.last.armed);
+  EXPECT_TRUE(r.last.time_offset_valid);
+  // The peer's fake vehicle_odometry (NED (1, 2, -3), identity attitude) reached the link.
+  const auto* link_sink = dynamic_cast<const dr::LinkSetpointSink*>(sink->get());
+  ASSERT_NE(link_sink, nullptr);
+  const dr::VehicleOdometryNed& o = link_sink->link().autopilot().odometry;
+  ASSERT_TRUE(o.known);
+  EXPECT_FLOAT_EQ(o.position_ned_m[0], 1.0f);
+  EXPECT_FLOAT_EQ(o.position_ned_m[1], 2.0f);
+  EXPECT_FLOAT_EQ(o.position_ned_m[2], -3.0f);
+  EXPECT_FLOAT_EQ(o.q_frd_to_ned_wxyz[0], 1.0f);
+  EXPECT_GT(o.timestamp_us, 0u);
 }
 
 }  // namespace

@@ -128,11 +128,7 @@ void CyphalLink::publish_heartbeat(std::int64_t now_us) noexcept {
 
 void CyphalLink::poll(std::int64_t now_us) noexcept {
   if (!configured_) return;
-  if (now_us >= next_heartbeat_us_) {
-    publish_heartbeat(now_us);
-    next_heartbeat_us_ += config_.heartbeat_period_us;
-    if (next_heartbeat_us_ <= now_us) next_heartbeat_us_ = now_us + config_.heartbeat_period_us;
-  }
+  if (take_due(now_us, config_.heartbeat_period_us, next_heartbeat_us_)) publish_heartbeat(now_us);
   for (int i = 0; i < config_.max_frames_per_poll; ++i) {
     cyphal::CanFrame f;
     const IoResult r = socket_.receive(&f);

@@ -152,11 +152,7 @@ void Px4Link::on_odometry(const px4::VehicleOdometry& o, std::int64_t now_us) no
 
 void Px4Link::poll(std::int64_t now_us) noexcept {
   if (!configured_) return;
-  if (now_us >= next_mode_us_) {
-    publish_offboard_mode(now_us);
-    next_mode_us_ += config_.offboard_period_us;
-    if (next_mode_us_ <= now_us) next_mode_us_ = now_us + config_.offboard_period_us;
-  }
+  if (take_due(now_us, config_.offboard_period_us, next_mode_us_)) publish_offboard_mode(now_us);
   for (int i = 0; i < config_.max_samples_per_poll; ++i) {
     auto r = status_reader_.take_visit([&](const px4::VehicleStatus& s) {
       ++counters_.received_transfers;

@@ -78,6 +78,14 @@ class Participant {
 // Generated message type T with MessageTraits<T> (messages.hpp): descriptor, topic, QoS.
 template <class T>
 struct MessageTraits;
+// Declares MessageTraits for an idlc-generated type (inside namespace apace::rt).
+#define APACE_DDS_MESSAGE_TRAITS(T, ctype, topic, profile)                       \
+  template <>                                                                   \
+  struct MessageTraits<T> {                                                     \
+    static constexpr const char* kTopic = topic;                                \
+    static constexpr QosProfile kQos = profile;                                 \
+    static const dds_topic_descriptor_t* descriptor() { return &ctype##_desc; } \
+  };
 
 template <class T>
 class Topic {

@@ -41,13 +41,7 @@ enum class AutopilotLinkKind : std::uint8_t { kNone = 0, kCyphal = 1, kPx4 = 2 }
 enum class AutopilotLinkState : std::uint8_t { kWaiting = 0, kConnected = 1, kStale = 2, kLost = 3 };
 }  // namespace msg
 
-#define APACE_RT_MESSAGE(T, ctype, topic, profile)                                        \
-  template <>                                                                             \
-  struct MessageTraits<T> {                                                               \
-    static constexpr const char* kTopic = topic;                                          \
-    static constexpr QosProfile kQos = profile;                                           \
-    static const dds_topic_descriptor_t* descriptor() { return &ctype##_desc; }           \
-  };
+#define APACE_RT_MESSAGE APACE_DDS_MESSAGE_TRAITS
 APACE_RT_MESSAGE(msg::CameraFrames, apace_msgs_msg_dds__CameraFrames_, "rt/apace/camera/frames", QosProfile::kSharedMemoryStream)
 APACE_RT_MESSAGE(msg::Features, apace_msgs_msg_dds__Features_, "rt/apace/vio/features", QosProfile::kSensorData)
 APACE_RT_MESSAGE(msg::Odometry, apace_msgs_msg_dds__Odometry_, "rt/apace/vio/odometry", QosProfile::kSensorData)

@@ -80,6 +80,15 @@ struct LinkHealth {
   std::int64_t time_offset_us = 0;  // autopilot clock - local CLOCK_MONOTONIC
 };
 
+// A periodic duty (own heartbeat, OffboardControlMode): true when `next_us` is due; moves it
+// one period on (or a period past now after a stall, so missed periods are not replayed).
+inline bool take_due(std::int64_t now_us, std::int64_t period_us, std::int64_t& next_us) noexcept {
+  if (now_us < next_us) return false;
+  next_us += period_us;
+  if (next_us <= now_us) next_us = now_us + period_us;
+  return true;
+}
+
 class AutopilotLink {
  public:
   virtual ~AutopilotLink() = default;

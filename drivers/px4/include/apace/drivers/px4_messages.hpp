@@ -28,13 +28,7 @@ std::string topic_name(const std::string& ns, const char* direction, const char*
 namespace apace::rt {
 // PX4's uxrce_dds_client: its readers (fmu/in) are best effort, volatile, keep last; its
 // writers (fmu/out) best effort, transient local, keep last. Ours mirror them.
-#define APACE_PX4_MESSAGE(T, ctype, topic, profile)                              \
-  template <>                                                                   \
-  struct MessageTraits<T> {                                                     \
-    static constexpr const char* kTopic = topic;                                \
-    static constexpr QosProfile kQos = profile;                                 \
-    static const dds_topic_descriptor_t* descriptor() { return &ctype##_desc; } \
-  };
+#define APACE_PX4_MESSAGE APACE_DDS_MESSAGE_TRAITS
 APACE_PX4_MESSAGE(drivers::px4::TrajectorySetpoint, px4_msgs_msg_dds__TrajectorySetpoint_, "rt/fmu/in/trajectory_setpoint",
                   QosProfile::kSensorData)
 APACE_PX4_MESSAGE(drivers::px4::OffboardControlMode, px4_msgs_msg_dds__OffboardControlMode_,
