@@ -1,6 +1,7 @@
 // rt/ flight state machine: the nominal flight and every failsafe, each with its reason.
 #include <gtest/gtest.h>
 
+#include "apace/rt/autopilot_inputs.hpp"
 #include "apace/rt/flight_state.hpp"
 
 namespace apace::rt {
@@ -141,6 +142,46 @@ TEST(RtFlightState, ReadyFallsBackToIdle) {
   s.healthy();
   s.in.armed = false;
   EXPECT_EQ(s.step().reason, TransitionReason::kDisarmed);
+}
+
+// rt/apace/autopilot/status drives the autopilot inputs: PX4's reported arming and offboard
+// state pass through; a heartbeat-only (Cyphal) status never reports armed; a lost link's
+// last_heard_ns stops, and the machine lands on the link timeout.
+TEST(RtFlightState, AutopilotStatusFeedsTheInputs) {
+  msg::AutopilotStatus px4{};
+  px4.link = static_cast<std::uint8_t>(msg::AutopilotLinkKind::kPx4);
+  px4.last_heard_ns = 1234;
+  px4.state_known = true;
+  px4.armed = true;
+  px4.offboard = true;
+  FlightInputs in;
+  apply_autopilot_status(px4, in);
+  EXPECT_EQ(in.autopilot_heartbeat_ns, 1234u);
+  EXPECT_TRUE(in.armed);
+  EXPECT_TRUE(in.offboard);
+  msg::AutopilotStatus cyphal = px4;
+  cyphal.state_known = false;  // heartbeats carry no arming state
+  apply_autopilot_status(cyphal, in);
+  EXPECT_FALSE(in.armed);
+  EXPECT_FALSE(in.offboard);
+
+  Sim sim;
+  px4.last_heard_ns = sim.now;
+  apply_autopilot_status(px4, sim.in);
+  sim.in.odometry_stamp_ns = sim.now;
+  sim.in.estimator_tracking = true;
+  sim.in.landed = false;
+  Transition t = sim.fsm.update(sim.in, sim.now);
+  EXPECT_EQ(t.to, FlightState::kReady);
+  t = sim.fsm.update(sim.in, sim.now);
+  EXPECT_EQ(t.to, FlightState::kOffboard) << reason_name(t.reason);
+  // The link goes quiet: last_heard_ns stays, time moves past the link timeout.
+  sim.now += 600 * kMs;
+  sim.in.odometry_stamp_ns = sim.now;
+  apply_autopilot_status(px4, sim.in);
+  t = sim.fsm.update(sim.in, sim.now);
+  EXPECT_EQ(t.reason, TransitionReason::kLinkLost);
+  EXPECT_EQ(t.to, FlightState::kLand);
 }
 
 }  // namespace
