@@ -166,6 +166,7 @@ TEST(SetpointLink, CyphalSetpointsReachTheAutopilotInNedAndLossIsDetected) {
   // The setpoint loop runs on at rate (100 Hz) with the autopilot gone.
   obs.clear();
   obs.collect_for(1.0);
+  RecordProperty("setpoints_in_1s_after_loss", std::to_string(obs.setpoints().size()));
   EXPECT_GT(obs.setpoints().size(), 80u);
   EXPECT_LT(obs.max_gap_s(), 0.25);
   EXPECT_TRUE(h.running(setpoint));
@@ -222,6 +223,7 @@ TEST(SetpointLink, Px4TopicsTypesFieldsAndVehicleStatus) {
   EXPECT_NEAR(json_number(later, "yawspeed"), 0.0, 1e-6);
   // Timestamps in the autopilot's clock (µs since its boot), estimated from vehicle_status.
   const double ts_error_us = json_number(later, "timestamp_error_us");
+  RecordProperty("px4_timestamp_error_us", std::to_string(ts_error_us));
   EXPECT_GE(ts_error_us, -20'000.0) << later;
   EXPECT_LE(ts_error_us, 100'000.0) << later;
   // OffboardControlMode: position + velocity + acceleration, continuously above 2 Hz.
@@ -229,6 +231,7 @@ TEST(SetpointLink, Px4TopicsTypesFieldsAndVehicleStatus) {
   EXPECT_NE(mode.find(R"("position":1,"velocity":1,"acceleration":1,"attitude":0,"body_rate":0,"thrust_and_torque":0,"direct_actuator":0)"),
             std::string::npos) << mode;
   const std::string done = line_with(out, "peer_done");
+  RecordProperty("px4_max_offboard_gap_ms", std::to_string(json_number(done, "max_offboard_gap_ms")));
   EXPECT_GE(json_number(done, "offboard_modes"), 30.0) << done;  // 10 Hz over most of 8 s
   EXPECT_LT(json_number(done, "max_offboard_gap_ms"), 500.0) << done;
   EXPECT_GE(json_number(done, "setpoints"), 300.0) << done;
