@@ -244,6 +244,33 @@ TEST(SetpointLink, Px4TopicsTypesFieldsAndVehicleStatus) {
   EXPECT_EQ(h.stop(setpoint), 0) << h.log_of(setpoint);
 }
 
+// setpoint.link.px4.namespace and topic_suffix reach the wire: a peer on the namespaced,
+// versioned names (as a newer PX4 with a client namespace has them) hears us and we hear it.
+TEST(SetpointLink, Px4NamespaceAndSuffixEndToEnd) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(25);
+  const pid_t peer = h.start_path(std::string(APACE_BINARY_DIR) + "/tests/px4_peer", "px4_peer",
+                                  {"--domain", std::to_string(domain), "--config", udp_config(), "--duration", "4",
+                                   "--namespace", "px4_1", "--suffix", "_v1", "--arming-state", "1", "--nav-state", "2"});
+  ASSERT_TRUE(wait_log(h, peer, "peer_ready", 5.0)) << h.all_logs();
+  StatusWatcher status(domain);
+  msg::AutopilotStatus c{};
+  const pid_t setpoint = start_linked_setpoint(h, domain,
+                                               "  link:\n    kind: px4\n    status_rate_hz: 50\n"
+                                               "    px4: {namespace: px4_1, topic_suffix: _v1}\n",
+                                               status, &c);
+  ASSERT_GT(setpoint, 0) << h.all_logs();
+  EXPECT_FALSE(c.armed);  // arming_state 1 (disarmed)
+  EXPECT_FALSE(c.offboard);  // nav_state 2 (position control)
+  EXPECT_EQ(c.px4_nav_state, 2);
+  ASSERT_TRUE(wait_log(h, peer, "peer_done", 10.0)) << h.all_logs();
+  const std::string out = h.log_of(peer);
+  EXPECT_NE(out.find(R"("topic":"rt/px4_1/fmu/in/trajectory_setpoint_v1","type":"px4_msgs::msg::dds_::TrajectorySetpoint_")"),
+            std::string::npos) << out;
+  EXPECT_GE(json_number(line_with(out, "peer_done"), "setpoints"), 100.0) << out;
+  EXPECT_EQ(h.stop(setpoint), 0) << h.log_of(setpoint);
+}
+
 TEST(SetpointLink, Px4TopicNamesTakeNamespaceAndVersionSuffix) {
   EXPECT_EQ(dr::px4::topic_name("", "in", "trajectory_setpoint", ""), "rt/fmu/in/trajectory_setpoint");
   EXPECT_EQ(dr::px4::topic_name("px4_1", "out", "vehicle_status", "_v1"), "rt/px4_1/fmu/out/vehicle_status_v1");
