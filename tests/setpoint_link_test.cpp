@@ -271,6 +271,48 @@ TEST(SetpointLink, Px4NamespaceAndSuffixEndToEnd) {
   EXPECT_EQ(h.stop(setpoint), 0) << h.log_of(setpoint);
 }
 
+// Every field of a moving setpoint through the sink into PX4's TrajectorySetpoint: ENU -> NED
+// for position, velocity and acceleration, yaw and yaw rate to NED, jerk NaN, µs timestamp
+// (the local clock while no vehicle_status has given the autopilot's).
+TEST(SetpointLink, Px4SetpointFieldsFromAMovingSetpoint) {
+  auto p = must(Participant::create({test_domain(26), udp_config()}));
+  auto link = std::make_unique<dr::Px4Link>();
+  ASSERT_TRUE(link->configure(p, dr::Px4LinkConfig{}, 1000));
+  const dr::Px4Link& px4 = *link;
+  dr::LinkSetpointSink sink(std::move(link), msg::AutopilotLinkKind::kPx4);
+  msg::Setpoint sp{};
+  stamp(sp.header, msg::kFrameMapEnu, 1, 5'000'123'456ull);
+  const double pos[3] = {1.0, 2.0, 3.0}, vel[3] = {0.5, -0.25, 0.1}, acc[3] = {-1.0, 0.2, 0.3};
+  for (int d = 0; d < 3; ++d) {
+    sp.position_m[d] = pos[d];
+    sp.velocity_mps[d] = vel[d];
+    sp.acceleration_mps2[d] = acc[d];
+  }
+  sp.yaw_rad = 0.3;         // from east towards north
+  sp.yaw_rate_radps = 0.2;  // counter-clockwise seen from above
+  ASSERT_TRUE(sink.send(sp, 5'000'200'000ull));
+  const dr::px4::TrajectorySetpoint& m = px4.last_sent();
+  EXPECT_EQ(m.timestamp, 5'000'123u);
+  EXPECT_FLOAT_EQ(m.position[0], 2.0f);
+  EXPECT_FLOAT_EQ(m.position[1], 1.0f);
+  EXPECT_FLOAT_EQ(m.position[2], -3.0f);
+  EXPECT_FLOAT_EQ(m.velocity[0], -0.25f);
+  EXPECT_FLOAT_EQ(m.velocity[1], 0.5f);
+  EXPECT_FLOAT_EQ(m.velocity[2], -0.1f);
+  EXPECT_FLOAT_EQ(m.acceleration[0], 0.2f);
+  EXPECT_FLOAT_EQ(m.acceleration[1], -1.0f);
+  EXPECT_FLOAT_EQ(m.acceleration[2], -0.3f);
+  for (float j : m.jerk) EXPECT_TRUE(std::isnan(j));
+  EXPECT_NEAR(m.yaw, M_PI / 2 - 0.3, 1e-6);
+  EXPECT_FLOAT_EQ(m.yawspeed, -0.2f);
+  msg::AutopilotStatus st{};
+  sink.status(5'000'300'000ull, st);
+  EXPECT_EQ(st.setpoints_sent, 1u);
+  EXPECT_EQ(st.link_state, static_cast<std::uint8_t>(msg::AutopilotLinkState::kWaiting));
+  EXPECT_EQ(st.heard_age_ns, -1);
+  EXPECT_EQ(st.last_heard_ns, 0u);
+}
+
 TEST(SetpointLink, Px4TopicNamesTakeNamespaceAndVersionSuffix) {
   EXPECT_EQ(dr::px4::topic_name("", "in", "trajectory_setpoint", ""), "rt/fmu/in/trajectory_setpoint");
   EXPECT_EQ(dr::px4::topic_name("px4_1", "out", "vehicle_status", "_v1"), "rt/px4_1/fmu/out/vehicle_status_v1");
