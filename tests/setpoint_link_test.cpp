@@ -70,6 +70,16 @@ bool wait_log(ProcessHarness& h, pid_t pid, const std::string& what, double time
   return h.log_of(pid).find(what) != std::string::npos;
 }
 
+// Starts the PX4 stand-in (tests/support/px4_peer_main.cpp) for `duration_s` and waits until
+// it is ready; -1 when it did not come up.
+pid_t start_peer(ProcessHarness& h, std::uint32_t domain, const std::string& duration_s,
+                 const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args{"--domain", std::to_string(domain), "--config", udp_config(), "--duration", duration_s};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const pid_t peer = h.start_path(std::string(APACE_BINARY_DIR) + "/tests/px4_peer", "px4_peer", args);
+  return wait_log(h, peer, "peer_ready", 5.0) ? peer : -1;
+}
+
 // Starts apace-setpoint with `link_yaml` as its setpoint.link section, and apace-vio, and
 // waits for the link to report connected (into *connected). Returns apace-setpoint's PID
 // (-1 when the link never connected).
@@ -180,9 +190,8 @@ TEST(SetpointLink, CyphalSetpointsReachTheAutopilotInNedAndLossIsDetected) {
 TEST(SetpointLink, Px4TopicsTypesFieldsAndVehicleStatus) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(24);
-  const pid_t peer = h.start_path(std::string(APACE_BINARY_DIR) + "/tests/px4_peer", "px4_peer",
-                                  {"--domain", std::to_string(domain), "--config", udp_config(), "--duration", "8"});
-  ASSERT_TRUE(wait_log(h, peer, "peer_ready", 5.0)) << h.all_logs();
+  const pid_t peer = start_peer(h, domain, "8");
+  ASSERT_GT(peer, 0) << h.all_logs();
   StatusWatcher status(domain);
   msg::AutopilotStatus c{};
   const pid_t setpoint = start_linked_setpoint(h, domain,
@@ -249,10 +258,9 @@ TEST(SetpointLink, Px4TopicsTypesFieldsAndVehicleStatus) {
 TEST(SetpointLink, Px4NamespaceAndSuffixEndToEnd) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(25);
-  const pid_t peer = h.start_path(std::string(APACE_BINARY_DIR) + "/tests/px4_peer", "px4_peer",
-                                  {"--domain", std::to_string(domain), "--config", udp_config(), "--duration", "4",
-                                   "--namespace", "px4_1", "--suffix", "_v1", "--arming-state", "1", "--nav-state", "2"});
-  ASSERT_TRUE(wait_log(h, peer, "peer_ready", 5.0)) << h.all_logs();
+  const pid_t peer = start_peer(h, domain, "4",
+                                {"--namespace", "px4_1", "--suffix", "_v1", "--arming-state", "1", "--nav-state", "2"});
+  ASSERT_GT(peer, 0) << h.all_logs();
   StatusWatcher status(domain);
   msg::AutopilotStatus c{};
   const pid_t setpoint = start_linked_setpoint(h, domain,
@@ -395,9 +403,8 @@ TEST(SetpointLink, LoopWithCyphalLinkAllocatesNothing) {
 TEST(SetpointLink, LoopWithPx4LinkAllocatesNothing) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(23);
-  const pid_t peer = h.start_path(std::string(APACE_BINARY_DIR) + "/tests/px4_peer", "px4_peer",
-                                  {"--domain", std::to_string(domain), "--config", udp_config(), "--duration", "20"});
-  ASSERT_TRUE(wait_log(h, peer, "peer_ready", 5.0)) << h.all_logs();
+  const pid_t peer = start_peer(h, domain, "20");
+  ASSERT_GT(peer, 0) << h.all_logs();
   auto p = must(Participant::create({domain, udp_config()}));
   LinkSettings ls;
   ls.kind = "px4";
