@@ -78,14 +78,24 @@ class Participant {
 // Generated message type T with MessageTraits<T> (messages.hpp): descriptor, topic, QoS.
 template <class T>
 struct MessageTraits;
+// Declares MessageTraits for an idlc-generated type (inside namespace apace::rt).
+#define APACE_DDS_MESSAGE_TRAITS(T, ctype, topic, profile)                       \
+  template <>                                                                   \
+  struct MessageTraits<T> {                                                     \
+    static constexpr const char* kTopic = topic;                                \
+    static constexpr QosProfile kQos = profile;                                 \
+    static const dds_topic_descriptor_t* descriptor() { return &ctype##_desc; } \
+  };
 
 template <class T>
 class Topic {
  public:
-  static Result<Topic> create(const Participant& p) {
-    const dds_entity_t t =
-        dds_create_topic(p.get(), MessageTraits<T>::descriptor(), MessageTraits<T>::kTopic, nullptr, nullptr);
-    if (t < 0) return make_error(ErrorCode::kIoError, std::string("topic ") + MessageTraits<T>::kTopic + ": " +
+  static Result<Topic> create(const Participant& p) { return create(p, MessageTraits<T>::kTopic); }
+  // Under another name than MessageTraits<T>::kTopic (topics named at run time: PX4's
+  // namespaced and versioned topics).
+  static Result<Topic> create(const Participant& p, const std::string& name) {
+    const dds_entity_t t = dds_create_topic(p.get(), MessageTraits<T>::descriptor(), name.c_str(), nullptr, nullptr);
+    if (t < 0) return make_error(ErrorCode::kIoError, "topic " + name + ": " +
                                                           describe(DdsError{t, dds_strretcode(t), "dds_create_topic"}));
     Topic topic;
     topic.entity_ = Entity(t);
