@@ -7,6 +7,9 @@ schedule: schedule.yaml                   # optional; no real-time settings with
 log_dir: out/rt                           # histograms at shutdown (relative to the working directory)
 status_period_s: 1.0                      # rt/apace/loop_status [0.05, 60]
 
+launch:                                   # apace-launch
+  sim: false                              # also start apace-sim (HIL: set vio.source camera_topic)
+
 dds:
   domain_id: 0                            # [0, 230]
   udp_config: cyclonedds.xml              # tests / development (loopback); the vehicle: cyclonedds-deploy.xml
@@ -15,11 +18,26 @@ dds:
   roudi_config: roudi.toml                # apace-launch --shm starts iox-roudi -c this
 
 vio:
-  source: simulated                       # the only source until modules/vio lands
-  rate_hz: 100.0                          # [1, 1000]
-  position_noise_m: 0.0                   # standard deviation per axis [0, 1]
-  velocity_noise_mps: 0.0                 # [0, 1]
-  seed: 1
+  # simulated: SIMULATED odometry (perfect tracking of the last setpoint + noise, no camera);
+  # visual odometry (modules/vio StereoVo) on stereo pairs from:
+  #   camera_topic: rt/apace/camera/frames (apace-sim, or a camera driver)
+  #   directory:    a recorded sequence (vio.directory; layout in rt/README.md)
+  #   v4l2:         a V4L2 camera (vio.device), side-by-side pair in one frame
+  source: simulated
+  rate_hz: 100.0                          # [1, 1000] simulated: odometry rate; visual: frame-source poll rate
+  position_noise_m: 0.0                   # simulated: standard deviation per axis [0, 1]
+  velocity_noise_mps: 0.0                 # simulated: [0, 1]
+  seed: 1                                 # simulated: noise seed
+  calibration: camera_calibration.yaml    # visual: OpenCV calibration (intrinsics, stereo and body extrinsics)
+  # directory: recordings/run1            # source directory: required there
+  device: /dev/video0                     # source v4l2
+
+sim:                                      # apace-sim (simulated vehicle + rendered stereo camera)
+  camera_rate_hz: 0.0                     # [0, 120] rendered pairs (and ground truth) per second; 0: the scenario's camera rate
+  image_noise_sigma: 2.0                  # [0, 50] grey levels
+  disturbance_sigma_mps2: 0.3             # [0, 5] random force on the vehicle
+  seed: 1                                 # disturbance and image noise
+  texture_seed: 1                         # scene texture
 
 planner:
   method: apace                           # apace | paw | pag
@@ -28,6 +46,13 @@ planner:
   expected_latency_s: 0.1                 # a plan starts this far ahead on the current trajectory [0, 1]
   goal_tolerance_m: 0.2                   # at rest this close to the goal: no new plan [0.01, 5]
   max_start_deviation_m: 0.5              # current trajectory this far from the odometry: plan from the odometry
+
+flight:                                   # flight state machine (apace-planner): idle -> ready -> offboard -> tracking -> hold -> land
+  autopilot_link: none                    # none: no link input, the autopilot counts as connected, armed, offboard, airborne
+  link_timeout_s: 0.5                     # [0.01, 10] autopilot silent this long: land
+  estimator_timeout_s: 0.5                # [0.01, 10] odometry older (or not tracking): estimator lost -> hold
+  planner_timeout_s: 1.0                  # [0.05, 60] tracking without a new valid trajectory: hold
+  estimator_land_after_s: 2.0             # [0, 60] estimator lost this long while airborne: land
 
 setpoint:
   rate_hz: 100.0                          # [1, 1000]

@@ -74,6 +74,18 @@ if(TARGET apace-setpoint AND TARGET apace-vio AND TARGET apace-planner)
   add_dependencies(rt_shm_test apace-setpoint apace-vio apace-planner)
 endif()
 apace_test_if(apace_rt rt_flight_state_test SOURCES rt_flight_state_test.cpp DEPS apace::rt)
+# apace-vio's visual odometry (calibration, frame sources, VO source) and the HIL loop.
+if(TARGET apace_rt_vio AND TARGET apace_hil)
+  apace_test(vio_source_test SOURCES vio_source_test.cpp DEPS apace::rt_vio apace::hil)
+endif()
+if(TARGET apace-sim AND TARGET apace-vio AND TARGET apace-planner AND TARGET apace-setpoint AND TARGET apace-goal)
+  apace_test(hil_loop_test SOURCES hil_loop_test.cpp DEPS apace::rt LABELS integration TIMEOUT 120)
+  add_dependencies(hil_loop_test apace-sim apace-vio apace-planner apace-setpoint apace-goal)
+endif()
+if(TARGET apace-planner AND TARGET apace-setpoint AND TARGET apace-goal)
+  apace_test(rt_flight_state_process_test SOURCES rt_flight_state_process_test.cpp DEPS apace::rt LABELS integration TIMEOUT 120)
+  add_dependencies(rt_flight_state_process_test apace-planner apace-setpoint apace-goal)
+endif()
 
 # Packaging: staged install, systemd units, Debian package (needs every process built).
 find_program(APACE_SYSTEMD_ANALYZE systemd-analyze)

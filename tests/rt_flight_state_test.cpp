@@ -101,14 +101,45 @@ TEST(RtFlightState, HoldCommandAndPlannerFailureHold) {
   EXPECT_EQ(t.to, FlightState::kHold);
 }
 
-TEST(RtFlightState, EstimatorAndLinkLossLand) {
+TEST(RtFlightState, EstimatorLostHoldsThenLands) {
   Sim s;
   s.to_tracking();
   s.in.estimator_tracking = false;  // VO lost tracking
   s.in.autopilot_heartbeat_ns = s.now;
   Transition t = s.step();
   EXPECT_EQ(t.reason, TransitionReason::kEstimatorLost);
+  EXPECT_EQ(t.to, FlightState::kHold);
+  // A goal while lost waits; lost for estimator_land_timeout_ns (2 s): land.
+  s.in.command = GoalCommandInput::kFlyTo;
+  for (int i = 0; i < 190; ++i) {
+    s.in.autopilot_heartbeat_ns = s.now;
+    ASSERT_FALSE(s.step().changed()) << i;
+  }
+  s.in.autopilot_heartbeat_ns = s.now;
+  t = s.step(200);
+  EXPECT_EQ(t.reason, TransitionReason::kEstimatorLost);
+  EXPECT_EQ(t.from, FlightState::kHold);
   EXPECT_EQ(t.to, FlightState::kLand);
+
+  // Recovered within the timeout: stays in hold, and a new goal resumes tracking.
+  Sim r;
+  r.to_tracking();
+  r.in.estimator_tracking = false;
+  r.in.autopilot_heartbeat_ns = r.now;
+  ASSERT_EQ(r.step().to, FlightState::kHold);
+  r.in.autopilot_heartbeat_ns = r.now + 1000 * kMs;  // the link stays fine
+  EXPECT_FALSE(r.step(1000).changed());
+  r.healthy();
+  EXPECT_FALSE(r.step().changed());
+  r.now += 3000 * kMs;  // long after: the earlier loss does not count any more
+  r.healthy();
+  r.in.last_valid_trajectory_ns = r.now;
+  r.in.command = GoalCommandInput::kFlyTo;
+  EXPECT_EQ(r.step().reason, TransitionReason::kGoal);
+}
+
+TEST(RtFlightState, LinkLossLands) {
+  Transition t;
 
   Sim l;
   l.to_tracking();

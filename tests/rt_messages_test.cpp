@@ -35,6 +35,8 @@ TEST(RtMessages, FixedSizeRos2Names) {
   expect_named<msg::PlannerStatus>("apace_msgs::msg::dds_::PlannerStatus_");
   expect_named<msg::Setpoint>("apace_msgs::msg::dds_::Setpoint_");
   expect_named<msg::LoopStatus>("apace_msgs::msg::dds_::LoopStatus_");
+  expect_named<msg::FlightState>("apace_msgs::msg::dds_::FlightState_");
+  EXPECT_EQ(std::string(kGroundTruthTopic).rfind("rt/apace/", 0), 0u);
 }
 
 TEST(RtMessages, ArraySizesMatchConstants) {
@@ -119,6 +121,16 @@ TEST(RtMessages, ChecksRejectVersionNaNAndRange) {
   stamp(f.header, msg::kFrameCameraLeft, 1, 1);
   f.count = msg::kMaxFeatures + 1;
   EXPECT_EQ(check(f), Rejection::kRange);
+
+  msg::FlightState fs{};
+  stamp(fs.header, msg::kFrameMapEnu, 1, 1);
+  fs.state = 5;
+  EXPECT_EQ(check(fs), Rejection::kNone);
+  fs.state = 6;
+  EXPECT_EQ(check(fs), Rejection::kRange);
+  fs.state = 0;
+  fs.header.version = static_cast<std::uint16_t>(msg::kVersion + 1);
+  EXPECT_EQ(check(fs), Rejection::kVersion);
   EXPECT_EQ(rejection_name(Rejection::kVersion), "wrong_version");
 }
 
@@ -138,7 +150,7 @@ TEST(RtMessages, RoudiMempoolsHoldEveryMessage) {
   for (std::size_t p : pools) EXPECT_EQ(p % 64, 0u) << p;
   for (std::size_t size : {sizeof(msg::CameraFrames), sizeof(msg::Features), sizeof(msg::Odometry), sizeof(msg::Goal),
                            sizeof(msg::Trajectory), sizeof(msg::PlannerStatus), sizeof(msg::Setpoint),
-                           sizeof(msg::LoopStatus)}) {
+                           sizeof(msg::LoopStatus), sizeof(msg::FlightState)}) {
     bool fits = false;
     for (std::size_t p : pools) fits = fits || p >= size + kHeaderAllowance;
     EXPECT_TRUE(fits) << "no mempool holds a " << size << "-byte message";
@@ -186,7 +198,7 @@ TEST(RtMessages, Ros2MsgFilesMatchIdl) {
   const std::filesystem::path src(APACE_SOURCE_DIR);
   const std::string idl = read_text(src / "rt/msg/apace_msgs.idl");
   for (const char* name : {"Header", "CameraFrames", "Feature", "Features", "Odometry", "Goal", "Trajectory",
-                           "PlannerStatus", "Setpoint", "LoopStatus"}) {
+                           "PlannerStatus", "Setpoint", "LoopStatus", "FlightState"}) {
     const auto path = src / "rt/msg/ros2" / (std::string(name) + ".msg");
     ASSERT_TRUE(std::filesystem::exists(path)) << path;
     const auto want = idl_fields(idl, name);

@@ -34,13 +34,32 @@ void QuadrotorSim::reset(const Trajectory& traj) noexcept {
   disturbance_.setZero();
 }
 
+void QuadrotorSim::reset(const Eigen::Vector3d& p, double yaw_rad) noexcept {
+  t_ = 0.0;
+  state_.p = p;
+  state_.v.setZero();
+  state_.R = flat_attitude(Eigen::Vector3d::Zero(), yaw_rad);
+  state_.omega.setZero();
+  disturbance_.setZero();
+}
+
 void QuadrotorSim::step(const Trajectory& traj, double dt_s) noexcept {
   const double t = std::min(t_, traj.duration_s());
   const bool ended = t_ >= traj.duration_s();
-  const Eigen::Vector3d p_ref = traj.position.position(t);
-  const Eigen::Vector3d v_ref = ended ? Eigen::Vector3d::Zero() : traj.position.velocity(t);
-  const Eigen::Vector3d a_ref = ended ? Eigen::Vector3d::Zero() : traj.position.acceleration(t);
-  const double yaw_ref = traj.yaw.position(t)(0);
+  FlatReference ref;
+  ref.p = traj.position.position(t);
+  ref.v = ended ? Eigen::Vector3d::Zero() : traj.position.velocity(t);
+  ref.a = ended ? Eigen::Vector3d::Zero() : traj.position.acceleration(t);
+  ref.yaw_rad = traj.yaw.position(t)(0);
+  ref.yaw_rate_radps = ended ? 0.0 : traj.yaw.velocity(t)(0);
+  step(ref, dt_s);
+}
+
+void QuadrotorSim::step(const FlatReference& ref, double dt_s) noexcept {
+  const Eigen::Vector3d& p_ref = ref.p;
+  const Eigen::Vector3d& v_ref = ref.v;
+  const Eigen::Vector3d& a_ref = ref.a;
+  const double yaw_ref = ref.yaw_rad;
   const Eigen::Vector3d g(0, 0, -kGravity_mps2);
 
   // Controller: desired acceleration with drag compensation, thrust along body z, body rates
@@ -52,7 +71,7 @@ void QuadrotorSim::step(const Trajectory& traj, double dt_s) noexcept {
   const double thrust = std::clamp(f.dot(state_.R.col(2)), 0.0, params_.max_thrust_acc_mps2);
   const Eigen::Vector3d e_r = 0.5 * vee(R_des.transpose() * state_.R - state_.R.transpose() * R_des);
   // Feed-forward of the reference yaw rate (about world z, expressed in the body).
-  const double yaw_rate_ref = ended ? 0.0 : traj.yaw.velocity(t)(0);
+  const double yaw_rate_ref = ref.yaw_rate_radps;
   Eigen::Vector3d omega_cmd = -gains_.kr * e_r + state_.R.transpose() * Eigen::Vector3d(0, 0, yaw_rate_ref);
   for (int i = 0; i < 3; ++i) omega_cmd[i] = std::clamp(omega_cmd[i], -params_.max_rate_radps, params_.max_rate_radps);
 

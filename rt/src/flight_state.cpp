@@ -53,6 +53,8 @@ Transition FlightStateMachine::update(const FlightInputs& in, std::uint64_t now_
   const bool estimator_ok = in.estimator_tracking && fresh(now_ns, in.odometry_stamp_ns, limits_.estimator_timeout_ns);
   const bool airborne = state_ == FlightState::kOffboard || state_ == FlightState::kTracking ||
                         state_ == FlightState::kHold;
+  if (estimator_ok) estimator_lost_since_ns_ = 0;
+  else if (estimator_lost_since_ns_ == 0) estimator_lost_since_ns_ = now_ns;
   switch (state_) {
     case FlightState::kIdle:
       if (link_ok && estimator_ok && in.armed) return go(FlightState::kReady, TransitionReason::kPreflightOk);
@@ -75,7 +77,12 @@ Transition FlightStateMachine::update(const FlightInputs& in, std::uint64_t now_
     if (!link_ok) return go(FlightState::kLand, TransitionReason::kLinkLost);
     if (!in.armed) return go(FlightState::kIdle, TransitionReason::kDisarmed);
     if (!in.offboard) return go(FlightState::kIdle, TransitionReason::kOffboardLost);
-    if (!estimator_ok) return go(FlightState::kLand, TransitionReason::kEstimatorLost);
+    if (!estimator_ok) {
+      // Hold first (a visual estimator recovers when texture returns); land when it does not.
+      if (state_ != FlightState::kHold) return go(FlightState::kHold, TransitionReason::kEstimatorLost);
+      if (now_ns - estimator_lost_since_ns_ >= static_cast<std::uint64_t>(limits_.estimator_land_timeout_ns))
+        return go(FlightState::kLand, TransitionReason::kEstimatorLost);
+    }
     if (in.command == GoalCommandInput::kLand) return go(FlightState::kLand, TransitionReason::kLandCommand);
   }
   if (in.command == GoalCommandInput::kFlyTo) pending_goal_ = true;
@@ -84,7 +91,7 @@ Transition FlightStateMachine::update(const FlightInputs& in, std::uint64_t now_
     case FlightState::kOffboard:
     case FlightState::kHold:
       // A goal waits here until the planner has a valid trajectory for it.
-      if (pending_goal_ && in.trajectory_valid) {
+      if (pending_goal_ && in.trajectory_valid && estimator_ok) {
         pending_goal_ = false;
         return go(FlightState::kTracking, TransitionReason::kGoal);
       }

@@ -109,15 +109,17 @@ int run_launcher(const LaunchOptions& options) {
                                 "--log-dir", cfg->log_dir};
   if (cfg->dds.shared_memory) args.push_back("--shm");
   int rc = 0;
-  for (const char* name : {"apace-vio", "apace-planner", "apace-setpoint"}) {
+  std::vector<std::string> names{"apace-vio", "apace-planner", "apace-setpoint"};
+  if (cfg->launch.sim) names.insert(names.begin(), "apace-sim");  // the world first: its frames feed apace-vio
+  for (const std::string& name : names) {
     Child c{name};
     c.pid = spawn((std::filesystem::path(options.bin_dir) / name).string(), args);
     if (c.pid <= 0) {
-      log_line(kName, "error", std::string("cannot start ") + name + " from " + options.bin_dir);
+      log_line(kName, "error", "cannot start " + name + " from " + options.bin_dir);
       rc = 1;
       break;
     }
-    log_line(kName, "info", std::string("started ") + name + " pid " + std::to_string(c.pid));
+    log_line(kName, "info", "started " + name + " pid " + std::to_string(c.pid));
     children.push_back(c);
   }
 
@@ -154,9 +156,11 @@ int run_launcher(const LaunchOptions& options) {
     stop(roudi, options.stop_timeout_s);
     log_line(kName, "info", "stopped iox-roudi pid " + std::to_string(roudi.pid));
   }
-  for (const char* f : {"apace-vio-loop", "apace-planner-plan", "apace-setpoint-loop"}) {
-    const auto path = std::filesystem::path(cfg->log_dir) / (std::string(f) + "-histograms.json");
-    log_line(kName, "info", std::string(f) + " histograms: " +
+  std::vector<std::string> histograms{"apace-vio-loop", "apace-planner-plan", "apace-setpoint-loop"};
+  if (cfg->launch.sim) histograms.push_back("apace-sim-loop");
+  for (const std::string& f : histograms) {
+    const auto path = std::filesystem::path(cfg->log_dir) / (f + "-histograms.json");
+    log_line(kName, "info", f + " histograms: " +
                                 (std::filesystem::exists(path) ? path.string() : path.string() + " (missing)"));
   }
   return rc;

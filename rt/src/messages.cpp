@@ -85,4 +85,10 @@ Rejection check(const msg::CameraFrames& m) noexcept {
   return Rejection::kNone;
 }
 
+Rejection check(const msg::FlightState& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (m.state > 5 || m.previous_state > 5) return Rejection::kRange;
+  return Rejection::kNone;
+}
+
 }  // namespace apace::rt

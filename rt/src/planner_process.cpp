@@ -4,10 +4,16 @@
 // trajectories join), or from the odometry when there is no current trajectory or it has
 // drifted from the odometry. Every plan runs under the planner's deadline (0.25 s); a
 // failed plan keeps the last valid trajectory (re-sent with a fresh stamp).
+// The flight state machine (flight_state.hpp) runs here on the goal commands, the estimator
+// state (odometry), the planner's own results and the autopilot inputs (flight.autopilot_link:
+// none = connected); it gates planning: fly-to goals are planned in offboard / tracking (and
+// in hold for a new goal with a tracking estimator), hold and land publish a hold trajectory.
+// Every transition is logged and published on rt/apace/flight_state (also once a second).
 #include <cmath>
 #include <sstream>
 
 #include "apace/planner/planner_config.hpp"
+#include "apace/rt/flight_state.hpp"
 #include "apace/rt/processes.hpp"
 #include "apace/rt/tracing.hpp"
 #include "apace/rt/trajectory_message.hpp"
@@ -22,6 +28,15 @@ double yaw_of(const msg::Odometry& o) {
                w = o.orientation_xyzw[3];
   return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
 }
+GoalCommandInput command_input(std::uint8_t c) {
+  switch (static_cast<msg::GoalCommand>(c)) {
+    case msg::GoalCommand::kFlyTo: return GoalCommandInput::kFlyTo;
+    case msg::GoalCommand::kHold: return GoalCommandInput::kHold;
+    case msg::GoalCommand::kLand: return GoalCommandInput::kLand;
+  }
+  return GoalCommandInput::kNone;
+}
+std::int64_t to_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
 }  // namespace
 
 int run_planner(const CommonOptions& options) {
@@ -68,7 +83,8 @@ int run_planner(const CommonOptions& options) {
   auto traj_topic = Topic<msg::Trajectory>::create(pp);
   auto pstatus_topic = Topic<msg::PlannerStatus>::create(pp);
   auto lstatus_topic = Topic<msg::LoopStatus>::create(pp);
-  if (const Status s = first_error(goal_topic, odom_topic, traj_topic, pstatus_topic, lstatus_topic); !s) {
+  auto flight_topic = Topic<msg::FlightState>::create(pp);
+  if (const Status s = first_error(goal_topic, odom_topic, traj_topic, pstatus_topic, lstatus_topic, flight_topic); !s) {
     log_line(kName, "error", s.error().message);
     return 1;
   }
@@ -77,7 +93,9 @@ int run_planner(const CommonOptions& options) {
   auto traj_writer = Writer<msg::Trajectory>::create(pp, *traj_topic);
   auto pstatus_writer = Writer<msg::PlannerStatus>::create(pp, *pstatus_topic);
   auto lstatus_writer = Writer<msg::LoopStatus>::create(pp, *lstatus_topic);
-  if (const Status s = first_error(goal_reader, odom_reader, traj_writer, pstatus_writer, lstatus_writer); !s) {
+  auto flight_writer = Writer<msg::FlightState>::create(pp, *flight_topic);
+  if (const Status s = first_error(goal_reader, odom_reader, traj_writer, pstatus_writer, lstatus_writer, flight_writer);
+      !s) {
     log_line(kName, "error", s.error().message);
     return 1;
   }
@@ -102,6 +120,32 @@ int run_planner(const CommonOptions& options) {
   std::atomic<bool> done{false};
   std::string last_logged_error;
 
+  FlightLimits limits;
+  limits.link_timeout_ns = to_ns(cfg->flight.link_timeout_s);
+  limits.estimator_timeout_ns = to_ns(cfg->flight.estimator_timeout_s);
+  limits.planner_timeout_ns = to_ns(cfg->flight.planner_timeout_s);
+  limits.estimator_land_timeout_ns = to_ns(cfg->flight.estimator_land_after_s);
+  FlightStateMachine fsm(limits);
+  FlightInputs fin;
+  msg::FlightState fstate{};
+  std::uint64_t fstate_seq = 0, next_fstate_ns = 0;
+  std::uint32_t planned_goal_id = 0, fsm_goal_id_seen = 0;
+  std::uint8_t fsm_command_seen = 255;
+  bool last_plan_ok = false, at_goal_seen = false, hold_published = false;
+  FlightState hold_for = FlightState::kIdle;  // the state the current hold trajectory was made for
+  const bool link_configured = cfg->flight.autopilot_link != "none";
+  log_line(kName, "info", "flight state machine: autopilot_link=" + cfg->flight.autopilot_link +
+                              (link_configured ? "" : " (no link input: the autopilot counts as connected, armed, offboard)"));
+  auto publish_flight_state = [&](std::uint64_t now_ns) {
+    stamp(fstate.header, msg::kFrameMapEnu, ++fstate_seq, now_ns);
+    fstate.state = static_cast<std::uint8_t>(fsm.state());
+    fstate.link_configured = link_configured;
+    fstate.goal_id = have_goal ? goal.goal_id : 0;
+    fstate.transitions = fsm.transitions();
+    if (!flight_writer->write(fstate)) ++dds_errors;
+    next_fstate_ns = now_ns + 1'000'000'000ull;
+  };
+
   // Stamped when published (after planning), so its age at the setpoint is the transport's.
   auto publish_current = [&](std::uint64_t) {
     stamp(current.header, msg::kFrameMapEnu, ++traj_seq, monotonic_ns());
@@ -125,9 +169,61 @@ int run_planner(const CommonOptions& options) {
                        traj_writer->counters());
       if (!lstatus_writer->write(lstatus)) ++dds_errors;
     }
+
+    // Flight state machine: inputs of this iteration, at most one transition.
+    if (!link_configured) {
+      fin.autopilot_heartbeat_ns = now_ns;
+      fin.armed = fin.offboard = true;
+      fin.landed = false;
+    }
+    fin.odometry_stamp_ns = have_odom ? odom.header.stamp_ns : 0;
+    fin.estimator_tracking =
+        have_odom && odom.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking);
+    fin.trajectory_valid = have_goal && last_plan_ok && planned_goal_id == goal.goal_id &&
+                           goal.command == static_cast<std::uint8_t>(msg::GoalCommand::kFlyTo);
+    fin.at_goal = at_goal_seen;
+    fin.command = GoalCommandInput::kNone;
+    if (have_goal && (goal.goal_id != fsm_goal_id_seen || goal.command != fsm_command_seen)) {
+      fsm_goal_id_seen = goal.goal_id;
+      fsm_command_seen = goal.command;
+      fin.command = command_input(goal.command);
+    }
+    if (const Transition t = fsm.update(fin, now_ns); t.changed()) {
+      fstate.previous_state = static_cast<std::uint8_t>(t.from);
+      fstate.reason = static_cast<std::uint8_t>(t.reason);
+      fstate.last_transition_ns = now_ns;
+      log_line(kName, t.reason == TransitionReason::kEstimatorLost || t.reason == TransitionReason::kLinkLost ||
+                              t.reason == TransitionReason::kPlannerFailure
+                          ? "warn"
+                          : "info",
+               "flight state " + std::string(state_name(t.from)) + " -> " + std::string(state_name(t.to)) +
+                   " (reason " + std::string(reason_name(t.reason)) + ")");
+      publish_flight_state(now_ns);
+    } else if (now_ns >= next_fstate_ns) {
+      publish_flight_state(now_ns);
+    }
+
     if (!have_goal || !have_odom) return;
+    const FlightState fs = fsm.state();
+    const bool estimator_ok = fin.estimator_tracking;
+    // Hold / land states (failsafe or command) fly a hold trajectory; a new goal in hold is
+    // planned once the estimator tracks again (the state machine then enters tracking).
+    const bool holding = fs == FlightState::kLand || (fs == FlightState::kHold && !(fsm.goal_pending() && estimator_ok));
+    const bool may_plan = fs == FlightState::kOffboard || fs == FlightState::kTracking || fs == FlightState::kHold ||
+                          fs == FlightState::kLand;
     const bool goal_changed = goal.goal_id != goal_id_seen || goal.command != command_seen;
-    if (!goal_changed && now_ns < next_plan_ns) return;
+    const bool hold_changed = holding && (!hold_published || hold_for != fs);
+    if (!may_plan) {  // idle / ready: no trajectory; the goal is acknowledged and waits
+      if (goal_changed) {
+        goal_id_seen = goal.goal_id;
+        command_seen = goal.command;
+        pstatus.goal_id = goal.goal_id;
+        stamp(pstatus.header, msg::kFrameMapEnu, ++pstatus_seq, monotonic_ns());
+        if (!pstatus_writer->write(pstatus)) ++dds_errors;
+      }
+      return;
+    }
+    if (!goal_changed && !hold_changed && now_ns < next_plan_ns) return;
     goal_id_seen = goal.goal_id;
     command_seen = goal.command;
     next_plan_ns = now_ns + replan_ns;
@@ -164,14 +260,21 @@ int run_planner(const CommonOptions& options) {
     const auto command = static_cast<msg::GoalCommand>(goal.command);
     const bool at_goal = (req.start.position_m - req.goal_m).norm() < cfg->planner.goal_tolerance_m &&
                          req.start.velocity_mps.norm() < 0.1;
-    if (command != msg::GoalCommand::kFlyTo || at_goal) {
-      // Hold / land (landing itself belongs to the flight state machine, not done yet) and an
-      // arrived goal: stay where the start state is, re-sent as a heartbeat.
-      if (goal_changed || !have_current) {
+    at_goal_seen = at_goal && command == msg::GoalCommand::kFlyTo;
+    if (command != msg::GoalCommand::kFlyTo || at_goal || holding) {
+      // Hold / land states, hold / land commands and an arrived goal: stay where the start
+      // state is, re-sent as a heartbeat (landing itself is the autopilot's, through the link).
+      if (goal_changed || hold_changed || !have_current) {
         const double p[3] = {req.start.position_m.x(), req.start.position_m.y(), req.start.position_m.z()};
         hold_trajectory(p, req.start_yaw_rad, t0, ++plan_id, goal.goal_id, current);
         have_current = true;
-        log_line(kName, "info", command == msg::GoalCommand::kFlyTo ? "at goal: holding" : "hold command: holding");
+        hold_published = true;
+        hold_for = fs;
+        last_plan_ok = false;
+        fin.last_valid_trajectory_ns = now_ns;
+        log_line(kName, "info", "holding (flight state " + std::string(state_name(fs)) + ", command " +
+                                    (command == msg::GoalCommand::kFlyTo ? "fly_to" : command == msg::GoalCommand::kHold ? "hold" : "land") +
+                                    (at_goal ? ", at goal" : "") + ")");
       }
       pstatus.last_status = 0;
       pstatus.planning_time_s = 0.0;
@@ -185,6 +288,10 @@ int run_planner(const CommonOptions& options) {
       if (result.ok() && converted) {
         ++plan_id;
         have_current = true;
+        hold_published = false;
+        last_plan_ok = true;
+        planned_goal_id = goal.goal_id;
+        fin.last_valid_trajectory_ns = now_ns;
         pstatus.last_status = 0;
         pstatus.length_m = result.summary.metrics.length_m;
         pstatus.duration_s = result.summary.metrics.duration_s;
@@ -194,6 +301,7 @@ int run_planner(const CommonOptions& options) {
         last_logged_error.clear();
       } else {
         ++pstatus.failures;
+        last_plan_ok = false;
         pstatus.last_status = static_cast<std::uint8_t>(converted ? result.summary.status : converted.error().code);
         const std::string why = converted ? result.summary.message : converted.error().message;
         if (why != last_logged_error) {  // log a failure once until something else happens

@@ -32,12 +32,26 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
   dds.finish();
 
   if (auto vio = root.optional("vio")) {
-    if (auto n = vio->optional("source")) c.vio.source = n->choice<std::string>({{"simulated", "simulated"}});
+    if (auto n = vio->optional("source"))
+      c.vio.source = n->choice<std::string>({{"simulated", "simulated"}, {"camera_topic", "camera_topic"},
+                                             {"directory", "directory"}, {"v4l2", "v4l2"}});
     c.vio.rate_hz = vio->number_or("rate_hz", c.vio.rate_hz, 1.0, 1000.0);
     c.vio.position_noise_m = vio->number_or("position_noise_m", c.vio.position_noise_m, 0.0, 1.0);
     c.vio.velocity_noise_mps = vio->number_or("velocity_noise_mps", c.vio.velocity_noise_mps, 0.0, 1.0);
     if (auto n = vio->optional("seed")) c.vio.seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
+    if (auto n = vio->optional("calibration")) c.vio.calibration = resolve(n->string(), base_dir);
+    if (auto n = vio->optional("directory")) c.vio.directory = resolve(n->string(), base_dir);
+    if (auto n = vio->optional("device")) c.vio.device = n->string();
     vio->finish();
+  }
+  if (c.vio.calibration.empty()) c.vio.calibration = resolve("camera_calibration.yaml", base_dir);
+  if (auto sim = root.optional("sim")) {
+    c.sim.camera_rate_hz = sim->number_or("camera_rate_hz", c.sim.camera_rate_hz, 0.0, 120.0);
+    c.sim.image_noise_sigma = sim->number_or("image_noise_sigma", c.sim.image_noise_sigma, 0.0, 50.0);
+    c.sim.disturbance_sigma_mps2 = sim->number_or("disturbance_sigma_mps2", c.sim.disturbance_sigma_mps2, 0.0, 5.0);
+    if (auto n = sim->optional("seed")) c.sim.seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
+    if (auto n = sim->optional("texture_seed")) c.sim.texture_seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
+    sim->finish();
   }
   if (auto pl = root.optional("planner")) {
     if (auto n = pl->optional("method"))
@@ -50,6 +64,18 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
         pl->number_or("max_start_deviation_m", c.planner.max_start_deviation_m, 0.01, 10.0);
     pl->finish();
   }
+  if (auto la = root.optional("launch")) {
+    if (auto n = la->optional("sim")) c.launch.sim = n->boolean();
+    la->finish();
+  }
+  if (auto fl = root.optional("flight")) {
+    if (auto n = fl->optional("autopilot_link")) c.flight.autopilot_link = n->choice<std::string>({{"none", "none"}});
+    c.flight.link_timeout_s = fl->number_or("link_timeout_s", c.flight.link_timeout_s, 0.01, 10.0);
+    c.flight.estimator_timeout_s = fl->number_or("estimator_timeout_s", c.flight.estimator_timeout_s, 0.01, 10.0);
+    c.flight.planner_timeout_s = fl->number_or("planner_timeout_s", c.flight.planner_timeout_s, 0.05, 60.0);
+    c.flight.estimator_land_after_s = fl->number_or("estimator_land_after_s", c.flight.estimator_land_after_s, 0.0, 60.0);
+    fl->finish();
+  }
   if (auto sp = root.optional("setpoint")) {
     c.setpoint.rate_hz = sp->number_or("rate_hz", c.setpoint.rate_hz, 1.0, 1000.0);
     c.setpoint.max_trajectory_age_s = sp->number_or("max_trajectory_age_s", c.setpoint.max_trajectory_age_s, 0.01, 60.0);
@@ -59,6 +85,8 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
   }
   root.finish();
   if (!doc.ok()) return Unexpected<Error>{doc.error()};
+  if (c.vio.source == "directory" && c.vio.directory.empty())
+    return make_error(ErrorCode::kInvalidArgument, c.source_path + ": vio.directory: required when vio.source is directory");
   if (c.setpoint.max_trajectory_age_s <= c.planner.replan_period_s)
     return make_error(ErrorCode::kInvalidArgument,
                       c.source_path + ": setpoint.max_trajectory_age_s: must exceed planner.replan_period_s (" +

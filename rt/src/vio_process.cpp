@@ -1,13 +1,29 @@
-// apace-vio: for now the SIMULATED odometry source (SimulatedOdometrySource: perfect tracking
-// of the last setpoint plus noise) at vio.rate_hz, and an empty features topic. The image
-// source and the modules/vio estimator plug in behind OdometrySource.
+// apace-vio: odometry on rt/apace/vio/odometry and tracked features on rt/apace/vio/features
+// from the source vio.source names:
+//   simulated     SimulatedOdometrySource (perfect tracking of the last setpoint + noise) at
+//                 vio.rate_hz, features empty; a warning at start says so
+//   camera_topic, directory, v4l2
+//                 VisualOdometrySource: stereo pairs from that source, modules/vio StereoVo,
+//                 one odometry and one features sample per processed pair; the loop polls
+//                 the frame source at vio.rate_hz
+// The map frame is the scenario's: the estimate starts from its start pose.
 #include <sstream>
 
 #include "apace/rt/odometry_source.hpp"
 #include "apace/rt/processes.hpp"
+#include "apace/rt/visual_odometry_source.hpp"
 #include "apace/scenario/scenario.hpp"
 
 namespace apace::rt {
+
+namespace {
+Result<std::unique_ptr<StereoFrameSource>> make_frame_source(const ProcessConfig& cfg, const Participant& pp,
+                                                             const StereoCalibration& cal) {
+  if (cfg.vio.source == "camera_topic") return make_camera_topic_source(pp, cal.width_px, cal.height_px);
+  if (cfg.vio.source == "directory") return make_directory_source(cfg.vio.directory, cal.width_px, cal.height_px);
+  return make_v4l2_source(cfg.vio.device, cal.width_px, cal.height_px);
+}
+}  // namespace
 
 int run_vio(const CommonOptions& options) {
   constexpr std::string_view kName = "apace-vio";
@@ -20,6 +36,16 @@ int run_vio(const CommonOptions& options) {
   if (!scenario) {
     log_line(kName, "error", scenario.error().message);
     return 2;
+  }
+  const bool simulated = cfg->vio.source == "simulated";
+  StereoCalibration calibration;
+  if (!simulated) {
+    auto cal = load_stereo_calibration(cfg->vio.calibration);
+    if (!cal) {
+      log_line(kName, "error", cal.error().message);
+      return 2;
+    }
+    calibration = *cal;
   }
   const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
@@ -44,18 +70,39 @@ int run_vio(const CommonOptions& options) {
     log_line(kName, "error", s.error().message);
     return 1;
   }
-  log_line(kName, "warn", "odometry source: SIMULATED (perfect tracking of the last setpoint + noise), not visual odometry");
 
   const double start[3] = {scenario->start_position_m.x(), scenario->start_position_m.y(),
                            scenario->start_position_m.z()};
-  SimulatedOdometrySource source(start, scenario->start_yaw_rad, cfg->vio.position_noise_m,
-                                 cfg->vio.velocity_noise_mps, cfg->vio.seed);
-  OdometrySource& odometry = source;
+  SimulatedOdometrySource simulated_source(start, scenario->start_yaw_rad, cfg->vio.position_noise_m,
+                                           cfg->vio.velocity_noise_mps, cfg->vio.seed);
+  std::unique_ptr<VisualOdometrySource> visual;
+  if (simulated) {
+    log_line(kName, "warn", "odometry source: SIMULATED (perfect tracking of the last setpoint + noise), not visual odometry");
+  } else {
+    auto frames = make_frame_source(*cfg, pp, calibration);
+    if (!frames) {
+      log_line(kName, "error", frames.error().message);
+      return 1;
+    }
+    Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+    T_wb.linear() = Eigen::AngleAxisd(scenario->start_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T_wb.translation() = scenario->start_position_m;
+    auto vo = VisualOdometrySource::create(std::move(*frames), calibration, T_wb);
+    if (!vo) {
+      log_line(kName, "error", vo.error().message);
+      return 2;
+    }
+    visual = std::move(*vo);
+    log_line(kName, "info", "odometry source: visual odometry (StereoVo) on " + cfg->vio.source + " frames, calibration " +
+                                cfg->vio.calibration + ", start pose of " + cfg->scenario);
+  }
+  OdometrySource& odometry = simulated ? static_cast<OdometrySource&>(simulated_source) : *visual;
   msg::Setpoint sp{};
   msg::Odometry odom{};
   msg::LoopStatus status{};
   ReceiveCounters sp_rx;
   std::uint64_t dds_errors = 0, status_seq = 0, feat_seq = 0, tick = 0;
+  int exit_code = 0;
 
   apply_schedule_entry(kName, "loop", *cfg);
   PeriodicLoop loop(static_cast<std::int64_t>(1e9 / cfg->vio.rate_hz));
@@ -69,13 +116,23 @@ int run_vio(const CommonOptions& options) {
       done.store(true, std::memory_order_relaxed);
       return;
     }
-    auto r = take_latest_valid(*sp_reader, sp, sp_rx);
-    if (!r) ++dds_errors;
-    else if (*r) source.track(sp);
+    if (simulated) {
+      auto r = take_latest_valid(*sp_reader, sp, sp_rx);
+      if (!r) ++dds_errors;
+      else if (*r) simulated_source.track(sp);
+    }
     if (odometry.estimate(now_ns, odom)) {
       if (!odom_writer->publish([&](msg::Odometry& out) noexcept { out = odom; })) ++dds_errors;
+      if (visual) {
+        auto w = feat_writer->publish([&](msg::Features& f) noexcept { visual->features(++feat_seq, f); });
+        if (!w) ++dds_errors;
+      }
     }
-    if (++tick % 5 == 0) {  // features at a fifth of the odometry rate; none until modules/vio
+    if (visual && (visual->error() || visual->finished())) {
+      done.store(true, std::memory_order_relaxed);
+      return;
+    }
+    if (simulated && ++tick % 5 == 0) {  // the simulated source tracks nothing: empty features at a fifth of the rate
       auto w = feat_writer->publish([&](msg::Features& f) noexcept {
         stamp(f.header, msg::kFrameCameraLeft, ++feat_seq, now_ns);
         f.image_stamp_ns = now_ns;
@@ -85,21 +142,31 @@ int run_vio(const CommonOptions& options) {
     }
     if (now_ns >= next_status_ns) {
       next_status_ns += status_period_ns;
-      fill_loop_status(status, kName, "loop", ++status_seq, now_ns, loop, sp_rx.rejected(), odom_writer->counters());
+      const std::uint64_t dropped = sp_rx.rejected() + (visual ? visual->rejected_frames() : 0);
+      fill_loop_status(status, kName, "loop", ++status_seq, now_ns, loop, dropped, odom_writer->counters());
       if (!status_writer->write(status)) ++dds_errors;
     }
   };
   auto r = loop.run(body, done);
   if (!r) log_line(kName, "error", r.error().text());
+  if (visual && visual->error()) {
+    log_line(kName, "error", visual->error()->message);
+    exit_code = 1;
+  } else if (visual && visual->finished()) {
+    log_line(kName, "info", "frame source finished: end of the recorded sequence");
+  }
   std::ostringstream extra;
-  extra << "\"odometry_source\":\"simulated\",\"setpoints_received\":" << sp_rx.accepted
+  extra << "\"odometry_source\":\"" << cfg->vio.source << "\",\"setpoints_received\":" << sp_rx.accepted
         << ",\"dropped\":" << sp_rx.rejected() << ",\"writes\":{\"loaned\":" << odom_writer->counters().loaned
         << ",\"copied\":" << odom_writer->counters().copied << "},\"dds_errors\":" << dds_errors;
+  if (visual)
+    extra << ",\"frames\":" << visual->frames() << ",\"lost_frames\":" << visual->lost_frames()
+          << ",\"rejected_frames\":" << visual->rejected_frames();
   auto path = write_histograms(cfg->log_dir, kName, "loop", loop.stats(), extra.str());
   if (path) log_line(kName, "info", "histograms: " + *path);
   else log_line(kName, "warn", path.error().message);
   log_line(kName, "info", "stopped: " + extra.str());
-  return r ? 0 : 1;
+  return r ? exit_code : 1;
 }
 
 }  // namespace apace::rt

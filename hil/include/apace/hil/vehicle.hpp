@@ -40,13 +40,26 @@ struct VehicleState {
 // n2 of visibility/camera_axes.hpp (the camera convention shared with the planner).
 Eigen::Matrix3d flat_attitude(const Eigen::Vector3d& acc_mps2, double yaw_rad) noexcept;
 
+// A flat-output reference for one instant: what a trajectory sample or a setpoint gives.
+struct FlatReference {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+  double yaw_rate_radps = 0.0;
+};
+
 class QuadrotorSim {
  public:
   QuadrotorSim(const VehicleParams& params, const ControllerGains& gains, std::uint64_t seed) noexcept;
   // Starts on the trajectory at t = 0 (position, velocity and flat attitude of the reference).
   void reset(const Trajectory& traj) noexcept;
+  // Starts at rest, hovering at p with the given yaw.
+  void reset(const Eigen::Vector3d& p, double yaw_rad) noexcept;
   // Advances by dt_s tracking the reference at the current time (held at the end).
   void step(const Trajectory& traj, double dt_s) noexcept;
+  // Advances by dt_s tracking a fixed reference (a setpoint).
+  void step(const FlatReference& ref, double dt_s) noexcept;
   const VehicleState& state() const noexcept { return state_; }
   double time_s() const noexcept { return t_; }
 

@@ -82,10 +82,11 @@ struct MessageTraits;
 template <class T>
 class Topic {
  public:
-  static Result<Topic> create(const Participant& p) {
-    const dds_entity_t t =
-        dds_create_topic(p.get(), MessageTraits<T>::descriptor(), MessageTraits<T>::kTopic, nullptr, nullptr);
-    if (t < 0) return make_error(ErrorCode::kIoError, std::string("topic ") + MessageTraits<T>::kTopic + ": " +
+  static Result<Topic> create(const Participant& p) { return create(p, MessageTraits<T>::kTopic); }
+  // The type on another topic name (the QoS stays the type's).
+  static Result<Topic> create(const Participant& p, const char* name) {
+    const dds_entity_t t = dds_create_topic(p.get(), MessageTraits<T>::descriptor(), name, nullptr, nullptr);
+    if (t < 0) return make_error(ErrorCode::kIoError, std::string("topic ") + name + ": " +
                                                           describe(DdsError{t, dds_strretcode(t), "dds_create_topic"}));
     Topic topic;
     topic.entity_ = Entity(t);

@@ -4,8 +4,8 @@
 // loss and planner failure. Pure logic (no DDS, no clock of its own, no allocation): the
 // caller feeds inputs with a monotonic time and logs each returned transition with its reason.
 //
-// Not wired into the processes yet: the autopilot link (drivers/, PX4 uXRCE-DDS or Cyphal)
-// that supplies AutopilotState and acts on offboard/land does not exist yet.
+// apace-planner runs it (flight: in config/rt.yaml). Until an autopilot link input is
+// configured there, the autopilot inputs are "connected, armed, offboard, airborne".
 #include <cstdint>
 #include <string_view>
 
@@ -22,7 +22,8 @@ enum class TransitionReason : std::uint8_t {
   kHoldCommand,        // tracking -> hold
   kLandCommand,        // airborne -> land
   kPlannerFailure,     // tracking -> hold (failsafe): no valid trajectory within the limit
-  kEstimatorLost,      // airborne -> land (failsafe); ready -> idle
+  kEstimatorLost,      // offboard/tracking -> hold (failsafe), hold -> land when lost for
+                       // estimator_land_timeout_ns; ready -> idle
   kLinkLost,           // airborne -> land (failsafe); ready -> idle
   kOffboardLost,       // the autopilot left offboard (pilot took over): -> idle
   kDisarmed,           // -> idle
@@ -55,6 +56,7 @@ struct FlightLimits {
   std::int64_t link_timeout_ns = 500'000'000;
   std::int64_t estimator_timeout_ns = 200'000'000;
   std::int64_t planner_timeout_ns = 1'000'000'000;  // tracking without a valid trajectory this long: hold
+  std::int64_t estimator_land_timeout_ns = 2'000'000'000;  // estimator lost this long (airborne): land
 };
 
 struct Transition {
@@ -78,6 +80,7 @@ class FlightStateMachine {
   FlightLimits limits_;
   FlightState state_ = FlightState::kIdle;
   bool pending_goal_ = false;  // a fly-to command not yet backed by a valid trajectory
+  std::uint64_t estimator_lost_since_ns_ = 0;  // 0: the estimator is fine
   std::uint64_t transitions_ = 0;
 };
 

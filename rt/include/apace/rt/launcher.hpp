@@ -1,6 +1,6 @@
 #pragma once
 // apace-launch: starts RouDi (when shared memory is on and no RouDi of this user runs), then
-// apace-vio, apace-planner and apace-setpoint; supervises them; forwards SIGINT/SIGTERM;
+// apace-vio, apace-planner and apace-setpoint (and first apace-sim when launch.sim); supervises them; forwards SIGINT/SIGTERM;
 // stops everything it started by PID (processes first, RouDi last: RouDi SIGTERMs every
 // process still registered with it when it stops); prints where the histograms went.
 #include <string>

@@ -19,6 +19,7 @@ using Odometry = apace_msgs_msg_dds__Odometry_;
 using Goal = apace_msgs_msg_dds__Goal_;
 using Trajectory = apace_msgs_msg_dds__Trajectory_;
 using PlannerStatus = apace_msgs_msg_dds__PlannerStatus_;
+using FlightState = apace_msgs_msg_dds__FlightState_;
 using Setpoint = apace_msgs_msg_dds__Setpoint_;
 using LoopStatus = apace_msgs_msg_dds__LoopStatus_;
 
@@ -33,7 +34,7 @@ inline constexpr std::uint8_t kFrameBodyFlu = apace_msgs_msg_FRAME_BODY_FLU;
 inline constexpr std::uint8_t kFrameCameraLeft = apace_msgs_msg_FRAME_CAMERA_LEFT;
 
 enum class EstimatorState : std::uint8_t { kInitializing = 0, kTracking = 1, kDegraded = 2, kLost = 3 };
-enum class OdometrySource : std::uint8_t { kSimulated = 0, kVisualOdometry = 1 };
+enum class OdometrySource : std::uint8_t { kSimulated = 0, kVisualOdometry = 1, kGroundTruth = 2 };
 enum class GoalCommand : std::uint8_t { kFlyTo = 0, kHold = 1, kLand = 2 };
 enum class SetpointMode : std::uint8_t { kTracking = 0, kHolding = 1, kIdle = 2 };
 }  // namespace msg
@@ -51,6 +52,7 @@ APACE_RT_MESSAGE(msg::Odometry, apace_msgs_msg_dds__Odometry_, "rt/apace/vio/odo
 APACE_RT_MESSAGE(msg::Goal, apace_msgs_msg_dds__Goal_, "rt/apace/goal", QosProfile::kLatchedState)
 APACE_RT_MESSAGE(msg::Trajectory, apace_msgs_msg_dds__Trajectory_, "rt/apace/planner/trajectory", QosProfile::kLatchedState)
 APACE_RT_MESSAGE(msg::PlannerStatus, apace_msgs_msg_dds__PlannerStatus_, "rt/apace/planner/status", QosProfile::kStatus)
+APACE_RT_MESSAGE(msg::FlightState, apace_msgs_msg_dds__FlightState_, "rt/apace/flight_state", QosProfile::kLatchedState)
 APACE_RT_MESSAGE(msg::Setpoint, apace_msgs_msg_dds__Setpoint_, "rt/apace/setpoint", QosProfile::kSensorData)
 APACE_RT_MESSAGE(msg::LoopStatus, apace_msgs_msg_dds__LoopStatus_, "rt/apace/loop_status", QosProfile::kStatus)
 #undef APACE_RT_MESSAGE
@@ -67,6 +69,10 @@ Rejection check(const msg::Trajectory& m) noexcept;
 Rejection check(const msg::Setpoint& m) noexcept;
 Rejection check(const msg::Features& m) noexcept;
 Rejection check(const msg::CameraFrames& m) noexcept;
+Rejection check(const msg::FlightState& m) noexcept;
+
+// Odometry of the simulator's vehicle (apace-sim): the same type on its own topic.
+inline constexpr const char* kGroundTruthTopic = "rt/apace/sim/ground_truth";
 
 // Fills a header with the current version.
 void stamp(msg::Header& h, std::uint8_t frame, std::uint64_t seq, std::uint64_t stamp_ns) noexcept;

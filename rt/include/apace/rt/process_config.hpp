@@ -18,11 +18,25 @@ struct DdsSettings {
 };
 
 struct VioSettings {
-  std::string source = "simulated";  // only "simulated" until modules/vio lands
-  double rate_hz = 100.0;
-  double position_noise_m = 0.0;     // standard deviation per axis
+  // simulated (perfect tracking of the last setpoint + noise) | camera_topic | directory | v4l2
+  // (the last three: visual odometry, modules/vio StereoVo, on stereo pairs from that source)
+  std::string source = "simulated";
+  double rate_hz = 100.0;            // simulated: odometry rate; visual: how often the frame source is polled
+  double position_noise_m = 0.0;     // simulated: standard deviation per axis
   double velocity_noise_mps = 0.0;
   std::uint64_t seed = 1;
+  std::string calibration;           // visual sources: OpenCV calibration YAML; default camera_calibration.yaml beside this file
+  std::string directory;             // source directory: the recorded sequence (layout in stereo_frame_source.hpp)
+  std::string device = "/dev/video0";  // source v4l2
+};
+
+// apace-sim (hil/): the simulated vehicle and camera for hardware-in-the-loop runs.
+struct SimSettings {
+  double camera_rate_hz = 0.0;       // rendered stereo pairs per second; 0: the scenario's camera rate
+  double image_noise_sigma = 2.0;    // grey levels, fresh per image
+  double disturbance_sigma_mps2 = 0.3;  // the vehicle's random force disturbance
+  std::uint64_t seed = 1;            // disturbance and image noise
+  std::uint64_t texture_seed = 1;    // scene texture
 };
 
 struct PlannerSettings {
@@ -34,11 +48,27 @@ struct PlannerSettings {
   double max_start_deviation_m = 0.5;  // current trajectory further than this from odometry: plan from odometry
 };
 
+// The flight state machine in apace-planner (flight_state.hpp).
+struct FlightSettings {
+  // none: no autopilot link input (the autopilot is taken as connected, armed, in offboard
+  // and airborne). The autopilot link's health input will name its source here.
+  std::string autopilot_link = "none";
+  double link_timeout_s = 0.5;
+  double estimator_timeout_s = 0.5;      // odometry older than this counts as lost
+  double planner_timeout_s = 1.0;        // tracking without a new valid trajectory this long: hold
+  double estimator_land_after_s = 2.0;   // airborne with the estimator lost this long: land
+};
+
 struct SetpointSettings {
   double rate_hz = 100.0;
   double max_trajectory_age_s = 1.0;
   double max_odometry_age_s = 0.2;
   double max_jump_m = 0.5;
+};
+
+// apace-launch: optional processes.
+struct LaunchSettings {
+  bool sim = false;                  // also start apace-sim (hardware-in-the-loop runs; vio.source camera_topic)
 };
 
 struct ProcessConfig {
@@ -49,7 +79,10 @@ struct ProcessConfig {
   double status_period_s = 1.0;      // loop status topic
   DdsSettings dds;
   VioSettings vio;
+  SimSettings sim;
   PlannerSettings planner;
+  FlightSettings flight;
+  LaunchSettings launch;
   SetpointSettings setpoint;
 };
 

@@ -5,7 +5,7 @@
 
 namespace apace::rt {
 
-int run_vio(const CommonOptions& options);       // apace-vio (simulated odometry source for now)
+int run_vio(const CommonOptions& options);       // apace-vio (library apace_rt_vio: needs OpenCV)
 int run_planner(const CommonOptions& options);   // apace-planner
 int run_setpoint(const CommonOptions& options);  // apace-setpoint
 

@@ -1,0 +1,189 @@
+// apace-sim (see sim_process.hpp).
+#include "apace/hil/sim_process.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "apace/hil/renderer.hpp"
+#include "apace/hil/vehicle.hpp"
+#include "apace/rt/messages.hpp"
+#include "apace/scenario/scenario.hpp"
+
+namespace apace {
+
+namespace {
+constexpr double kSimDtS = 0.002;
+constexpr std::uint64_t kMaxCatchUpNs = 200'000'000;  // a stalled loop does not integrate seconds at once
+
+FlatReference reference_of(const rt::msg::Setpoint& sp) noexcept {
+  FlatReference r;
+  r.p = Eigen::Vector3d(sp.position_m[0], sp.position_m[1], sp.position_m[2]);
+  r.v = Eigen::Vector3d(sp.velocity_mps[0], sp.velocity_mps[1], sp.velocity_mps[2]);
+  r.a = Eigen::Vector3d(sp.acceleration_mps2[0], sp.acceleration_mps2[1], sp.acceleration_mps2[2]);
+  r.yaw_rad = sp.yaw_rad;
+  r.yaw_rate_radps = sp.yaw_rate_radps;
+  return r;
+}
+
+void fill_ground_truth(const VehicleState& s, std::uint64_t seq, std::uint64_t stamp_ns, rt::msg::Odometry& o) noexcept {
+  o = rt::msg::Odometry{};
+  rt::stamp(o.header, rt::msg::kFrameMapEnu, seq, stamp_ns);
+  const Eigen::Quaterniond q = Eigen::Quaterniond(s.R).normalized();
+  for (int d = 0; d < 3; ++d) {
+    o.position_m[d] = s.p[d];
+    o.velocity_mps[d] = s.v[d];
+    o.angular_velocity_radps[d] = s.omega[d];
+  }
+  o.orientation_xyzw[0] = q.x(), o.orientation_xyzw[1] = q.y(), o.orientation_xyzw[2] = q.z(), o.orientation_xyzw[3] = q.w();
+  o.estimator_state = static_cast<std::uint8_t>(rt::msg::EstimatorState::kTracking);
+  o.source = static_cast<std::uint8_t>(rt::msg::OdometrySource::kGroundTruth);
+}
+}  // namespace
+
+int run_sim(const rt::CommonOptions& options) {
+  using namespace apace::rt;
+  constexpr std::string_view kName = "apace-sim";
+  auto cfg = load_with_overrides(options);
+  if (!cfg) {
+    log_line(kName, "error", cfg.error().message);
+    return 2;
+  }
+  auto scenario = load_scenario(cfg->scenario);
+  if (!scenario) {
+    log_line(kName, "error", scenario.error().message);
+    return 2;
+  }
+  const PinholeCamera cam = PinholeCamera::from_spec(scenario->camera);
+  if (cam.width_px != static_cast<int>(msg::kImageWidthPx) || cam.height_px != static_cast<int>(msg::kImageHeightPx)) {
+    log_line(kName, "error", cfg->scenario + ": camera: CameraFrames_ carries " + std::to_string(msg::kImageWidthPx) + "x" +
+                                 std::to_string(msg::kImageHeightPx) + " pairs");
+    return 2;
+  }
+  RenderConfig rc;
+  rc.noise_sigma = cfg->sim.image_noise_sigma;
+  rc.texture_seed = cfg->sim.texture_seed;
+  auto renderer = Renderer::create(*scenario, cam, rc);
+  if (!renderer) {
+    log_line(kName, "error", renderer.error().message);
+    return 2;
+  }
+  const double camera_rate_hz = cfg->sim.camera_rate_hz > 0 ? cfg->sim.camera_rate_hz : scenario->camera.rate_hz;
+  const auto& stop = install_stop_signals();
+  auto transport = open_transport(kName, *cfg);
+  if (!transport) {
+    log_line(kName, "error", transport.error().message);
+    return 1;
+  }
+  const Participant& pp = transport->participant;
+  auto sp_topic = Topic<msg::Setpoint>::create(pp);
+  auto frames_topic = Topic<msg::CameraFrames>::create(pp);
+  auto gt_topic = Topic<msg::Odometry>::create(pp, kGroundTruthTopic);
+  auto status_topic = Topic<msg::LoopStatus>::create(pp);
+  if (const Status s = first_error(sp_topic, frames_topic, gt_topic, status_topic); !s) {
+    log_line(kName, "error", s.error().message);
+    return 1;
+  }
+  auto sp_reader = Reader<msg::Setpoint>::create(pp, *sp_topic);
+  auto frames_writer = Writer<msg::CameraFrames>::create(pp, *frames_topic);
+  auto gt_writer = Writer<msg::Odometry>::create(pp, *gt_topic);
+  auto status_writer = Writer<msg::LoopStatus>::create(pp, *status_topic);
+  if (const Status s = first_error(sp_reader, frames_writer, gt_writer, status_writer); !s) {
+    log_line(kName, "error", s.error().message);
+    return 1;
+  }
+  log_line(kName, "info", "scenario=" + cfg->scenario + " camera_rate_hz=" + std::to_string(camera_rate_hz) +
+                              " (simulated vehicle and rendered stereo camera)");
+
+  VehicleParams vp;
+  vp.disturbance_sigma_mps2 = cfg->sim.disturbance_sigma_mps2;
+  Rng seeds(cfg->sim.seed);
+  QuadrotorSim sim(vp, ControllerGains{}, seeds.next_u64());
+  Rng image_noise(seeds.next_u64());
+  sim.reset(scenario->start_position_m, scenario->start_yaw_rad);
+  const StereoRig rig;
+  const Eigen::Isometry3d T_bl = rig.T_body_left(), T_br = rig.T_body_right();
+  FlatReference ref;
+  ref.p = scenario->start_position_m;
+  ref.yaw_rad = scenario->start_yaw_rad;
+
+  msg::Setpoint sp{};
+  msg::Odometry gt{};
+  msg::LoopStatus status{};
+  ReceiveCounters sp_rx;
+  std::uint64_t dds_errors = 0, frames_seq = 0, gt_seq = 0, status_seq = 0;
+  std::uint64_t sim_ns = 0;
+  bool failed = false;
+  std::string failure;
+
+  apply_schedule_entry(kName, "loop", *cfg);
+  PeriodicLoop loop(static_cast<std::int64_t>(1e9 / camera_rate_hz));
+  const auto status_period_ns = static_cast<std::uint64_t>(cfg->status_period_s * 1e9);
+  const std::uint64_t end_ns = stop_time_ns(options.duration_s);
+  std::uint64_t next_status_ns = monotonic_ns() + status_period_ns;
+  std::atomic<bool> done{false};
+
+  auto body = [&](std::uint64_t now_ns) {
+    if (stop.load(std::memory_order_relaxed) || (end_ns != 0 && now_ns >= end_ns)) {
+      done.store(true, std::memory_order_relaxed);
+      return;
+    }
+    if (auto r = take_latest_valid(*sp_reader, sp, sp_rx); !r) ++dds_errors;
+    else if (*r) ref = reference_of(sp);
+    if (sim_ns == 0) sim_ns = now_ns;
+    sim_ns = std::max(sim_ns, now_ns - std::min(now_ns - sim_ns, kMaxCatchUpNs));
+    while (sim_ns + static_cast<std::uint64_t>(kSimDtS * 1e9) <= now_ns) {
+      sim.step(ref, kSimDtS);
+      sim_ns += static_cast<std::uint64_t>(kSimDtS * 1e9);
+    }
+    const VehicleState& st = sim.state();
+    if (!st.p.allFinite() || !st.R.allFinite()) {
+      failed = true, failure = "vehicle state diverged";
+      done.store(true, std::memory_order_relaxed);
+      return;
+    }
+    fill_ground_truth(st, ++gt_seq, now_ns, gt);
+    if (!gt_writer->write(gt)) ++dds_errors;
+
+    Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+    T_wb.linear() = st.R;
+    T_wb.translation() = st.p;
+    Status rendered;
+    auto w = frames_writer->publish([&](msg::CameraFrames& f) {
+      stamp(f.header, msg::kFrameCameraLeft, ++frames_seq, now_ns);
+      f.width_px = msg::kImageWidthPx;
+      f.height_px = msg::kImageHeightPx;
+      f.exposure_ns = 0;
+      cv::Mat left(cam.height_px, cam.width_px, CV_8UC1, f.left), right(cam.height_px, cam.width_px, CV_8UC1, f.right);
+      rendered = renderer->render(T_wb * T_bl, &image_noise, &left, nullptr);
+      if (rendered) rendered = renderer->render(T_wb * T_br, &image_noise, &right, nullptr);
+    });
+    if (!w) ++dds_errors;
+    if (!rendered) {
+      std::ostringstream where;
+      where << "at (" << st.p.x() << ", " << st.p.y() << ", " << st.p.z() << "): " << rendered.error().message;
+      failed = true, failure = where.str();
+      done.store(true, std::memory_order_relaxed);
+      return;
+    }
+    if (now_ns >= next_status_ns) {
+      next_status_ns += status_period_ns;
+      fill_loop_status(status, kName, "loop", ++status_seq, now_ns, loop, sp_rx.rejected(), frames_writer->counters());
+      if (!status_writer->write(status)) ++dds_errors;
+    }
+  };
+  auto r = loop.run(body, done);
+  if (!r) log_line(kName, "error", r.error().text());
+  if (failed) log_line(kName, "error", "simulation stopped: " + failure);
+  std::ostringstream extra;
+  extra << "\"frames\":" << frames_seq << ",\"setpoints_received\":" << sp_rx.accepted << ",\"dropped\":" << sp_rx.rejected()
+        << ",\"writes\":{\"loaned\":" << frames_writer->counters().loaned << ",\"copied\":" << frames_writer->counters().copied
+        << "},\"dds_errors\":" << dds_errors;
+  auto path = write_histograms(cfg->log_dir, kName, "loop", loop.stats(), extra.str());
+  if (path) log_line(kName, "info", "histograms: " + *path);
+  else log_line(kName, "warn", path.error().message);
+  log_line(kName, "info", "stopped: " + extra.str());
+  return r && !failed ? 0 : 1;
+}
+
+}  // namespace apace

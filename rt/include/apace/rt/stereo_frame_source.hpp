@@ -1,0 +1,53 @@
+#pragma once
+// Where apace-vio's stereo pairs come from (vio.source in config/rt.yaml):
+//   camera_topic  rt/apace/camera/frames from DDS (CameraFrames_: the simulator apace-sim, or
+//                 a camera driver); the source for hardware-in-the-loop runs
+//   directory     a recorded sequence, replayed at its recorded rate (layout below)
+//   v4l2          a V4L2 camera through OpenCV's VideoCapture, delivering the pair side by
+//                 side in one frame (left half, right half: the usual UVC stereo format),
+//                 converted to grey
+// Every source delivers rectified 8-bit grey pairs of the calibration's size, stamped on
+// CLOCK_MONOTONIC. Not real-time code: frames are copied into fresh cv::Mats (the estimator
+// behind allocates per frame anyway).
+//
+// Directory layout:
+//   DIR/timestamps.txt   one line per frame: "NNNNNN T_S" (the frame's six-digit name and its
+//                        time in seconds, strictly increasing); '#' starts a comment
+//   DIR/left/NNNNNN.png  left image (any format cv::imread reads; read as grey)
+//   DIR/right/NNNNNN.png right image
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "apace/core/error.hpp"
+#include "apace/rt/dds.hpp"
+
+namespace apace::rt {
+
+struct StereoFrame {
+  cv::Mat left, right;         // CV_8UC1
+  std::uint64_t stamp_ns = 0;  // CLOCK_MONOTONIC of the exposure
+};
+
+class StereoFrameSource {
+ public:
+  virtual ~StereoFrameSource() = default;
+  // true: a new pair in `out`; false: none (yet) at now_ns. An error is final (the source
+  // cannot deliver any more frames); so is the end of a recorded sequence (finished()).
+  virtual Result<bool> next(std::uint64_t now_ns, StereoFrame& out) = 0;
+  virtual bool finished() const noexcept { return false; }
+  // Frames rejected by the receiver checks (wrong version, size) since start.
+  virtual std::uint64_t rejected() const noexcept { return 0; }
+};
+
+// Subscribes rt/apace/camera/frames on `participant` (which must outlive the source).
+Result<std::unique_ptr<StereoFrameSource>> make_camera_topic_source(const Participant& participant, int width_px,
+                                                                    int height_px);
+// Reads DIR/timestamps.txt at creation (errors name the file and line); images are read when due.
+Result<std::unique_ptr<StereoFrameSource>> make_directory_source(const std::string& dir, int width_px, int height_px);
+// Opens the V4L2 device (e.g. /dev/video0) for side-by-side frames of 2 * width_px x height_px.
+Result<std::unique_ptr<StereoFrameSource>> make_v4l2_source(const std::string& device, int width_px, int height_px);
+
+}  // namespace apace::rt

@@ -1,0 +1,65 @@
+#pragma once
+// The visual-odometry source of apace-vio: stereo pairs from a StereoFrameSource, the stereo
+// VO of modules/vio (StereoVo) inside, odometry of the body in the map frame out. The map
+// frame is fixed by a known start pose: the VO starts with the body at T_world_body_start
+// (the scenario's start position and yaw, level) when the first pair arrives; the calibration's
+// T_body_left carries the left-camera estimate to the body.
+//
+// Odometry_ per processed pair: pose (body FLU -> map ENU), velocity and body rates by finite
+// differences between consecutive measured frames (zero after a lost frame), estimator_state
+// tracking / lost (StereoVo's lost-state policy; the first pair builds the map: initializing),
+// source = visual_odometry, and a nominal diagonal covariance (not estimated by this VO).
+// Features_: the live tracks of the last pair (left pixel, disparity from the map point's depth).
+// Not real-time code: StereoVo allocates per frame; the loop that calls it is not hard real-time.
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+
+#include "apace/rt/odometry_source.hpp"
+#include "apace/rt/stereo_frame_source.hpp"
+#include "apace/vio/camera_calibration.hpp"
+#include "apace/vio/stereo_vo.hpp"
+
+namespace apace::rt {
+
+class VisualOdometrySource final : public OdometrySource {
+ public:
+  static Result<std::unique_ptr<VisualOdometrySource>> create(std::unique_ptr<StereoFrameSource> frames,
+                                                               const StereoCalibration& calibration,
+                                                               const Eigen::Isometry3d& T_world_body_start,
+                                                               const StereoVoConfig& vo = {});
+  // Takes the next pair when there is one and fills `out` from its estimate; false when no new
+  // pair was processed. A failure of the source or the estimator is kept in error().
+  bool estimate(std::uint64_t now_ns, msg::Odometry& out) noexcept override;
+  // The tracks of the last processed pair.
+  void features(std::uint64_t seq, msg::Features& out) const noexcept;
+
+  // Set when the frame source or the estimator failed (the source produces nothing more).
+  const Error* error() const noexcept { return failed_ ? &error_ : nullptr; }
+  bool finished() const noexcept { return frames_->finished(); }
+  std::uint64_t frames() const noexcept { return frames_done_; }
+  std::uint64_t lost_frames() const noexcept { return lost_frames_; }
+  std::uint64_t rejected_frames() const noexcept { return frames_->rejected(); }
+
+ private:
+  VisualOdometrySource(std::unique_ptr<StereoFrameSource> frames, StereoVo vo, const StereoCalibration& calibration,
+                       const Eigen::Isometry3d& T_world_body_start);
+  bool process(msg::Odometry& out);
+
+  std::unique_ptr<StereoFrameSource> frames_;
+  StereoVo vo_;
+  StereoCalibration calibration_;
+  Eigen::Isometry3d T_world_body_start_;
+  Eigen::Isometry3d T_left_body_;
+  StereoFrame frame_;
+  VoFrame last_;
+  bool have_last_ = false;
+  bool last_measured_ = false;
+  Eigen::Isometry3d last_T_world_body_ = Eigen::Isometry3d::Identity();
+  std::uint64_t first_stamp_ns_ = 0, last_stamp_ns_ = 0, seq_ = 0;
+  std::uint64_t frames_done_ = 0, lost_frames_ = 0;
+  bool failed_ = false;
+  Error error_;
+};
+
+}  // namespace apace::rt

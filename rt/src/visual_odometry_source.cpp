@@ -1,0 +1,119 @@
+// Visual odometry behind the OdometrySource seam (see visual_odometry_source.hpp).
+#include "apace/rt/visual_odometry_source.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace apace::rt {
+
+namespace {
+constexpr double kNominalPositionVar_m2 = 0.05 * 0.05;   // not estimated by this VO: nominal
+constexpr double kNominalAttitudeVar_rad2 = 0.02 * 0.02;
+constexpr double kNominalVelocityVar_m2ps2 = 0.1 * 0.1;
+}  // namespace
+
+Result<std::unique_ptr<VisualOdometrySource>> VisualOdometrySource::create(std::unique_ptr<StereoFrameSource> frames,
+                                                                           const StereoCalibration& calibration,
+                                                                           const Eigen::Isometry3d& T_world_body_start,
+                                                                           const StereoVoConfig& vo) {
+  if (!frames) return make_error(ErrorCode::kInvalidArgument, "visual odometry: no frame source");
+  auto est = StereoVo::create(calibration.vo_config(vo));
+  if (!est) return Unexpected<Error>{est.error()};
+  if (auto s = est->reset(T_world_body_start * calibration.T_body_left); !s) return Unexpected<Error>{s.error()};
+  return std::unique_ptr<VisualOdometrySource>(
+      new VisualOdometrySource(std::move(frames), std::move(*est), calibration, T_world_body_start));
+}
+
+VisualOdometrySource::VisualOdometrySource(std::unique_ptr<StereoFrameSource> frames, StereoVo vo,
+                                           const StereoCalibration& calibration,
+                                           const Eigen::Isometry3d& T_world_body_start)
+    : frames_(std::move(frames)),
+      vo_(std::move(vo)),
+      calibration_(calibration),
+      T_world_body_start_(T_world_body_start),
+      T_left_body_(calibration.T_body_left.inverse()) {}
+
+bool VisualOdometrySource::estimate(std::uint64_t now_ns, msg::Odometry& out) noexcept {
+  if (failed_) return false;
+  try {
+    auto r = frames_->next(now_ns, frame_);
+    if (!r) {
+      failed_ = true, error_ = r.error();
+      return false;
+    }
+    if (!*r) return false;
+    return process(out);
+  } catch (const std::exception& e) {  // OpenCV or allocation failure: this source stops, the process reports it
+    failed_ = true, error_ = Error{ErrorCode::kIoError, std::string("visual odometry: ") + e.what()};
+    return false;
+  }
+}
+
+bool VisualOdometrySource::process(msg::Odometry& out) {
+  if (first_stamp_ns_ == 0) first_stamp_ns_ = frame_.stamp_ns;
+  if (have_last_ && frame_.stamp_ns <= last_stamp_ns_) return false;  // not newer: skipped
+  const double t_s = static_cast<double>(frame_.stamp_ns - first_stamp_ns_) * 1e-9;
+  auto fr = vo_.process(frame_.left, frame_.right, t_s);
+  if (!fr) {
+    failed_ = true, error_ = fr.error();
+    return false;
+  }
+  const bool first = !have_last_;
+  const double dt = have_last_ ? static_cast<double>(frame_.stamp_ns - last_stamp_ns_) * 1e-9 : 0.0;
+  const Eigen::Isometry3d T_wb = fr->T_world_cam * T_left_body_;
+  ++frames_done_;
+  if (fr->lost) ++lost_frames_;
+
+  out = msg::Odometry{};
+  stamp(out.header, msg::kFrameMapEnu, ++seq_, frame_.stamp_ns);
+  const Eigen::Quaterniond q(T_wb.linear());
+  const Eigen::Quaterniond qn = q.normalized();
+  for (int d = 0; d < 3; ++d) out.position_m[d] = T_wb.translation()[d];
+  out.orientation_xyzw[0] = qn.x(), out.orientation_xyzw[1] = qn.y(), out.orientation_xyzw[2] = qn.z(),
+  out.orientation_xyzw[3] = qn.w();
+  const bool measured = !fr->lost;
+  if (measured && last_measured_ && dt > 0) {
+    const Eigen::Vector3d v = (T_wb.translation() - last_T_world_body_.translation()) / dt;
+    const Eigen::AngleAxisd da(last_T_world_body_.linear().transpose() * T_wb.linear());
+    const Eigen::Vector3d w = da.axis() * da.angle() / dt;
+    for (int d = 0; d < 3; ++d) out.velocity_mps[d] = v[d], out.angular_velocity_radps[d] = w[d];
+  }
+  for (int i = 0; i < 6; ++i) out.pose_covariance[7 * i] = i < 3 ? kNominalPositionVar_m2 : kNominalAttitudeVar_rad2;
+  for (int i = 0; i < 3; ++i) out.velocity_covariance[4 * i] = kNominalVelocityVar_m2ps2;
+  out.estimator_state = static_cast<std::uint8_t>(first && !fr->lost ? msg::EstimatorState::kInitializing
+                                                  : fr->lost         ? msg::EstimatorState::kLost
+                                                                     : msg::EstimatorState::kTracking);
+  out.source = static_cast<std::uint8_t>(msg::OdometrySource::kVisualOdometry);
+
+  // A non-finite estimate is never published.
+  if (check(out) != Rejection::kNone) {
+    failed_ = true, error_ = Error{ErrorCode::kInfeasible, "visual odometry: non-finite estimate"};
+    return false;
+  }
+  last_ = std::move(*fr);
+  have_last_ = true;
+  last_measured_ = measured;
+  last_T_world_body_ = T_wb;
+  last_stamp_ns_ = frame_.stamp_ns;
+  return true;
+}
+
+void VisualOdometrySource::features(std::uint64_t seq, msg::Features& out) const noexcept {
+  stamp(out.header, msg::kFrameCameraLeft, seq, last_stamp_ns_);
+  out.image_stamp_ns = last_stamp_ns_;
+  out.count = 0;
+  if (!have_last_) return;
+  const Eigen::Isometry3d T_cam_world = last_.T_world_cam.inverse();
+  const double fb = calibration_.K_left(0, 0) * calibration_.baseline_m();
+  for (const VoTrack& t : last_.tracks) {
+    if (out.count >= msg::kMaxFeatures) break;
+    msg::Feature& f = out.features[out.count++];
+    f.id = static_cast<std::uint32_t>(t.id);
+    f.u_px = t.uv.x();
+    f.v_px = t.uv.y();
+    const double z = (T_cam_world * t.point_world.cast<double>()).z();
+    f.disparity_px = z > 1e-3 ? static_cast<float>(fb / z) : -1.0f;
+  }
+}
+
+}  // namespace apace::rt

@@ -1,0 +1,197 @@
+// Integration (label integration): the hardware-in-the-loop chain through real processes on
+// loopback UDP: apace-sim (vehicle + rendered stereo camera) -> rt/apace/camera/frames ->
+// apace-vio (vio.source camera_topic: StereoVo) -> odometry -> apace-planner -> apace-setpoint
+// -> rt/apace/setpoint -> apace-sim. A goal from apace-goal; checked: the odometry is visual
+// odometry and tracking, stays within kMaxErrorM of the simulator's ground truth (matched by
+// image stamp) for the whole flight window, and the setpoints and the true vehicle move
+// towards the goal. Textured room (rich walls) so tracking never depends on luck; 15 Hz
+// camera to keep the CPU use modest (two renders + one VO step per frame).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+
+#include "rt_observer.hpp"
+
+namespace apace::rt::testing {
+namespace {
+
+constexpr double kMaxErrorM = 0.25;  // VO vs ground truth, any frame of the flight window
+constexpr double kFlightWindowS = 6.0;
+
+constexpr const char* kScenario = R"(version: 1
+name: hil_textured_room
+world: {min_m: [-5.0, -3.0, 0.0], max_m: [5.0, 3.0, 3.0], resolution_m: 0.1, walls_texture: rich}
+obstacles:
+  - {name: box, center_m: [0.0, 1.2, 0.75], size_m: [0.8, 0.8, 1.5], yaw_rad: 0.0, texture: rich}
+features: {density_per_m2: 5.0, seed: 1}
+start: {position_m: [-2.5, 0.0, 1.3], yaw_rad: 0.0}
+goal: {position_m: [2.0, 0.0, 1.3]}
+limits: {v_max_mps: 1.0, a_max_mps2: 1.0, yaw_rate_max_radps: 0.8}
+camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz: 15.0, depth_m: 5.0}
+)";
+
+class Watcher {
+ public:
+  explicit Watcher(std::uint32_t domain) {
+    auto p = Participant::create({domain, udp_config()});
+    if (!p) {
+      ADD_FAILURE() << p.error().message;
+      return;
+    }
+    p_ = std::move(*p);
+    odom_topic_ = must(Topic<msg::Odometry>::create(p_));
+    gt_topic_ = must(Topic<msg::Odometry>::create(p_, kGroundTruthTopic));
+    sp_topic_ = must(Topic<msg::Setpoint>::create(p_));
+    feat_topic_ = must(Topic<msg::Features>::create(p_));
+    odom_reader_ = must(Reader<msg::Odometry>::create(p_, odom_topic_));
+    gt_reader_ = must(Reader<msg::Odometry>::create(p_, gt_topic_));
+    sp_reader_ = must(Reader<msg::Setpoint>::create(p_, sp_topic_));
+    feat_reader_ = must(Reader<msg::Features>::create(p_, feat_topic_));
+    ok_ = true;
+  }
+  bool ok() const { return ok_; }
+  void poll() {
+    msg::Odometry o{};
+    for (;;) {
+      auto r = odom_reader_.take(o);
+      if (!r || !*r) break;
+      odom.push_back(o);
+    }
+    for (;;) {
+      auto r = gt_reader_.take(o);
+      if (!r || !*r) break;
+      truth[o.header.stamp_ns] = o;
+    }
+    msg::Setpoint s{};
+    for (;;) {
+      auto r = sp_reader_.take(s);
+      if (!r || !*r) break;
+      setpoints.push_back(s);
+    }
+    for (;;) {
+      auto r = feat_reader_.take(*features_);
+      if (!r || !*r) break;
+      max_features = std::max<std::uint32_t>(max_features, features_->count);
+    }
+  }
+  template <class Pred>
+  bool wait_for(Pred&& pred, double timeout_s) {
+    const std::uint64_t end = monotonic_ns() + static_cast<std::uint64_t>(timeout_s * 1e9);
+    while (monotonic_ns() < end) {
+      poll();
+      if (pred()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    poll();
+    return pred();
+  }
+  std::vector<msg::Odometry> odom;
+  std::map<std::uint64_t, msg::Odometry> truth;  // by stamp (the render time of the pair)
+  std::vector<msg::Setpoint> setpoints;
+  std::uint32_t max_features = 0;
+
+ private:
+  bool ok_ = false;
+  Participant p_;
+  Topic<msg::Odometry> odom_topic_, gt_topic_;
+  Topic<msg::Setpoint> sp_topic_;
+  Topic<msg::Features> feat_topic_;
+  Reader<msg::Odometry> odom_reader_, gt_reader_;
+  Reader<msg::Setpoint> sp_reader_;
+  Reader<msg::Features> feat_reader_;
+  std::unique_ptr<msg::Features> features_ = std::make_unique<msg::Features>();
+};
+
+double distance_to(const double p[3], double x, double y, double z) {
+  return std::sqrt((p[0] - x) * (p[0] - x) + (p[1] - y) * (p[1] - y) + (p[2] - z) * (p[2] - z));
+}
+
+TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(21);
+  const std::string src = APACE_SOURCE_DIR;
+  const auto scenario_path = h.dir() / "hil_room.yaml";
+  std::ofstream(scenario_path) << kScenario;
+  std::string cfg_text = ProcessHarness::read(h.write_config(
+      domain, "vio:\n  source: camera_topic\n  rate_hz: 200\n  calibration: " + src +
+                  "/config/camera_calibration.yaml\nsim:\n  disturbance_sigma_mps2: 0.1\n"));
+  const std::string paper = src + "/scenarios/paper_room.yaml";
+  cfg_text.replace(cfg_text.find(paper), paper.size(), scenario_path.string());
+  const auto cfg_path = (h.dir() / "rt-hil.yaml").string();
+  std::ofstream(cfg_path) << cfg_text;
+
+  Watcher w(domain);
+  ASSERT_TRUE(w.ok());
+  const std::vector<std::string> args{"--config", cfg_path, "--duration", "60"};
+  const pid_t sim = h.start("apace-sim", args);
+  const pid_t vio = h.start("apace-vio", args);
+  const pid_t planner = h.start("apace-planner", args);
+  const pid_t setpoint = h.start("apace-setpoint", args);
+
+  // VO tracking from the frames of the simulator before any goal.
+  const auto tracking = [](const msg::Odometry& o) {
+    return o.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking);
+  };
+  ASSERT_TRUE(w.wait_for([&] { return !w.odom.empty() && tracking(w.odom.back()) && !w.setpoints.empty(); }, 20.0))
+      << w.odom.size() << " odometry samples, " << w.truth.size() << " ground truth\n" << h.all_logs();
+  const double start_to_goal = distance_to(w.setpoints.back().position_m, 2.0, 0.0, 1.3);
+  const double true_start_to_goal = distance_to(w.truth.rbegin()->second.position_m, 2.0, 0.0, 1.3);
+
+  const pid_t g = h.start("apace-goal", {"--config", cfg_path, "--goal", "2.0,0.0,1.3", "--id", "7", "--wait", "10"});
+  ASSERT_TRUE(w.wait_for([&] { return !h.running(g); }, 15.0)) << h.all_logs();
+  ASSERT_EQ(h.stop(g), 0) << h.all_logs();
+
+  const std::size_t odom_from = w.odom.size(), sp_from = w.setpoints.size();
+  w.wait_for([] { return false; }, kFlightWindowS);
+  ASSERT_GT(w.odom.size(), odom_from + static_cast<std::size_t>(kFlightWindowS * 15 * 0.5))
+      << "VO published too few estimates\n" << h.all_logs();
+
+  int compared = 0, lost = 0;
+  double max_err = 0.0;
+  for (std::size_t i = odom_from; i < w.odom.size(); ++i) {
+    const msg::Odometry& o = w.odom[i];
+    ASSERT_EQ(check(o), Rejection::kNone);
+    EXPECT_EQ(o.source, static_cast<std::uint8_t>(msg::OdometrySource::kVisualOdometry));
+    if (!tracking(o)) ++lost;
+    const auto it = w.truth.find(o.header.stamp_ns);
+    if (it == w.truth.end()) continue;
+    ++compared;
+    EXPECT_EQ(it->second.source, static_cast<std::uint8_t>(msg::OdometrySource::kGroundTruth));
+    max_err = std::max(max_err, distance_to(o.position_m, it->second.position_m[0], it->second.position_m[1],
+                                            it->second.position_m[2]));
+  }
+  EXPECT_EQ(lost, 0) << "VO lost in " << lost << " frames";
+  EXPECT_GT(compared, static_cast<int>((w.odom.size() - odom_from) / 2)) << "odometry stamps did not match ground truth";
+  EXPECT_LT(max_err, kMaxErrorM) << "VO vs ground truth over " << compared << " frames";
+  EXPECT_GT(w.max_features, 30u);
+
+  // Setpoints and the true vehicle went towards the goal.
+  ASSERT_GT(w.setpoints.size(), sp_from);
+  const double sp_to_goal = distance_to(w.setpoints.back().position_m, 2.0, 0.0, 1.3);
+  EXPECT_LT(sp_to_goal, start_to_goal - 2.0) << "setpoints from " << start_to_goal << " m to " << sp_to_goal << " m";
+  const double true_to_goal = distance_to(w.truth.rbegin()->second.position_m, 2.0, 0.0, 1.3);
+  EXPECT_LT(true_to_goal, true_start_to_goal - 2.0) << "vehicle from " << true_start_to_goal << " m to " << true_to_goal << " m";
+
+  std::printf("hil loop: %d frames compared, max |VO - truth| %.3f m, setpoint %.2f -> %.2f m from the goal\n", compared,
+              max_err, start_to_goal, sp_to_goal);
+  for (pid_t pid : {setpoint, planner, vio, sim}) EXPECT_EQ(h.stop(pid), 0) << h.all_logs();
+}
+
+TEST(HilLoop, V4l2WithoutCameraFailsNamingTheDevice) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(22);
+  const std::string src = APACE_SOURCE_DIR;
+  const std::string cfg = h.write_config(domain, "vio:\n  source: v4l2\n  device: /dev/video-apace-absent\n  calibration: " +
+                                                     src + "/config/camera_calibration.yaml\n");
+  const pid_t vio = h.start("apace-vio", {"--config", cfg, "--duration", "20"});
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+  while (h.running(vio) && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const std::string log = h.log_of(vio);
+  EXPECT_EQ(h.stop(vio), 1) << log;
+  EXPECT_NE(log.find("v4l2: cannot open camera /dev/video-apace-absent"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace apace::rt::testing

@@ -1,0 +1,169 @@
+// Integration (label integration): the flight state machine inside apace-planner, through
+// real processes over loopback UDP. The test is the estimator (odometry = the last setpoint,
+// tracking or lost as the test says) and the operator (apace-goal). Checks the published
+// rt/apace/flight_state and the planner's log line of each transition:
+//   offboard --goal--> tracking --hold (apace-goal --hold)--> hold --goal--> tracking
+//   --estimator lost--> hold --estimator back + goal--> tracking --land (apace-goal --land)--> land
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "apace/rt/flight_state.hpp"
+#include "rt_observer.hpp"
+
+namespace apace::rt::testing {
+namespace {
+
+class Estimator {
+ public:
+  Estimator(std::uint32_t domain) {
+    auto p = Participant::create({domain, udp_config()});
+    if (!p) {
+      ADD_FAILURE() << p.error().message;
+      return;
+    }
+    p_ = std::move(*p);
+    odom_topic_ = must(Topic<msg::Odometry>::create(p_));
+    sp_topic_ = must(Topic<msg::Setpoint>::create(p_));
+    fs_topic_ = must(Topic<msg::FlightState>::create(p_));
+    odom_writer_ = must(Writer<msg::Odometry>::create(p_, odom_topic_));
+    sp_reader_ = must(Reader<msg::Setpoint>::create(p_, sp_topic_));
+    fs_reader_ = must(Reader<msg::FlightState>::create(p_, fs_topic_));
+    position_[0] = -9.0, position_[1] = 0.0, position_[2] = 1.3;  // paper_room start
+    ok_ = true;
+  }
+  bool ok() const { return ok_; }
+  msg::EstimatorState state = msg::EstimatorState::kTracking;
+
+  // Publishes odometry every 20 ms (at the last setpoint: perfect tracking) until pred() or timeout.
+  template <class Pred>
+  bool run_until(Pred&& pred, double timeout_s) {
+    const std::uint64_t end = monotonic_ns() + static_cast<std::uint64_t>(timeout_s * 1e9);
+    while (monotonic_ns() < end) {
+      step();
+      if (pred()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return pred();
+  }
+  void step() {
+    msg::Setpoint sp{};
+    for (;;) {
+      auto r = sp_reader_.take(sp);
+      if (!r || !*r) break;
+      if (check(sp) != Rejection::kNone) continue;
+      last_sp_ = sp;
+      have_sp_ = true;
+      for (int d = 0; d < 3; ++d) position_[d] = sp.position_m[d];
+    }
+    msg::FlightState fs{};
+    for (;;) {
+      auto r = fs_reader_.take(fs);
+      if (!r || !*r) break;
+      if (check(fs) == Rejection::kNone) flight_ = fs, have_flight_ = true;
+    }
+    msg::Odometry o{};
+    stamp(o.header, msg::kFrameMapEnu, ++seq_, monotonic_ns());
+    for (int d = 0; d < 3; ++d) o.position_m[d] = position_[d];
+    o.orientation_xyzw[3] = 1.0;
+    o.estimator_state = static_cast<std::uint8_t>(state);
+    o.source = static_cast<std::uint8_t>(msg::OdometrySource::kSimulated);
+    EXPECT_TRUE(odom_writer_.write(o));
+  }
+  bool in(FlightState s) const { return have_flight_ && flight_.state == static_cast<std::uint8_t>(s); }
+  const msg::FlightState& flight() const { return flight_; }
+  bool have_setpoint() const { return have_sp_; }
+  const msg::Setpoint& setpoint() const { return last_sp_; }
+
+ private:
+  bool ok_ = false;
+  Participant p_;
+  Topic<msg::Odometry> odom_topic_;
+  Topic<msg::Setpoint> sp_topic_;
+  Topic<msg::FlightState> fs_topic_;
+  Writer<msg::Odometry> odom_writer_;
+  Reader<msg::Setpoint> sp_reader_;
+  Reader<msg::FlightState> fs_reader_;
+  msg::Setpoint last_sp_{};
+  msg::FlightState flight_{};
+  bool have_sp_ = false, have_flight_ = false;
+  double position_[3];
+  std::uint64_t seq_ = 0;
+};
+
+std::string transition_line(FlightState from, FlightState to, TransitionReason why) {
+  return "flight state " + std::string(state_name(from)) + " -> " + std::string(state_name(to)) + " (reason " +
+         std::string(reason_name(why)) + ")";
+}
+
+TEST(RtFlightStateProcess, GoalsCommandsAndEstimatorLoss) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(11);
+  const std::string cfg =
+      h.write_config(domain, "flight:\n  estimator_timeout_s: 0.3\n  estimator_land_after_s: 30.0\n");
+  Estimator est(domain);
+  ASSERT_TRUE(est.ok());
+  const std::vector<std::string> args{"--config", cfg, "--duration", "90"};
+  const pid_t planner = h.start("apace-planner", args);
+  h.start("apace-setpoint", args);
+  const std::string dom = std::to_string(domain);
+
+  // Runs apace-goal with `what` while the estimator keeps publishing; its exit status.
+  auto goal = [&](const std::vector<std::string>& what) {
+    std::vector<std::string> a{"--config", cfg, "--domain", dom, "--wait", "10"};
+    a.insert(a.end(), what.begin(), what.end());
+    const pid_t g = h.start("apace-goal", a);
+    est.run_until([&] { return !h.running(g); }, 15.0);
+    return h.stop(g);
+  };
+  auto expect_state = [&](FlightState from, FlightState to, TransitionReason why, double timeout_s) {
+    ASSERT_TRUE(est.run_until([&] { return est.in(to) && est.flight().reason == static_cast<std::uint8_t>(why); },
+                              timeout_s))
+        << "waiting for " << transition_line(from, to, why) << "; last state " << int(est.flight().state) << "\n"
+        << h.all_logs();
+    EXPECT_EQ(est.flight().previous_state, static_cast<std::uint8_t>(from));
+    EXPECT_FALSE(est.flight().link_configured);
+    EXPECT_NE(h.log_of(planner).find(transition_line(from, to, why)), std::string::npos) << h.log_of(planner);
+  };
+
+  // No link configured: the estimator tracking is all idle -> ready -> offboard needs.
+  expect_state(FlightState::kReady, FlightState::kOffboard, TransitionReason::kOffboardEngaged, 15.0);
+  EXPECT_NE(h.log_of(planner).find(transition_line(FlightState::kIdle, FlightState::kReady, TransitionReason::kPreflightOk)),
+            std::string::npos);
+
+  ASSERT_EQ(goal({"--goal", "9,0,1.3", "--id", "1"}), 0) << h.all_logs();
+  expect_state(FlightState::kOffboard, FlightState::kTracking, TransitionReason::kGoal, 15.0);
+  ASSERT_TRUE(est.run_until([&] { return est.have_setpoint() && est.setpoint().position_m[0] > -8.8; }, 10.0))
+      << "setpoints did not move towards the goal\n" << h.all_logs();
+
+  // Hold command: hold, and the setpoints stop (hold trajectory: zero velocity).
+  ASSERT_EQ(goal({"--hold", "--id", "2"}), 0) << h.all_logs();
+  expect_state(FlightState::kTracking, FlightState::kHold, TransitionReason::kHoldCommand, 5.0);
+  ASSERT_TRUE(est.run_until(
+      [&] {
+        const auto& v = est.setpoint().velocity_mps;
+        return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < 1e-9;
+      },
+      3.0))
+      << "setpoints kept moving in hold\n" << h.all_logs();
+
+  ASSERT_EQ(goal({"--goal", "9,0,1.3", "--id", "3"}), 0) << h.all_logs();
+  expect_state(FlightState::kHold, FlightState::kTracking, TransitionReason::kGoal, 15.0);
+
+  // The estimator loses tracking: failsafe hold (not land: estimator_land_after_s is long here).
+  est.state = msg::EstimatorState::kLost;
+  expect_state(FlightState::kTracking, FlightState::kHold, TransitionReason::kEstimatorLost, 5.0);
+  est.state = msg::EstimatorState::kTracking;
+  est.run_until([] { return false; }, 0.5);
+  EXPECT_TRUE(est.in(FlightState::kHold)) << "a recovered estimator alone does not resume the flight";
+
+  ASSERT_EQ(goal({"--goal", "9,0,1.3", "--id", "4"}), 0) << h.all_logs();
+  expect_state(FlightState::kHold, FlightState::kTracking, TransitionReason::kGoal, 15.0);
+  ASSERT_EQ(goal({"--land", "--id", "5"}), 0) << h.all_logs();
+  expect_state(FlightState::kTracking, FlightState::kLand, TransitionReason::kLandCommand, 5.0);
+  EXPECT_EQ(h.stop(planner), 0) << h.all_logs();
+}
+
+}  // namespace
+}  // namespace apace::rt::testing

@@ -1,0 +1,221 @@
+// apace-vio's visual-odometry glue: the shipped stereo calibration is the renderer's rig and
+// loads strictly; the directory frame source reads its layout and rejects bad files; the V4L2
+// source names a missing device; VisualOdometrySource on rendered pairs tracks the true pose
+// in the map frame from the known start pose and publishes finite features.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <opencv2/core/persistence.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "apace/hil/renderer.hpp"
+#include "apace/rt/visual_odometry_source.hpp"
+#include "apace/scenario/scenario.hpp"
+#include "apace/vio/camera_calibration.hpp"
+
+namespace apace::rt {
+namespace {
+
+const std::string kCalibration = std::string(APACE_SOURCE_DIR) + "/config/camera_calibration.yaml";
+
+std::string read_text(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto d = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+TEST(CameraCalibration, ShippedFileIsTheRenderersRig) {
+  auto cal = load_stereo_calibration(kCalibration);
+  ASSERT_TRUE(cal) << cal.error().message;
+  auto scenario = load_scenario(std::string(APACE_SOURCE_DIR) + "/scenarios/paper_room.yaml");
+  ASSERT_TRUE(scenario) << scenario.error().message;
+  const PinholeCamera cam = PinholeCamera::from_spec(scenario->camera);
+  EXPECT_EQ(cal->width_px, cam.width_px);
+  EXPECT_EQ(cal->height_px, cam.height_px);
+  EXPECT_NEAR(cal->K_left(0, 0), cam.fx, 1e-9);
+  EXPECT_NEAR(cal->K_left(1, 1), cam.fy, 1e-9);
+  EXPECT_NEAR(cal->K_left(0, 2), cam.cx, 1e-12);
+  EXPECT_NEAR(cal->K_left(1, 2), cam.cy, 1e-12);
+  const StereoRig rig;
+  EXPECT_NEAR(cal->baseline_m(), rig.baseline_m, 1e-12);
+  EXPECT_TRUE(cal->T_body_left.matrix().isApprox(rig.T_body_left().matrix(), 1e-12)) << cal->T_body_left.matrix();
+  EXPECT_TRUE(cal->T_body_right().matrix().isApprox(rig.T_body_right().matrix(), 1e-12)) << cal->T_body_right().matrix();
+  const StereoVoConfig vo = cal->vo_config();
+  EXPECT_NEAR(vo.fx, cam.fx, 1e-9);
+  EXPECT_NEAR(vo.baseline_m, rig.baseline_m, 1e-12);
+}
+
+TEST(CameraCalibration, OpenCvReadsTheShippedFile) {
+  cv::FileStorage fs(kCalibration, cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  cv::Mat k;
+  fs["camera_matrix_left"] >> k;
+  ASSERT_EQ(k.rows, 3);
+  EXPECT_NEAR(k.at<double>(0, 0), 343.1579872078984, 1e-9);
+  EXPECT_EQ(static_cast<int>(fs["image_width"]), 640);
+}
+
+// The shipped text with one edit, parsed.
+Result<StereoCalibration> parse_edited(const std::string& from, const std::string& to) {
+  std::string text = read_text(kCalibration);
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return parse_stereo_calibration(text, "edited.yaml");
+}
+
+TEST(CameraCalibration, StrictKeysAndShapes) {
+  auto missing = parse_edited("image_height: 480\n", "");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("edited.yaml: image_height: missing"), std::string::npos) << missing.error().message;
+
+  auto unknown = parse_edited("image_height: 480\n", "image_height: 480\nimage_heigth: 480\n");
+  ASSERT_FALSE(unknown);
+  EXPECT_NE(unknown.error().message.find("image_heigth: unknown key"), std::string::npos) << unknown.error().message;
+
+  auto shape = parse_edited("  rows: 3\n  cols: 1\n", "  rows: 1\n  cols: 3\n");
+  ASSERT_FALSE(shape);
+  EXPECT_NE(shape.error().message.find("T: must be 3x1"), std::string::npos) << shape.error().message;
+
+  auto distorted = parse_edited("data: [ 0., 0., 0., 0., 0. ]", "data: [ 0.1, 0., 0., 0., 0. ]");
+  ASSERT_FALSE(distorted);
+  EXPECT_NE(distorted.error().message.find("distortion_coefficients_left"), std::string::npos);
+
+  auto not_rigid = parse_edited("data: [ 0., 0., 1., 0.10,", "data: [ 0., 0., 2., 0.10,");
+  ASSERT_FALSE(not_rigid);
+  EXPECT_NE(not_rigid.error().message.find("T_body_left"), std::string::npos);
+
+  auto absent = load_stereo_calibration("/nonexistent/calibration.yaml");
+  ASSERT_FALSE(absent);
+  EXPECT_NE(absent.error().message.find("/nonexistent/calibration.yaml"), std::string::npos);
+}
+
+TEST(FrameSources, V4l2NamesTheMissingDevice) {
+  auto src = make_v4l2_source("/dev/video-apace-none", 640, 480);
+  ASSERT_FALSE(src);
+  EXPECT_NE(src.error().message.find("v4l2: cannot open camera /dev/video-apace-none"), std::string::npos)
+      << src.error().message;
+}
+
+TEST(FrameSources, DirectoryRejectsBadTimestamps) {
+  const auto d = fresh_dir("apace_vio_dir_bad");
+  std::filesystem::create_directories(d / "left");
+  std::filesystem::create_directories(d / "right");
+  EXPECT_FALSE(make_directory_source(d.string(), 640, 480));  // no timestamps.txt
+  std::ofstream(d / "timestamps.txt") << "# frame time\n000000 0.0\n000001 0.0\n";
+  auto dup = make_directory_source(d.string(), 640, 480);
+  ASSERT_FALSE(dup);
+  EXPECT_NE(dup.error().message.find("timestamps.txt:3: time must increase strictly"), std::string::npos)
+      << dup.error().message;
+  std::ofstream(d / "timestamps.txt") << "12 0.0\n";
+  auto name = make_directory_source(d.string(), 640, 480);
+  ASSERT_FALSE(name);
+  EXPECT_NE(name.error().message.find("not six digits"), std::string::npos);
+  // A listed frame without its image: an error when it is due, naming the file.
+  std::ofstream(d / "timestamps.txt") << "000000 0.5\n";
+  auto missing = make_directory_source(d.string(), 640, 480);
+  ASSERT_TRUE(missing) << missing.error().message;
+  StereoFrame f;
+  auto r = (*missing)->next(1'000'000'000, f);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("left/000000.png"), std::string::npos) << r.error().message;
+  std::filesystem::remove_all(d);
+}
+
+// Renders a short flight (forward along x at 0.5 m/s, 20 Hz) into the directory layout and
+// replays it through VisualOdometrySource with explicit times (no wall clock involved).
+TEST(VisualOdometrySource, DirectoryReplayTracksTheTruth) {
+  auto scenario = parse_scenario(R"(version: 1
+name: textured_room
+world: {min_m: [-4.0, -3.0, 0.0], max_m: [4.0, 3.0, 3.0], resolution_m: 0.1, walls_texture: rich}
+obstacles:
+  - {name: box, center_m: [1.5, 0.8, 0.75], size_m: [0.8, 0.8, 1.5], yaw_rad: 0.0, texture: rich}
+features: {density_per_m2: 5.0, seed: 1}
+start: {position_m: [-2.0, 0.0, 1.3], yaw_rad: 0.2}
+goal: {position_m: [1.0, 0.0, 1.3]}
+limits: {v_max_mps: 1.0, a_max_mps2: 1.0, yaw_rate_max_radps: 1.0}
+camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz: 20.0, depth_m: 5.0}
+)", "textured_room", "");
+  ASSERT_TRUE(scenario) << scenario.error().message;
+  auto cal = load_stereo_calibration(kCalibration);
+  ASSERT_TRUE(cal) << cal.error().message;
+  auto renderer = Renderer::create(*scenario, PinholeCamera::from_spec(scenario->camera), RenderConfig{});
+  ASSERT_TRUE(renderer) << renderer.error().message;
+
+  const auto d = fresh_dir("apace_vio_dir");
+  std::filesystem::create_directories(d / "left");
+  std::filesystem::create_directories(d / "right");
+  std::ofstream ts(d / "timestamps.txt");
+  ts << "# frame time_s\n";
+  constexpr int kFrames = 30;
+  constexpr double kDt = 0.05;
+  std::vector<Eigen::Isometry3d> truth;
+  Rng noise(3);
+  for (int i = 0; i < kFrames; ++i) {
+    Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+    T_wb.linear() = Eigen::AngleAxisd(0.2 + 0.005 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T_wb.translation() = scenario->start_position_m + Eigen::Vector3d(0.5 * kDt * i, 0.0, 0.0);
+    truth.push_back(T_wb);
+    cv::Mat left, right;
+    ASSERT_TRUE(renderer->render(T_wb * cal->T_body_left, &noise, &left, nullptr));
+    ASSERT_TRUE(renderer->render(T_wb * cal->T_body_right(), &noise, &right, nullptr));
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d", i);
+    ASSERT_TRUE(cv::imwrite((d / "left" / (std::string(name) + ".png")).string(), left));
+    ASSERT_TRUE(cv::imwrite((d / "right" / (std::string(name) + ".png")).string(), right));
+    ts << name << " " << 10.0 + kDt * i << "\n";
+  }
+  ts.close();
+
+  auto frames = make_directory_source(d.string(), cal->width_px, cal->height_px);
+  ASSERT_TRUE(frames) << frames.error().message;
+  Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+  start.linear() = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  start.translation() = scenario->start_position_m;
+  auto vo = VisualOdometrySource::create(std::move(*frames), *cal, start);
+  ASSERT_TRUE(vo) << vo.error().message;
+
+  const std::uint64_t t0 = 5'000'000'000ull;
+  msg::Odometry odom{};
+  auto features = std::make_unique<msg::Features>();
+  int published = 0, tracking = 0;
+  double max_err = 0.0;
+  // Polled at 100 Hz of explicit time: a frame is due every 5th poll.
+  for (int k = 0; k < kFrames * 5 + 5; ++k) {
+    const std::uint64_t now = t0 + static_cast<std::uint64_t>(k) * 10'000'000ull;
+    if (!(*vo)->estimate(now, odom)) continue;
+    ASSERT_EQ(check(odom), Rejection::kNone);
+    EXPECT_EQ(odom.source, static_cast<std::uint8_t>(msg::OdometrySource::kVisualOdometry));
+    EXPECT_EQ(odom.header.stamp_ns, t0 + static_cast<std::uint64_t>(std::llround(published * kDt * 1e9)));
+    const Eigen::Vector3d p(odom.position_m[0], odom.position_m[1], odom.position_m[2]);
+    max_err = std::max(max_err, (p - truth[static_cast<std::size_t>(published)].translation()).norm());
+    if (odom.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking)) ++tracking;
+    (*vo)->features(static_cast<std::uint64_t>(published + 1), *features);
+    EXPECT_EQ(check(*features), Rejection::kNone);
+    EXPECT_GT(features->count, 30u);
+    ++published;
+  }
+  ASSERT_EQ((*vo)->error(), nullptr) << (*vo)->error()->message;
+  EXPECT_TRUE((*vo)->finished());
+  EXPECT_EQ(published, kFrames);
+  EXPECT_EQ(tracking, kFrames - 1);  // the first pair builds the map (initializing)
+  EXPECT_LT(max_err, 0.05) << "VO position error against the rendered truth";
+  // The last estimate moved with the vehicle (0.5 m/s) in the map frame.
+  EXPECT_NEAR(odom.velocity_mps[0], 0.5, 0.15);
+  std::filesystem::remove_all(d);
+}
+
+}  // namespace
+}  // namespace apace::rt
