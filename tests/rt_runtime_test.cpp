@@ -179,6 +179,40 @@ TEST(RtProcessConfig, ShippedConfigParsesAndResolvesPaths) {
   EXPECT_EQ(c->vio.source, "simulated");
 }
 
+// vio (sources, calibration), sim, flight and launch sections.
+TEST(RtProcessConfig, VioSimFlightAndLaunchSections) {
+  const std::string base = "version: 1\nscenario: s.yaml\ndds: {udp_config: u.xml, shm_config: s.xml}\n";
+  auto d = parse_process_config(base, "rt.yaml", "/cfg");
+  ASSERT_TRUE(d) << d.error().message;
+  EXPECT_EQ(d->vio.calibration, "/cfg/camera_calibration.yaml");
+  EXPECT_EQ(d->flight.autopilot_link, "none");
+  EXPECT_FALSE(d->launch.sim);
+  auto c = parse_process_config(base + "vio: {source: directory, directory: rec, calibration: cal.yaml}\n"
+                                       "sim: {camera_rate_hz: 15, seed: 4}\nlaunch: {sim: true}\n"
+                                       "flight: {estimator_timeout_s: 0.3, estimator_land_after_s: 5}\n",
+                                "rt.yaml", "/cfg");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->vio.source, "directory");
+  EXPECT_EQ(c->vio.directory, "/cfg/rec");
+  EXPECT_EQ(c->vio.calibration, "/cfg/cal.yaml");
+  EXPECT_DOUBLE_EQ(c->sim.camera_rate_hz, 15.0);
+  EXPECT_EQ(c->sim.seed, 4u);
+  EXPECT_TRUE(c->launch.sim);
+  EXPECT_DOUBLE_EQ(c->flight.estimator_timeout_s, 0.3);
+  EXPECT_DOUBLE_EQ(c->flight.estimator_land_after_s, 5.0);
+  for (const char* src : {"camera_topic", "v4l2", "simulated"})
+    EXPECT_TRUE(parse_process_config(base + "vio: {source: " + src + "}\n", "rt.yaml", "")) << src;
+  auto no_dir = parse_process_config(base + "vio: {source: directory}\n", "rt.yaml", "");
+  ASSERT_FALSE(no_dir);
+  EXPECT_NE(no_dir.error().message.find("vio.directory"), std::string::npos) << no_dir.error().message;
+  auto sim_key = parse_process_config(base + "sim: {camera_hz: 10}\n", "rt.yaml", "");
+  ASSERT_FALSE(sim_key);
+  EXPECT_NE(sim_key.error().message.find("camera_hz"), std::string::npos) << sim_key.error().message;
+  auto link = parse_process_config(base + "flight: {autopilot_link: mavlink}\n", "rt.yaml", "");
+  ASSERT_FALSE(link);
+  EXPECT_NE(link.error().message.find("flight.autopilot_link"), std::string::npos) << link.error().message;
+}
+
 TEST(RtProcessConfig, StrictErrorsNameTheKey) {
   const std::string base = "version: 1\nscenario: s.yaml\ndds: {udp_config: u.xml, shm_config: s.xml}\n";
   ASSERT_TRUE(parse_process_config(base, "rt.yaml", "/cfg"));
