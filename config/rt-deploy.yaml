@@ -18,7 +18,7 @@ dds:
   roudi_config: roudi.toml                # apace-launch --shm starts iox-roudi -c this
 
 vio:
-  source: simulated                       # the only source until modules/vio lands
+  source: simulated                       # SIMULATED odometry; on the vehicle: v4l2 (camera) or camera_topic (a camera driver), see rt.yaml
   rate_hz: 100.0                          # [1, 1000]
   position_noise_m: 0.0                   # standard deviation per axis [0, 1]
   velocity_noise_mps: 0.0                 # [0, 1]

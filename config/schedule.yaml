@@ -9,3 +9,5 @@ threads:
   - {process: apace-setpoint, thread: loop, period_s: 0.01, priority: 80, cpu: 1}
   - {process: apace-vio,      thread: loop, period_s: 0.01, priority: 70, cpu: 1}
   - {process: apace-planner,  thread: plan, period_s: 0.02, priority: 50, cpu: 0}
+  # The simulator (HIL only) is the world, not flight software: no real-time priority.
+  - {process: apace-sim,      thread: loop, period_s: 0.05, priority: 0, cpu: -1}

@@ -57,6 +57,28 @@ TEST(Vehicle, TracksThePlanClosely) {
   EXPECT_NEAR(sim.state().R.determinant(), 1.0, 1e-9);
 }
 
+// apace-sim's use: hover at a start, then fly to a fixed setpoint (position + yaw).
+TEST(Vehicle, HoversThenReachesAFixedSetpoint) {
+  VehicleParams vp;
+  vp.disturbance_sigma_mps2 = 0.0;
+  QuadrotorSim sim(vp, ControllerGains{}, 1);
+  const Eigen::Vector3d start(-2.0, 1.0, 1.3);
+  sim.reset(start, 0.5);
+  FlatReference hover;
+  hover.p = start;
+  hover.yaw_rad = 0.5;
+  for (int i = 0; i < 500; ++i) sim.step(hover, 0.002);
+  EXPECT_LT((sim.state().p - start).norm(), 1e-6);
+  EXPECT_NEAR(std::atan2(sim.state().R(1, 0), sim.state().R(0, 0)), 0.5, 1e-6);
+  FlatReference target = hover;
+  target.p = start + Eigen::Vector3d(1.0, -0.5, 0.3);
+  target.yaw_rad = 1.0;
+  for (int i = 0; i < 2500; ++i) sim.step(target, 0.002);  // 5 s
+  EXPECT_LT((sim.state().p - target.p).norm(), 0.02);
+  EXPECT_LT(sim.state().v.norm(), 0.02);
+  EXPECT_NEAR(std::atan2(sim.state().R(1, 0), sim.state().R(0, 0)), 1.0, 0.02);
+}
+
 TEST(Evaluation, SameSeedSameMetricsAndRichSceneIsTracked) {
   const Scenario s = small_room(Texture::kRich);
   const Trajectory traj = plan(s);

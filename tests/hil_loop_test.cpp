@@ -179,6 +179,36 @@ TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
   for (pid_t pid : {setpoint, planner, vio, sim}) EXPECT_EQ(h.stop(pid), 0) << h.all_logs();
 }
 
+// apace-launch with launch.sim: the simulator starts first and stops cleanly with the rest.
+TEST(HilLoop, LaunchStartsTheSimulator) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(23);
+  const std::string src = APACE_SOURCE_DIR;
+  const auto scenario_path = h.dir() / "hil_room.yaml";
+  std::ofstream(scenario_path) << kScenario;
+  std::string cfg_text = ProcessHarness::read(h.write_config(
+      domain, "launch:\n  sim: true\nvio:\n  source: camera_topic\n  calibration: " + src +
+                  "/config/camera_calibration.yaml\n"));
+  const std::string paper = src + "/scenarios/paper_room.yaml";
+  cfg_text.replace(cfg_text.find(paper), paper.size(), scenario_path.string());
+  const auto cfg_path = (h.dir() / "rt-hil.yaml").string();
+  std::ofstream(cfg_path) << cfg_text;
+  Watcher w(domain);
+  ASSERT_TRUE(w.ok());
+  const pid_t launch = h.start("apace-launch", {"--config", cfg_path, "--duration", "5"});
+  w.wait_for([&] { return !h.running(launch); }, 20.0);
+  const std::string log = h.log_of(launch);
+  EXPECT_EQ(h.stop(launch), 0) << h.all_logs();
+  EXPECT_NE(log.find("started apace-sim"), std::string::npos) << log;
+  EXPECT_LT(log.find("started apace-sim"), log.find("started apace-vio")) << log;
+  const auto hist = h.dir() / "histograms" / "apace-sim-loop-histograms.json";
+  ASSERT_TRUE(std::filesystem::exists(hist)) << log;
+  EXPECT_EQ(ProcessHarness::read(hist).find("\"frames\":0,"), std::string::npos) << ProcessHarness::read(hist);
+  EXPECT_FALSE(w.truth.empty()) << "no ground truth from apace-sim";
+  EXPECT_FALSE(w.odom.empty()) << "no odometry from apace-vio";
+  for (const auto& o : w.odom) EXPECT_EQ(o.source, static_cast<std::uint8_t>(msg::OdometrySource::kVisualOdometry));
+}
+
 TEST(HilLoop, V4l2WithoutCameraFailsNamingTheDevice) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(22);

@@ -208,6 +208,11 @@ TEST(RtProcessConfig, VioSimFlightAndLaunchSections) {
   auto sim_key = parse_process_config(base + "sim: {camera_hz: 10}\n", "rt.yaml", "");
   ASSERT_FALSE(sim_key);
   EXPECT_NE(sim_key.error().message.find("camera_hz"), std::string::npos) << sim_key.error().message;
+  auto hil = load_process_config(std::string(APACE_SOURCE_DIR) + "/config/rt-hil.yaml");
+  ASSERT_TRUE(hil) << hil.error().message;
+  EXPECT_TRUE(hil->launch.sim);
+  EXPECT_EQ(hil->vio.source, "camera_topic");
+  EXPECT_TRUE(std::filesystem::exists(hil->vio.calibration)) << hil->vio.calibration;
   auto link = parse_process_config(base + "flight: {autopilot_link: mavlink}\n", "rt.yaml", "");
   ASSERT_FALSE(link);
   EXPECT_NE(link.error().message.find("flight.autopilot_link"), std::string::npos) << link.error().message;

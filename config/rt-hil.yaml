@@ -1,0 +1,29 @@
+# Hardware-in-the-loop on one machine: apace-launch --config config/rt-hil.yaml starts
+# apace-sim (the simulated vehicle and its rendered stereo camera), apace-vio on the camera
+# topic (visual odometry), apace-planner and apace-setpoint. Every key as in rt.yaml (which
+# documents them); only what differs from its defaults is set here.
+version: 1
+scenario: ../scenarios/paper_room.yaml
+schedule: schedule.yaml
+log_dir: out/rt-hil
+
+launch:
+  sim: true
+
+dds:
+  domain_id: 0
+  udp_config: cyclonedds.xml
+  shm_config: cyclonedds-shm.xml
+  shared_memory: false                    # --shm: the 600 KiB camera pairs then go zero-copy
+
+vio:
+  source: camera_topic
+  rate_hz: 200.0                          # frame-source poll rate (one estimate per pair)
+  calibration: camera_calibration.yaml
+
+sim:
+  camera_rate_hz: 0.0                     # the scenario's (20 Hz for the paper room)
+
+planner:
+  method: apace
+  planner_config: planner.yaml
