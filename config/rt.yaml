@@ -50,7 +50,7 @@ planner:
 flight:                                   # flight state machine (apace-planner): idle -> ready -> offboard -> tracking -> hold -> land
   autopilot_link: none                    # none: no link input, the autopilot counts as connected, armed, offboard, airborne
   link_timeout_s: 0.5                     # [0.01, 10] autopilot silent this long: land
-  estimator_timeout_s: 0.5                # [0.01, 10] odometry older (or not tracking): estimator lost -> hold
+  estimator_timeout_s: 0.5                # [0.01, 10] no tracking odometry this long (stale or lost): estimator lost -> hold
   planner_timeout_s: 1.0                  # [0.05, 60] tracking without a new valid trajectory: hold
   estimator_land_after_s: 2.0             # [0, 60] estimator lost this long while airborne: land
 

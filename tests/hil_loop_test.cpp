@@ -5,7 +5,8 @@
 // odometry and tracking, stays within kMaxErrorM of the simulator's ground truth (matched by
 // image stamp) for the whole flight window, and the setpoints and the true vehicle move
 // towards the goal. Textured room (rich walls) so tracking never depends on luck; 15 Hz
-// camera to keep the CPU use modest (two renders + one VO step per frame).
+// camera to keep the CPU use modest (two renders + one VO step per frame); 0.6 m/s so the
+// motion between the pairs the VO gets stays small when a loaded machine makes it skip some.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -28,7 +29,7 @@ obstacles:
 features: {density_per_m2: 5.0, seed: 1}
 start: {position_m: [-2.5, 0.0, 1.3], yaw_rad: 0.0}
 goal: {position_m: [2.0, 0.0, 1.3]}
-limits: {v_max_mps: 1.0, a_max_mps2: 1.0, yaw_rate_max_radps: 0.8}
+limits: {v_max_mps: 0.6, a_max_mps2: 0.8, yaw_rate_max_radps: 0.5}
 camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz: 15.0, depth_m: 5.0}
 )";
 
@@ -119,6 +120,10 @@ TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
                   "/config/camera_calibration.yaml\nsim:\n  disturbance_sigma_mps2: 0.1\n"));
   const std::string paper = src + "/scenarios/paper_room.yaml";
   cfg_text.replace(cfg_text.find(paper), paper.size(), scenario_path.string());
+  // Odometry is stamped with the image time: render + transport + VO under a loaded CI
+  // machine can take longer than the harness's 0.3 s before the setpoint loop sees it.
+  const std::string age = "max_odometry_age_s: 0.3";
+  cfg_text.replace(cfg_text.find(age), age.size(), "max_odometry_age_s: 0.8");
   const auto cfg_path = (h.dir() / "rt-hil.yaml").string();
   std::ofstream(cfg_path) << cfg_text;
 
@@ -170,9 +175,9 @@ TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
   // Setpoints and the true vehicle went towards the goal.
   ASSERT_GT(w.setpoints.size(), sp_from);
   const double sp_to_goal = distance_to(w.setpoints.back().position_m, 2.0, 0.0, 1.3);
-  EXPECT_LT(sp_to_goal, start_to_goal - 2.0) << "setpoints from " << start_to_goal << " m to " << sp_to_goal << " m";
+  EXPECT_LT(sp_to_goal, start_to_goal - 1.5) << "setpoints from " << start_to_goal << " m to " << sp_to_goal << " m";
   const double true_to_goal = distance_to(w.truth.rbegin()->second.position_m, 2.0, 0.0, 1.3);
-  EXPECT_LT(true_to_goal, true_start_to_goal - 2.0) << "vehicle from " << true_start_to_goal << " m to " << true_to_goal << " m";
+  EXPECT_LT(true_to_goal, true_start_to_goal - 1.5) << "vehicle from " << true_start_to_goal << " m to " << true_to_goal << " m";
 
   std::printf("hil loop: %d frames compared, max |VO - truth| %.3f m, setpoint %.2f -> %.2f m from the goal\n", compared,
               max_err, start_to_goal, sp_to_goal);

@@ -123,11 +123,7 @@ int run_sim(const rt::CommonOptions& options) {
   std::uint64_t next_status_ns = monotonic_ns() + status_period_ns;
   std::atomic<bool> done{false};
 
-  auto body = [&](std::uint64_t now_ns) {
-    if (stop.load(std::memory_order_relaxed) || (end_ns != 0 && now_ns >= end_ns)) {
-      done.store(true, std::memory_order_relaxed);
-      return;
-    }
+  auto step = [&](std::uint64_t now_ns) {
     if (auto r = take_latest_valid(*sp_reader, sp, sp_rx); !r) ++dds_errors;
     else if (*r) ref = reference_of(sp);
     if (sim_ns == 0) sim_ns = now_ns;
@@ -170,6 +166,20 @@ int run_sim(const rt::CommonOptions& options) {
       next_status_ns += status_period_ns;
       fill_loop_status(status, kName, "loop", ++status_seq, now_ns, loop, sp_rx.rejected(), frames_writer->counters());
       if (!status_writer->write(status)) ++dds_errors;
+    }
+  };
+  // The loop runs noexcept: an exception from OpenCV or an allocation ends the simulation cleanly.
+  auto body = [&](std::uint64_t now_ns) noexcept {
+    if (stop.load(std::memory_order_relaxed) || (end_ns != 0 && now_ns >= end_ns)) {
+      done.store(true, std::memory_order_relaxed);
+      return;
+    }
+    try {
+      step(now_ns);
+    } catch (const std::exception& e) {
+      failed = true;
+      failure = e.what();
+      done.store(true, std::memory_order_relaxed);
     }
   };
   auto r = loop.run(body, done);

@@ -132,6 +132,7 @@ int run_planner(const CommonOptions& options) {
   std::uint32_t planned_goal_id = 0, fsm_goal_id_seen = 0;
   std::uint8_t fsm_command_seen = 255;
   bool last_plan_ok = false, at_goal_seen = false, hold_published = false;
+  std::uint64_t last_tracking_stamp_ns = 0;
   FlightState hold_for = FlightState::kIdle;  // the state the current hold trajectory was made for
   const bool link_configured = cfg->flight.autopilot_link != "none";
   log_line(kName, "info", "flight state machine: autopilot_link=" + cfg->flight.autopilot_link +
@@ -176,9 +177,13 @@ int run_planner(const CommonOptions& options) {
       fin.armed = fin.offboard = true;
       fin.landed = false;
     }
-    fin.odometry_stamp_ns = have_odom ? odom.header.stamp_ns : 0;
-    fin.estimator_tracking =
-        have_odom && odom.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking);
+    // The estimator counts as lost when no tracking odometry came for flight.estimator_timeout_s
+    // (stale, or lost / initializing all that time): a single lost frame, after which the VO
+    // re-initialises at once, does not stop a flight.
+    if (have_odom && odom.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking))
+      last_tracking_stamp_ns = std::max(last_tracking_stamp_ns, odom.header.stamp_ns);
+    fin.odometry_stamp_ns = last_tracking_stamp_ns;
+    fin.estimator_tracking = last_tracking_stamp_ns != 0;
     fin.trajectory_valid = have_goal && last_plan_ok && planned_goal_id == goal.goal_id &&
                            goal.command == static_cast<std::uint8_t>(msg::GoalCommand::kFlyTo);
     fin.at_goal = at_goal_seen;
@@ -205,7 +210,7 @@ int run_planner(const CommonOptions& options) {
 
     if (!have_goal || !have_odom) return;
     const FlightState fs = fsm.state();
-    const bool estimator_ok = fin.estimator_tracking;
+    const bool estimator_ok = fin.estimator_tracking && now_ns <= last_tracking_stamp_ns + static_cast<std::uint64_t>(limits.estimator_timeout_ns);
     // Hold / land states (failsafe or command) fly a hold trajectory; a new goal in hold is
     // planned once the estimator tracks again (the state machine then enters tracking).
     const bool holding = fs == FlightState::kLand || (fs == FlightState::kHold && !(fsm.goal_pending() && estimator_ok));

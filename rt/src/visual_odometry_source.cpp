@@ -56,6 +56,8 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
   auto fr = vo_.process(frame_.left, frame_.right, t_s);
   if (!fr) {
     failed_ = true, error_ = fr.error();
+    error_.message += " (pair stamp_ns " + std::to_string(frame_.stamp_ns) + ", previous " + std::to_string(last_stamp_ns_) +
+                      ", first " + std::to_string(first_stamp_ns_) + ")";
     return false;
   }
   const bool first = !have_last_;

@@ -54,7 +54,7 @@ struct FlightSettings {
   // and airborne). The autopilot link's health input will name its source here.
   std::string autopilot_link = "none";
   double link_timeout_s = 0.5;
-  double estimator_timeout_s = 0.5;      // odometry older than this counts as lost
+  double estimator_timeout_s = 0.5;      // no tracking odometry this long (stale, or lost all along): estimator lost
   double planner_timeout_s = 1.0;        // tracking without a new valid trajectory this long: hold
   double estimator_land_after_s = 2.0;   // airborne with the estimator lost this long: land
 };
