@@ -21,7 +21,7 @@ constexpr const char* kUsage =
     "usage: apace-goal --config FILE (--goal X,Y,Z | --hold | --land) [--id N] [--domain N] [--wait S] [--linger S]\n"
     "  --goal X,Y,Z   fly to this position (ENU map frame, metres)\n"
     "  --hold         hold the current position\n"
-    "  --land         land (for now: hold; landing belongs to the flight state machine)\n"
+    "  --land         land: the flight state machine enters land (the planner holds, the autopilot lands)\n"
     "  --id N         goal id (default: milliseconds of CLOCK_REALTIME modulo 2^31, so each call differs)\n"
     "  --wait S       seconds to wait for the planner to match (default 5)\n"
     "  --linger S     seconds to keep the goal available after it was acknowledged (default 0)\n"
