@@ -217,5 +217,61 @@ camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz:
   std::filesystem::remove_all(d);
 }
 
+// Pairs out of order or repeated (two publishers, a replayed log) are skipped and counted,
+// never handed to the estimator (which needs strictly increasing time).
+class ScriptedSource final : public StereoFrameSource {
+ public:
+  ScriptedSource(cv::Mat l, cv::Mat r, std::vector<std::uint64_t> stamps)
+      : l_(std::move(l)), r_(std::move(r)), stamps_(std::move(stamps)) {}
+  Result<bool> next(std::uint64_t, StereoFrame& out) override {
+    if (i_ >= stamps_.size()) return false;
+    out.left = l_.clone(), out.right = r_.clone(), out.stamp_ns = stamps_[i_++];
+    return true;
+  }
+  bool finished() const noexcept override { return i_ >= stamps_.size(); }
+
+ private:
+  cv::Mat l_, r_;
+  std::vector<std::uint64_t> stamps_;
+  std::size_t i_ = 0;
+};
+
+TEST(VisualOdometrySource, SkipsPairsThatAreNotNewer) {
+  auto scenario = parse_scenario(R"(version: 1
+name: textured_box
+world: {min_m: [-3.0, -3.0, 0.0], max_m: [3.0, 3.0, 3.0], resolution_m: 0.1, walls_texture: rich}
+obstacles: []
+features: {density_per_m2: 5.0, seed: 1}
+start: {position_m: [-1.0, 0.0, 1.3], yaw_rad: 0.0}
+goal: {position_m: [1.0, 0.0, 1.3]}
+limits: {v_max_mps: 1.0, a_max_mps2: 1.0, yaw_rate_max_radps: 1.0}
+camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz: 20.0, depth_m: 5.0}
+)", "textured_box", "");
+  ASSERT_TRUE(scenario) << scenario.error().message;
+  auto cal = load_stereo_calibration(kCalibration);
+  ASSERT_TRUE(cal);
+  auto renderer = Renderer::create(*scenario, PinholeCamera::from_spec(scenario->camera), RenderConfig{});
+  ASSERT_TRUE(renderer);
+  Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+  T_wb.translation() = scenario->start_position_m;
+  cv::Mat left, right;
+  ASSERT_TRUE(renderer->render(T_wb * cal->T_body_left, nullptr, &left, nullptr));
+  ASSERT_TRUE(renderer->render(T_wb * cal->T_body_right(), nullptr, &right, nullptr));
+  const std::uint64_t s = 1'000'000'000ull;
+  auto vo = VisualOdometrySource::create(std::make_unique<ScriptedSource>(left, right, std::vector<std::uint64_t>{
+                                                                              2 * s, 2 * s, s, 3 * s}),
+                                         *cal, T_wb);
+  ASSERT_TRUE(vo) << vo.error().message;
+  msg::Odometry odom{};
+  int published = 0;
+  for (int k = 0; k < 4; ++k) published += (*vo)->estimate(0, odom) ? 1 : 0;
+  ASSERT_EQ((*vo)->error(), nullptr) << (*vo)->error()->message;
+  EXPECT_EQ(published, 2);
+  EXPECT_EQ((*vo)->rejected_frames(), 2u);
+  EXPECT_EQ(odom.header.stamp_ns, 3 * s);
+  EXPECT_EQ(odom.estimator_state, static_cast<std::uint8_t>(msg::EstimatorState::kTracking));
+  EXPECT_NEAR(odom.position_m[0], -1.0, 1e-3);
+}
+
 }  // namespace
 }  // namespace apace::rt

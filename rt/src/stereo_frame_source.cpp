@@ -26,8 +26,9 @@ class CameraTopicSource final : public StereoFrameSource {
     auto r = take_latest_valid(reader_, *buffer_, rx_);
     if (!r) return make_error(ErrorCode::kIoError, "camera_topic: " + describe(r.error()));
     if (!*r) return false;
-    if (static_cast<int>(buffer_->width_px) != w_ || static_cast<int>(buffer_->height_px) != h_) {
-      ++size_mismatch_;
+    if (static_cast<int>(buffer_->width_px) != w_ || static_cast<int>(buffer_->height_px) != h_ ||
+        buffer_->header.stamp_ns == 0) {
+      ++invalid_;
       return false;
     }
     out.left = cv::Mat(h_, w_, CV_8UC1, buffer_->left).clone();
@@ -35,14 +36,14 @@ class CameraTopicSource final : public StereoFrameSource {
     out.stamp_ns = buffer_->header.stamp_ns;
     return true;
   }
-  std::uint64_t rejected() const noexcept override { return rx_.rejected() + size_mismatch_; }
+  std::uint64_t rejected() const noexcept override { return rx_.rejected() + invalid_; }
 
  private:
   Topic<msg::CameraFrames> topic_;
   Reader<msg::CameraFrames> reader_;
   std::unique_ptr<msg::CameraFrames> buffer_;  // 600 KiB: on the heap, allocated once
   ReceiveCounters rx_;
-  std::uint64_t size_mismatch_ = 0;
+  std::uint64_t invalid_ = 0;
   int w_, h_;
 };
 
@@ -62,6 +63,9 @@ class DirectorySource final : public StereoFrameSource {
     if (now_ns < due_ns) return false;
     for (auto [side, mat] : {std::pair{"left", &out.left}, std::pair{"right", &out.right}}) {
       const std::string path = (dir_ / side / (e.name + ".png")).string();
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(path, ec))  // checked here: OpenCV would log its own line
+        return make_error(ErrorCode::kIoError, "directory: cannot read " + path + " (no such file)");
       *mat = cv::imread(path, cv::IMREAD_GRAYSCALE);
       if (mat->empty()) return make_error(ErrorCode::kIoError, "directory: cannot read " + path);
       if (mat->cols != w_ || mat->rows != h_)

@@ -50,8 +50,13 @@ bool VisualOdometrySource::estimate(std::uint64_t now_ns, msg::Odometry& out) no
 }
 
 bool VisualOdometrySource::process(msg::Odometry& out) {
-  if (first_stamp_ns_ == 0) first_stamp_ns_ = frame_.stamp_ns;
-  if (have_last_ && frame_.stamp_ns <= last_stamp_ns_) return false;  // not newer: skipped
+  // A pair not newer than the last processed one (or older than the first) is skipped and
+  // counted: the estimator needs strictly increasing time.
+  if (have_last_ && frame_.stamp_ns <= last_stamp_ns_) {
+    ++skipped_frames_;
+    return false;
+  }
+  if (!have_last_) first_stamp_ns_ = frame_.stamp_ns;
   const double t_s = static_cast<double>(frame_.stamp_ns - first_stamp_ns_) * 1e-9;
   auto fr = vo_.process(frame_.left, frame_.right, t_s);
   if (!fr) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 
 #include <opencv2/core/persistence.hpp>
 
@@ -141,6 +142,9 @@ StereoVoConfig StereoCalibration::vo_config(const StereoVoConfig& base) const no
 }
 
 Result<StereoCalibration> load_stereo_calibration(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))  // checked here: OpenCV would log its own line
+    return make_error(ErrorCode::kIoError, path + ": cannot open the calibration file (no such file)");
   return open_and_read(path, cv::FileStorage::READ, path);
 }
 

@@ -39,7 +39,7 @@ class VisualOdometrySource final : public OdometrySource {
   bool finished() const noexcept { return frames_->finished(); }
   std::uint64_t frames() const noexcept { return frames_done_; }
   std::uint64_t lost_frames() const noexcept { return lost_frames_; }
-  std::uint64_t rejected_frames() const noexcept { return frames_->rejected(); }
+  std::uint64_t rejected_frames() const noexcept { return frames_->rejected() + skipped_frames_; }
 
  private:
   VisualOdometrySource(std::unique_ptr<StereoFrameSource> frames, StereoVo vo, const StereoCalibration& calibration,
@@ -57,7 +57,7 @@ class VisualOdometrySource final : public OdometrySource {
   bool last_measured_ = false;
   Eigen::Isometry3d last_T_world_body_ = Eigen::Isometry3d::Identity();
   std::uint64_t first_stamp_ns_ = 0, last_stamp_ns_ = 0, seq_ = 0;
-  std::uint64_t frames_done_ = 0, lost_frames_ = 0;
+  std::uint64_t frames_done_ = 0, lost_frames_ = 0, skipped_frames_ = 0;
   bool failed_ = false;
   Error error_;
 };
