@@ -13,6 +13,10 @@
 #include <fstream>
 #include <map>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "apace/hil/renderer.hpp"
+#include "apace/scenario/scenario.hpp"
 #include "rt_observer.hpp"
 
 namespace apace::rt::testing {
@@ -212,6 +216,66 @@ TEST(HilLoop, LaunchStartsTheSimulator) {
   EXPECT_FALSE(w.truth.empty()) << "no ground truth from apace-sim";
   EXPECT_FALSE(w.odom.empty()) << "no odometry from apace-vio";
   for (const auto& o : w.odom) EXPECT_EQ(o.source, static_cast<std::uint8_t>(msg::OdometrySource::kVisualOdometry));
+}
+
+// vio.source directory: a rendered sequence in the documented layout is replayed at its rate;
+// one tracking estimate per pair, then apace-vio stops by itself (exit 0).
+TEST(HilLoop, DirectorySourceReplaysARecordedSequence) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(24);
+  const std::string src = APACE_SOURCE_DIR;
+  const auto scenario_path = h.dir() / "hil_room.yaml";
+  std::ofstream(scenario_path) << kScenario;
+  auto scenario = load_scenario(scenario_path.string());
+  ASSERT_TRUE(scenario) << scenario.error().message;
+  auto renderer = Renderer::create(*scenario, PinholeCamera::from_spec(scenario->camera), RenderConfig{});
+  ASSERT_TRUE(renderer) << renderer.error().message;
+  const auto rec = h.dir() / "recording";
+  std::filesystem::create_directories(rec / "left");
+  std::filesystem::create_directories(rec / "right");
+  std::ofstream ts(rec / "timestamps.txt");
+  constexpr int kPairs = 40;
+  const StereoRig rig;
+  Rng noise(5);
+  for (int i = 0; i < kPairs; ++i) {  // forward at 0.4 m/s, 20 Hz
+    Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+    T_wb.translation() = scenario->start_position_m + Eigen::Vector3d(0.02 * i, 0.0, 0.0);
+    cv::Mat l, r;
+    ASSERT_TRUE(renderer->render(T_wb * rig.T_body_left(), &noise, &l, nullptr));
+    ASSERT_TRUE(renderer->render(T_wb * rig.T_body_right(), &noise, &r, nullptr));
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d", i);
+    ASSERT_TRUE(cv::imwrite((rec / "left" / (std::string(name) + ".png")).string(), l));
+    ASSERT_TRUE(cv::imwrite((rec / "right" / (std::string(name) + ".png")).string(), r));
+    ts << name << " " << 0.05 * i << "\n";
+  }
+  ts.close();
+  std::string cfg_text = ProcessHarness::read(h.write_config(
+      domain, "vio:\n  source: directory\n  directory: " + rec.string() + "\n  calibration: " + src +
+                  "/config/camera_calibration.yaml\n"));
+  const std::string paper = src + "/scenarios/paper_room.yaml";
+  cfg_text.replace(cfg_text.find(paper), paper.size(), scenario_path.string());
+  const auto cfg_path = (h.dir() / "rt-dir.yaml").string();
+  std::ofstream(cfg_path) << cfg_text;
+  Watcher w(domain);
+  ASSERT_TRUE(w.ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const pid_t vio = h.start("apace-vio", {"--config", cfg_path, "--duration", "30"});
+  ASSERT_TRUE(w.wait_for([&] { return !h.running(vio); }, 20.0)) << h.all_logs();
+  w.wait_for([] { return false; }, 0.2);
+  const std::string log = h.log_of(vio);
+  EXPECT_EQ(h.stop(vio), 0) << log;
+  EXPECT_NE(log.find("end of the recorded sequence"), std::string::npos) << log;
+  // Best-effort odometry: samples written before discovery completed are lost; the rest
+  // (all but the first pair's, which builds the map) track.
+  ASSERT_GE(w.odom.size(), static_cast<std::size_t>(kPairs * 5 / 8)) << log;
+  for (std::size_t i = 1; i < w.odom.size(); ++i) {
+    EXPECT_EQ(w.odom[i].source, static_cast<std::uint8_t>(msg::OdometrySource::kVisualOdometry));
+    EXPECT_EQ(w.odom[i].estimator_state, static_cast<std::uint8_t>(msg::EstimatorState::kTracking)) << i;
+    EXPECT_GT(w.odom[i].header.stamp_ns, w.odom[i - 1].header.stamp_ns);
+  }
+  EXPECT_NEAR(w.odom.back().position_m[0], scenario->start_position_m.x() + 0.02 * (kPairs - 1), 0.05);
+  EXPECT_GT(w.max_features, 30u);
 }
 
 TEST(HilLoop, V4l2WithoutCameraFailsNamingTheDevice) {
