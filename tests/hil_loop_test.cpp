@@ -109,6 +109,24 @@ class Watcher {
   std::unique_ptr<msg::Features> features_ = std::make_unique<msg::Features>();
 };
 
+// The harness's process config on the textured room (written beside it) with `vio_extra`
+// (YAML appended at the top level) and the given setpoint odometry age; returns its path.
+std::string write_hil_config(ProcessHarness& h, std::uint32_t domain, const std::string& vio_extra,
+                             const std::string& odometry_age_s = "0.3") {
+  const std::string src = APACE_SOURCE_DIR;
+  const auto scenario_path = h.dir() / "hil_room.yaml";
+  std::ofstream(scenario_path) << kScenario;
+  std::string text = ProcessHarness::read(
+      h.write_config(domain, vio_extra + "  calibration: " + src + "/config/camera_calibration.yaml\n"));
+  const std::string paper = src + "/scenarios/paper_room.yaml";
+  text.replace(text.find(paper), paper.size(), scenario_path.string());
+  const std::string age = "max_odometry_age_s: 0.3";
+  text.replace(text.find(age), age.size(), "max_odometry_age_s: " + odometry_age_s);
+  const auto path = (h.dir() / "rt-hil.yaml").string();
+  std::ofstream(path) << text;
+  return path;
+}
+
 double distance_to(const double p[3], double x, double y, double z) {
   return std::sqrt((p[0] - x) * (p[0] - x) + (p[1] - y) * (p[1] - y) + (p[2] - z) * (p[2] - z));
 }
@@ -116,20 +134,10 @@ double distance_to(const double p[3], double x, double y, double z) {
 TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(21);
-  const std::string src = APACE_SOURCE_DIR;
-  const auto scenario_path = h.dir() / "hil_room.yaml";
-  std::ofstream(scenario_path) << kScenario;
-  std::string cfg_text = ProcessHarness::read(h.write_config(
-      domain, "vio:\n  source: camera_topic\n  rate_hz: 200\n  calibration: " + src +
-                  "/config/camera_calibration.yaml\nsim:\n  disturbance_sigma_mps2: 0.1\n"));
-  const std::string paper = src + "/scenarios/paper_room.yaml";
-  cfg_text.replace(cfg_text.find(paper), paper.size(), scenario_path.string());
   // Odometry is stamped with the image time: render + transport + VO under a loaded CI
   // machine can take longer than the harness's 0.3 s before the setpoint loop sees it.
-  const std::string age = "max_odometry_age_s: 0.3";
-  cfg_text.replace(cfg_text.find(age), age.size(), "max_odometry_age_s: 0.8");
-  const auto cfg_path = (h.dir() / "rt-hil.yaml").string();
-  std::ofstream(cfg_path) << cfg_text;
+  const std::string cfg_path = write_hil_config(
+      h, domain, "sim:\n  disturbance_sigma_mps2: 0.1\nvio:\n  source: camera_topic\n  rate_hz: 200\n", "0.8");
 
   Watcher w(domain);
   ASSERT_TRUE(w.ok());
@@ -192,16 +200,7 @@ TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
 TEST(HilLoop, LaunchStartsTheSimulator) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(23);
-  const std::string src = APACE_SOURCE_DIR;
-  const auto scenario_path = h.dir() / "hil_room.yaml";
-  std::ofstream(scenario_path) << kScenario;
-  std::string cfg_text = ProcessHarness::read(h.write_config(
-      domain, "launch:\n  sim: true\nvio:\n  source: camera_topic\n  calibration: " + src +
-                  "/config/camera_calibration.yaml\n"));
-  const std::string paper = src + "/scenarios/paper_room.yaml";
-  cfg_text.replace(cfg_text.find(paper), paper.size(), scenario_path.string());
-  const auto cfg_path = (h.dir() / "rt-hil.yaml").string();
-  std::ofstream(cfg_path) << cfg_text;
+  const std::string cfg_path = write_hil_config(h, domain, "launch:\n  sim: true\nvio:\n  source: camera_topic\n");
   Watcher w(domain);
   ASSERT_TRUE(w.ok());
   const pid_t launch = h.start("apace-launch", {"--config", cfg_path, "--duration", "5"});
@@ -223,10 +222,8 @@ TEST(HilLoop, LaunchStartsTheSimulator) {
 TEST(HilLoop, DirectorySourceReplaysARecordedSequence) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(24);
-  const std::string src = APACE_SOURCE_DIR;
-  const auto scenario_path = h.dir() / "hil_room.yaml";
-  std::ofstream(scenario_path) << kScenario;
-  auto scenario = load_scenario(scenario_path.string());
+  const std::string cfg_path = write_hil_config(h, domain, "vio:\n  source: directory\n  directory: recording\n");
+  auto scenario = load_scenario((h.dir() / "hil_room.yaml").string());
   ASSERT_TRUE(scenario) << scenario.error().message;
   auto renderer = Renderer::create(*scenario, PinholeCamera::from_spec(scenario->camera), RenderConfig{});
   ASSERT_TRUE(renderer) << renderer.error().message;
@@ -250,13 +247,6 @@ TEST(HilLoop, DirectorySourceReplaysARecordedSequence) {
     ts << name << " " << 0.05 * i << "\n";
   }
   ts.close();
-  std::string cfg_text = ProcessHarness::read(h.write_config(
-      domain, "vio:\n  source: directory\n  directory: " + rec.string() + "\n  calibration: " + src +
-                  "/config/camera_calibration.yaml\n"));
-  const std::string paper = src + "/scenarios/paper_room.yaml";
-  cfg_text.replace(cfg_text.find(paper), paper.size(), scenario_path.string());
-  const auto cfg_path = (h.dir() / "rt-dir.yaml").string();
-  std::ofstream(cfg_path) << cfg_text;
   Watcher w(domain);
   ASSERT_TRUE(w.ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -281,9 +271,7 @@ TEST(HilLoop, DirectorySourceReplaysARecordedSequence) {
 TEST(HilLoop, V4l2WithoutCameraFailsNamingTheDevice) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(22);
-  const std::string src = APACE_SOURCE_DIR;
-  const std::string cfg = h.write_config(domain, "vio:\n  source: v4l2\n  device: /dev/video-apace-absent\n  calibration: " +
-                                                     src + "/config/camera_calibration.yaml\n");
+  const std::string cfg = write_hil_config(h, domain, "vio:\n  source: v4l2\n  device: /dev/video-apace-absent\n");
   const pid_t vio = h.start("apace-vio", {"--config", cfg, "--duration", "20"});
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(15);
   while (h.running(vio) && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
