@@ -204,6 +204,8 @@ int run_planner(const CommonOptions& options) {
                "flight state " + std::string(state_name(t.from)) + " -> " + std::string(state_name(t.to)) +
                    " (reason " + std::string(reason_name(t.reason)) + ")");
       publish_flight_state(now_ns);
+      // A goal that came before offboard (the state machine ignores it there) is taken now.
+      if (t.to == FlightState::kOffboard) fsm_goal_id_seen = 0, fsm_command_seen = 255;
     } else if (now_ns >= next_fstate_ns) {
       publish_flight_state(now_ns);
     }
@@ -211,14 +213,20 @@ int run_planner(const CommonOptions& options) {
     if (!have_goal || !have_odom) return;
     const FlightState fs = fsm.state();
     const bool estimator_ok = fin.estimator_tracking && now_ns <= last_tracking_stamp_ns + static_cast<std::uint64_t>(limits.estimator_timeout_ns);
-    // Hold / land states (failsafe or command) fly a hold trajectory; a new goal in hold is
-    // planned once the estimator tracks again (the state machine then enters tracking).
-    const bool holding = fs == FlightState::kLand || (fs == FlightState::kHold && !(fsm.goal_pending() && estimator_ok));
-    const bool may_plan = fs == FlightState::kOffboard || fs == FlightState::kTracking || fs == FlightState::kHold ||
-                          fs == FlightState::kLand;
+    // A fly-to goal is planned in tracking, and in offboard / hold when the state machine holds
+    // it pending and the estimator tracks (a valid plan then moves it to tracking). Hold and
+    // land (failsafe or command) fly a hold trajectory. Idle, ready, and offboard without a
+    // pending goal plan nothing.
+    const bool fly_to = goal.command == static_cast<std::uint8_t>(msg::GoalCommand::kFlyTo);
+    const bool plan_goal =
+        fly_to && (fs == FlightState::kTracking ||
+                   ((fs == FlightState::kOffboard || fs == FlightState::kHold) && fsm.goal_pending() && estimator_ok));
+    const bool holding = fs == FlightState::kLand || (fs == FlightState::kHold && !plan_goal);
+    const bool may_plan = fs == FlightState::kTracking || fs == FlightState::kHold || fs == FlightState::kLand ||
+                          (fs == FlightState::kOffboard && (plan_goal || !fly_to));
     const bool goal_changed = goal.goal_id != goal_id_seen || goal.command != command_seen;
     const bool hold_changed = holding && (!hold_published || hold_for != fs);
-    if (!may_plan) {  // idle / ready: no trajectory; the goal is acknowledged and waits
+    if (!may_plan) {  // no trajectory; the goal is acknowledged and waits
       if (goal_changed) {
         goal_id_seen = goal.goal_id;
         command_seen = goal.command;
