@@ -53,6 +53,11 @@ class Estimator {
       auto r = sp_reader_.take(sp);
       if (!r || !*r) break;
       if (check(sp) != Rejection::kNone) continue;
+      if (have_sp_) {
+        double d2 = 0;
+        for (int d = 0; d < 3; ++d) d2 += (sp.position_m[d] - last_sp_.position_m[d]) * (sp.position_m[d] - last_sp_.position_m[d]);
+        max_step_m_ = std::max(max_step_m_, std::sqrt(d2));
+      }
       last_sp_ = sp;
       have_sp_ = true;
       for (int d = 0; d < 3; ++d) position_[d] = sp.position_m[d];
@@ -75,6 +80,7 @@ class Estimator {
   const msg::FlightState& flight() const { return flight_; }
   bool have_setpoint() const { return have_sp_; }
   const msg::Setpoint& setpoint() const { return last_sp_; }
+  double max_step_m() const { return max_step_m_; }
 
  private:
   bool ok_ = false;
@@ -89,6 +95,7 @@ class Estimator {
   msg::FlightState flight_{};
   bool have_sp_ = false, have_flight_ = false;
   double position_[3];
+  double max_step_m_ = 0.0;
   std::uint64_t seq_ = 0;
 };
 
@@ -162,6 +169,9 @@ TEST(RtFlightStateProcess, GoalsCommandsAndEstimatorLoss) {
   expect_state(FlightState::kHold, FlightState::kTracking, TransitionReason::kGoal, 15.0);
   ASSERT_EQ(goal({"--land", "--id", "5"}), 0) << h.all_logs();
   expect_state(FlightState::kTracking, FlightState::kLand, TransitionReason::kLandCommand, 5.0);
+  est.run_until([] { return false; }, 0.3);
+  // Holds start where the setpoints are: no step between consecutive setpoints at any transition.
+  EXPECT_LT(est.max_step_m(), 0.1) << h.all_logs();
   EXPECT_EQ(h.stop(planner), 0) << h.all_logs();
 }
 

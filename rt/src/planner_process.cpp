@@ -278,8 +278,18 @@ int run_planner(const CommonOptions& options) {
       // Hold / land states, hold / land commands and an arrived goal: stay where the start
       // state is, re-sent as a heartbeat (landing itself is the autopilot's, through the link).
       if (goal_changed || hold_changed || !have_current) {
-        const double p[3] = {req.start.position_m.x(), req.start.position_m.y(), req.start.position_m.z()};
-        hold_trajectory(p, req.start_yaw_rad, t0, ++plan_id, goal.goal_id, current);
+        // Hold where the setpoints are now (the current trajectory at now), so the setpoint
+        // stream does not jump; without a trajectory, at the start state (the odometry).
+        double p[3] = {req.start.position_m.x(), req.start.position_m.y(), req.start.position_m.z()};
+        double yaw = req.start_yaw_rad;
+        std::uint64_t hold_start_ns = t0;
+        if (have_current) {
+          const TrajectorySample now_s = sample_trajectory(current, now_ns);
+          for (int d = 0; d < 3; ++d) p[d] = now_s.position_m[d];
+          if (now_s.has_yaw) yaw = now_s.yaw_rad;
+          hold_start_ns = now_ns;
+        }
+        hold_trajectory(p, yaw, hold_start_ns, ++plan_id, goal.goal_id, current);
         have_current = true;
         hold_published = true;
         hold_for = fs;
