@@ -75,7 +75,18 @@ endfunction()
 # fake sysroot: host builds only, seconds, no network. Registered at the end of the top-level
 # CMakeLists (after enable_testing).
 function(apace_toolchain_tests)
-  if(NOT APACE_BUILD_TESTS OR CMAKE_CROSSCOMPILING)
+  if(NOT APACE_BUILD_TESTS)
+    return()
+  endif()
+  if(CMAKE_CROSSCOMPILING)
+    # The arm64 .deb (cpack with the computed Depends); needs the processes, so not in
+    # modules-only builds. Host tools only: no emulator.
+    if(TARGET apace-planner)
+      add_test(NAME arm64_package
+        COMMAND ${CMAKE_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR} -DWORK_DIR=${PROJECT_BINARY_DIR}/arm64_package_check
+          -DCPACK=${CMAKE_CPACK_COMMAND} -DREADELF=${CMAKE_READELF} -P ${PROJECT_SOURCE_DIR}/tests/cross/check_arm64_package.cmake)
+      set_tests_properties(arm64_package PROPERTIES LABELS integration TIMEOUT 300)
+    endif()
     return()
   endif()
   add_test(NAME toolchain_sysroot_check

@@ -6,7 +6,7 @@
 
 namespace apace::rt {
 
-int run_vio(const CommonOptions& options);       // apace-vio (simulated odometry source for now)
+int run_vio(const CommonOptions& options);       // apace-vio (library apace_rt_vio: needs OpenCV)
 int run_planner(const CommonOptions& options);   // apace-planner
 // apace-setpoint. With setpoint.link.kind other than none, make_sink builds the autopilot
 // link (drivers/, passed in by the main); without a factory such a config is an error.
