@@ -3,3 +3,8 @@ if(OpenCV_FOUND AND TARGET apace_planner AND TARGET apace_vio)
   apace_library(hil SOURCES src/renderer.cpp src/textures.cpp src/vehicle.cpp src/evaluation.cpp
     DEPS apace::vio apace::planner apace::scenario apace::visibility apace::core Threads::Threads ${OpenCV_LIBS})
 endif()
+# The renderer's per-pixel span and noise loops vectorise at -O3 (GCC's -O2 vectorises only
+# trivially counted loops); the image is the same either way (no fast-math).
+if(TARGET apace_hil)
+  set_source_files_properties(src/renderer.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")
+endif()

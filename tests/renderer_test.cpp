@@ -1,9 +1,12 @@
 // hil/ renderer: pinhole projection of known 3D points (depth edges at the predicted pixels),
-// depth image consistency, textures, fresh noise, determinism and bad input.
+// depth image consistency, textures, fresh noise, determinism, bad input, the rasteriser
+// against the ray-casting reference, and motion blur.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <string>
 
 #include "apace/hil/renderer.hpp"
 #include "support/render_scenes.hpp"
@@ -188,6 +191,107 @@ TEST_F(RendererTest, BadInputIsAnError) {
   RenderConfig bad_cfg;
   bad_cfg.exposure = 0;
   EXPECT_FALSE(Renderer::create(scene_, cam_, bad_cfg).has_value());
+}
+
+// The rasteriser against the per-pixel ray caster it replaced, on paper_room views along the
+// evaluation flights (open views, beside the grid box, close to the pile's faces and edges,
+// tilted): the same surface and depth everywhere but on silhouette pixels, and nearly the
+// same image.
+TEST(RendererReference, RasterisedViewsMatchTheRayCaster) {
+  auto sc = load_scenario(std::string(APACE_SOURCE_DIR) + "/scenarios/paper_room.yaml");
+  ASSERT_TRUE(sc.has_value()) << sc.error().message;
+  const PinholeCamera cam = PinholeCamera::from_spec(sc->camera);
+  RenderConfig ref_cfg;
+  ref_cfg.ray_cast_reference = true;
+  auto fast = Renderer::create(*sc, cam, RenderConfig{});
+  auto ref = Renderer::create(*sc, cam, ref_cfg);
+  ASSERT_TRUE(fast.has_value() && ref.has_value());
+  const StereoRig rig;
+  const Eigen::Isometry3d poses[] = {
+      body_pose({-9.0, 0.0, 1.3}, 0.0),           body_pose({-5.0, -0.6, 1.3}, -0.8),
+      body_pose({-2.0, -1.4, 1.3}, 0.6),          body_pose({-1.0, -1.25, 1.2}, 1.3, 0.1),  // 0.25 m from the pile
+      body_pose({1.5, -1.0, 1.6}, 2.3, -0.2),     body_pose({-1.7, -0.2, 1.9}, 0.2, 0.25),  // edge of the pile, close
+      body_pose({4.4, -1.5, 0.9}, -0.3, 0.3),     body_pose({7.0, 0.0, 1.3}, 0.0)};
+  for (const auto& T_wb : poses) {
+    const Eigen::Isometry3d T_wc = T_wb * rig.T_body_left();
+    cv::Mat g1, d1, g2, d2;
+    ASSERT_TRUE(fast->render(T_wc, nullptr, &g1, &d1).has_value());
+    ASSERT_TRUE(ref->render(T_wc, nullptr, &g2, &d2).has_value());
+    int depth_differs = 0;
+    for (int v = 0; v < cam.height_px; ++v) {
+      for (int u = 0; u < cam.width_px; ++u) {
+        const float a = d1.at<float>(v, u), b = d2.at<float>(v, u);
+        ASSERT_TRUE(std::isfinite(a) && a > 0.0f);
+        if (std::abs(a - b) > 1e-5f * b) ++depth_differs;
+      }
+    }
+    cv::Mat diff;
+    cv::absdiff(g1, g2, diff);
+    const double mean_abs = cv::mean(diff)[0];
+    const double share = static_cast<double>(depth_differs) / (cam.width_px * cam.height_px);
+    std::printf("pose (%.2f, %.2f, %.2f): depth differs on %.3f %% of the pixels, mean |grey difference| %.3f\n",
+                T_wb.translation().x(), T_wb.translation().y(), T_wb.translation().z(), 100.0 * share, mean_abs);
+    EXPECT_LT(share, 2e-3) << "pose " << T_wb.translation().transpose();  // silhouette pixels only
+    EXPECT_LT(mean_abs, 0.3) << "pose " << T_wb.translation().transpose();
+  }
+}
+
+TEST_F(RendererTest, MovingCameraBlursEdgesStillCameraDoesNot) {
+  RenderConfig cfg;
+  cfg.blur_subframes = 8;
+  auto r = Renderer::create(scene_, cam_, cfg);
+  ASSERT_TRUE(r.has_value());
+  // The box's front face 3.5 m ahead; its vertical edges and texture move sideways.
+  const Eigen::Isometry3d T0 = body_pose({0.0, 0.2, 1.4}, 0.0) * rig_.T_body_left();
+  Eigen::Isometry3d T1 = body_pose({0.0, 0.0, 1.4}, 0.0) * rig_.T_body_left();  // 0.2 m: ~20 px of image motion
+  const auto sharpness = [](const cv::Mat& g) {  // mean |horizontal gradient| over the box face
+    cv::Mat f;
+    g(cv::Rect(240, 160, 160, 160)).convertTo(f, CV_32F);
+    cv::Mat dx = f.colRange(1, f.cols) - f.colRange(0, f.cols - 1);
+    return cv::mean(cv::abs(dx))[0];
+  };
+  cv::Mat sharp, still, blurred, depth_still, depth_sharp, again;
+  ASSERT_TRUE(r->render(T0, nullptr, &sharp, &depth_sharp).has_value());
+  ASSERT_TRUE(r->render_exposure(T0, T0, nullptr, &still, &depth_still).has_value());
+  cv::Mat diff;
+  cv::absdiff(sharp, still, diff);
+  double max_diff = 0;
+  cv::minMaxLoc(diff, nullptr, &max_diff);
+  EXPECT_LE(max_diff, 1.0);  // a still camera: the sharp image (up to rounding of the mean)
+  EXPECT_EQ(cv::countNonZero(depth_sharp != depth_still), 0);
+  Rng n1(5), n2(5);
+  ASSERT_TRUE(r->render_exposure(T0, T1, &n1, &blurred, nullptr).has_value());
+  ASSERT_TRUE(r->render_exposure(T0, T1, &n2, &again, nullptr).has_value());
+  EXPECT_EQ(cv::countNonZero(blurred != again), 0);  // deterministic
+  ASSERT_TRUE(r->render_exposure(T0, T1, nullptr, &blurred, nullptr).has_value());
+  EXPECT_LT(sharpness(blurred), 0.6 * sharpness(sharp));
+  // The box's left edge: a sharp step in the still image, a ramp several pixels wide in
+  // the blurred one (the step moves ~20 px during the exposure).
+  const Eigen::Isometry3d T_mid = body_pose({0.0, 0.1, 1.4}, 0.0) * rig_.T_body_left();
+  cv::Mat mid_depth, blurred_depth;
+  ASSERT_TRUE(r->render(T_mid, nullptr, &sharp, &mid_depth).has_value());
+  ASSERT_TRUE(r->render_exposure(T0, T1, nullptr, &blurred, &blurred_depth).has_value());
+  EXPECT_LT(cv::norm(mid_depth, blurred_depth, cv::NORM_INF), 1e-4);  // depth from the halfway pose
+  const int v = cam_.height_px / 2;
+  int u_edge = -1;
+  for (int u = 1; u < cam_.width_px; ++u) {
+    if (mid_depth.at<float>(v, u) < 4.0f && mid_depth.at<float>(v, u - 1) > 4.0f) {
+      u_edge = u;
+      break;
+    }
+  }
+  ASSERT_GT(u_edge, 20);
+  int sharp_ramp = 0, blurred_ramp = 0;  // pixels strictly between the wall's and the box's grey
+  const int wall = sharp.at<unsigned char>(v, u_edge - 15);
+  for (int u = u_edge - 12; u < u_edge; ++u) {
+    if (std::abs(sharp.at<unsigned char>(v, u) - wall) > 3) ++sharp_ramp;
+    if (std::abs(blurred.at<unsigned char>(v, u) - wall) > 3) ++blurred_ramp;
+  }
+  EXPECT_LE(sharp_ramp, 1);
+  EXPECT_GE(blurred_ramp, 5);
+  RenderConfig bad = cfg;
+  bad.blur_subframes = 0;
+  EXPECT_FALSE(Renderer::create(scene_, cam_, bad).has_value());
 }
 
 }  // namespace

@@ -23,6 +23,16 @@ Eigen::Isometry3d body_pose(const VehicleState& s) {
   return t;
 }
 
+// The body pose dt from the state's time at its constant velocity and body rates.
+Eigen::Isometry3d body_pose_after(const VehicleState& s, double dt) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  const double w = s.omega.norm();
+  const Eigen::Matrix3d dR = w > 0 ? Eigen::AngleAxisd(w * dt, s.omega / w).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  t.linear() = s.R * dR;
+  t.translation() = s.p + dt * s.v;
+  return t;
+}
+
 }  // namespace
 
 Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& trajectory, const EvalConfig& config,
@@ -32,6 +42,9 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
   }
   if (!(config.sim_dt_s > 0 && config.sim_dt_s <= 0.01) || !(config.settle_s >= 0) || !(scenario.camera.rate_hz > 0)) {
     return make_error(ErrorCode::kInvalidArgument, "evaluation: sim_dt_s in (0, 0.01], settle_s >= 0 and a camera rate > 0");
+  }
+  if (!(config.exposure_s >= 0 && config.exposure_s < 1.0 / scenario.camera.rate_hz)) {
+    return make_error(ErrorCode::kInvalidArgument, "evaluation: exposure_s in [0, one camera frame)");
   }
   const PinholeCamera cam = PinholeCamera::from_spec(scenario.camera);
   auto renderer = Renderer::create(scenario, cam, config.render);
@@ -73,12 +86,20 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
     const Eigen::Isometry3d T_wb = body_pose(st);
     const Eigen::Isometry3d T_wl = T_wb * T_bl;
     Stopwatch sw;
-    if (auto s = renderer->render(T_wl, &image_noise, &left, &depth); !s) {
-      return make_error(ErrorCode::kInfeasible, "evaluation: t = " + std::to_string(f * frame_dt) + " s: " + s.error().message);
+    Status ls, rs;
+    if (config.exposure_s > 0) {
+      const Eigen::Isometry3d T_open = body_pose_after(st, -0.5 * config.exposure_s);
+      const Eigen::Isometry3d T_close = body_pose_after(st, 0.5 * config.exposure_s);
+      ls = renderer->render_exposure(T_open * T_bl, T_close * T_bl, &image_noise, &left, &depth);
+      if (ls) rs = renderer->render_exposure(T_open * T_br, T_close * T_br, &image_noise, &right, nullptr);
+    } else {
+      ls = renderer->render(T_wl, &image_noise, &left, &depth);
+      if (ls) rs = renderer->render(T_wb * T_br, &image_noise, &right, nullptr);
     }
-    if (auto s = renderer->render(T_wb * T_br, &image_noise, &right, nullptr); !s) {
-      return make_error(ErrorCode::kInfeasible, "evaluation: " + s.error().message);
+    if (!ls) {
+      return make_error(ErrorCode::kInfeasible, "evaluation: t = " + std::to_string(f * frame_dt) + " s: " + ls.error().message);
     }
+    if (!rs) return make_error(ErrorCode::kInfeasible, "evaluation: " + rs.error().message);
     res.render_s += sw.elapsed_s();
     sw.restart();
     auto fr = vo->process(left, right, f * frame_dt);

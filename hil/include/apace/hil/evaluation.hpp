@@ -38,6 +38,9 @@ struct EvalConfig {
   double fail_goal_error_m = 10.0;
   double fail_lost_s = 1.0;
   double wrong_track_px = 2.0;
+  // Motion blur: exposure time centred on each frame's time; the camera moves along the
+  // vehicle's velocity and body rates during it (render.blur_subframes sub-frames). 0: off.
+  double exposure_s = 0.0;
 };
 
 struct RunSample {

@@ -1,7 +1,11 @@
 #pragma once
-// A grayscale camera renderer for scenario worlds: per-pixel ray casting against the room
-// (inner faces of the world box) and the scenario's boxes (axis-aligned up to a yaw), so the
-// depth ordering is exact and a per-pixel depth image comes for free. Each surface shows its
+// A grayscale camera renderer for scenario worlds: the room (inner faces of the world box) and
+// the scenario's boxes (axis-aligned up to a yaw). Visibility by rasterising the boxes'
+// front faces (clipped at the near plane) into a z-buffer whose depths are the exact
+// ray-plane depths at the pixel centres; pixels no box covers see the room. The per-pixel
+// ray caster it replaced is kept as a reference (RenderConfig::ray_cast_reference): it gives
+// the same depth wherever both pick the same face, i.e. everywhere but on silhouette pixels.
+// A per-pixel depth image comes for free. Each surface shows its
 // scenario texture, sampled with a level of detail matched to the pixel footprint
 // (box-filtered mipmaps, trilinear), so textures do not alias:
 //   rich  random high-contrast blobs, bars and triangles (a seeded 2.56 m tile, 5 mm texels;
@@ -49,6 +53,8 @@ struct RenderConfig {
   double none_albedo = 0.80;        // "none" surfaces
   double near_m = 0.02;             // hits closer than this are ignored
   bool parallel = false;            // rows in OpenCV's thread pool (same image either way)
+  int blur_subframes = 8;           // sub-frames averaged by render_exposure (1..64)
+  bool ray_cast_reference = false;  // per-pixel ray casting instead of rasterising (slower; tests)
 };
 
 // Surface ids in the depth/ids output: 0..5 the room faces, 6 + 6 * box + face for boxes.
@@ -60,6 +66,14 @@ class Renderer {
   // z-depth in metres (optional, may be null). noise may be null (no sensor noise).
   // Errors: a non-finite pose, or a camera outside the room.
   Status render(const Eigen::Isometry3d& T_world_cam, Rng* noise, cv::Mat* gray, cv::Mat* depth) const;
+
+  // Motion blur: the camera moves from T_open (shutter opens) to T_close (shutter closes);
+  // gray is the mean of config().blur_subframes sub-frames at the poses (k + 0.5) / N of the
+  // way (translation linear, rotation slerp), with one noise draw on the mean; depth is the
+  // z-depth from the halfway pose. Deterministic for a given noise Rng state. Same errors as
+  // render(), for either pose.
+  Status render_exposure(const Eigen::Isometry3d& T_open, const Eigen::Isometry3d& T_close, Rng* noise, cv::Mat* gray,
+                         cv::Mat* depth) const;
 
   const PinholeCamera& camera() const noexcept { return camera_; }
   const RenderConfig& config() const noexcept { return config_; }
@@ -78,6 +92,10 @@ class Renderer {
     int texture = 0;               // 0 none, 1 rich, 2 grid
   };
   Renderer() = default;
+  // Shades poses[0..shaded) into their mean; depth from poses[depth_index] (may be == shaded:
+  // a visibility-only pose).
+  Status render_poses(const Eigen::Isometry3d* poses, int shaded, int depth_index, Rng* noise, cv::Mat* gray,
+                      cv::Mat* depth) const;
   PinholeCamera camera_;
   RenderConfig config_;
   Box room_;
