@@ -2,7 +2,8 @@
 // plans ONCE (PAW takes seconds per plan) and flies the plan --runs times; runs differ only by
 // their noise seeds (vehicle disturbance, image noise), never by hand-picked settings.
 //   apace-eval --scenario FILE [--planners pag,paw,apace] [--vmax 2,4] [--runs 10] [--seed S]
-//              [--texture-seed T] [--out DIR] [--jobs N] [--config FILE] [--no-plot]
+//              [--texture-seeds T1,T2,..] [--exposure-ms E] [--out DIR] [--jobs N] [--config FILE]
+//              [--no-plot]
 // Prints {"results": [...]} on stdout, progress on stderr. Exit 0 done, 1 a run could not be
 // simulated, 2 bad usage or input.
 #include <sys/wait.h>
@@ -30,13 +31,17 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: apace-eval --scenario FILE [--planners pag,paw,apace] [--vmax 2,4] [--runs 10] [--seed S]\n"
-    "                  [--texture-seed T] [--out DIR] [--jobs N] [--config FILE] [--no-plot]\n"
+    "                  [--texture-seeds T1,T2,..] [--exposure-ms E] [--out DIR] [--jobs N] [--config FILE]\n"
+    "                  [--no-plot]\n"
     "  --scenario FILE     scenario YAML (see scenarios/README.md)\n"
     "  --planners LIST     comma-separated planners (default pag,paw,apace)\n"
     "  --vmax LIST         comma-separated top speeds in m/s (default: the scenario's v_max)\n"
     "  --runs N            seeded flights per planner and speed (default 10); one plan each\n"
     "  --seed S            base seed of the runs' noise (default 1)\n"
-    "  --texture-seed T    seed of the scene texture (default 1)\n"
+    "  --texture-seeds LIST  comma-separated scene texture seeds (default 1); every planner and\n"
+    "                      speed is flown --runs times per texture seed (same plan, same run seeds)\n"
+    "  --texture-seed T    the same as --texture-seeds T\n"
+    "  --exposure-ms E     motion blur: exposure time centred on each frame (default 0: none)\n"
     "  --out DIR           write table.md, results.json, per-run CSVs and plots there\n"
     "  --jobs N            runs simulated in parallel (default 1)\n"
     "  --config FILE       planner parameters YAML (see config/planner.yaml); default: the built-in\n"
@@ -83,6 +88,7 @@ std::string speed_tag(double v) {
 struct Row {
   std::string planner;
   double vmax = 0;
+  std::uint64_t texture_seed = 1;
   bool planned = false;
   std::string plan_status;
   double length_m = NAN, planning_time_s = NAN, eval_time_s = 0;
@@ -109,14 +115,16 @@ std::string fmt(double v, const char* f = "%.2f") {
   return b;
 }
 
-std::string markdown_table(const std::vector<Row>& rows, const std::string& scenario, int runs) {
+std::string markdown_table(const std::vector<Row>& rows, const std::string& scenario, int runs, bool seed_column) {
   std::string md = "# Table I reproduction: " + scenario + "\n\n";
   md += std::to_string(runs) + " seeded runs per row; one plan per planner and speed; GE and RMSE over the runs that "
         "did not fail (mean ± sample std). Fail: goal error > 10 m or VO lost > 1 s in one stretch.\n\n";
-  md += "| top speed | method | path (m) | plan time (s) | fail | GE (m) | RMSE (m) | wrong inliers | matched/frame | lost frames |\n";
-  md += "|---|---|---|---|---|---|---|---|---|---|\n";
+  md += std::string("| top speed | method | ") + (seed_column ? "texture seed | " : "") +
+        "path (m) | plan time (s) | fail | GE (m) | RMSE (m) | wrong inliers | matched/frame | lost frames |\n";
+  md += std::string("|---|---|") + (seed_column ? "---|" : "") + "---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
-    md += "| " + fmt(r.vmax, "%g") + " m/s | " + r.planner + " | " + fmt(r.length_m, "%.1f") + " | " +
+    md += "| " + fmt(r.vmax, "%g") + " m/s | " + r.planner + " | " +
+          (seed_column ? std::to_string(r.texture_seed) + " | " : std::string()) + fmt(r.length_m, "%.1f") + " | " +
           fmt(r.planning_time_s, "%.3f") + " | ";
     if (!r.planned) {
       md += "plan failed (" + r.plan_status + ") | | | | | |\n";
@@ -153,7 +161,8 @@ apace::Status run_plot(const std::string& dir) {
 int main(int argc, char** argv) {
   using namespace apace;
   const CliSpec spec{"apace-eval", kUsage,
-                     {"--scenario", "--planners", "--vmax", "--runs", "--seed", "--texture-seed", "--out", "--jobs", "--config"},
+                     {"--scenario", "--planners", "--vmax", "--runs", "--seed", "--texture-seed", "--texture-seeds",
+                      "--exposure-ms", "--out", "--jobs", "--config"},
                      {"--no-plot"}};
   int code = 0;
   const auto args = parse_cli(argc, argv, spec, &code);
@@ -173,10 +182,22 @@ int main(int argc, char** argv) {
     speeds.push_back(v);
   }
   if (speeds.empty()) return fail("--vmax: empty list");
-  std::uint64_t runs = 10, seed = 1, texture_seed = 1, jobs = 1;
+  std::uint64_t runs = 10, seed = 1, jobs = 1;
   if (auto v = args->get("--runs"); v && (!parse_u64(*v, &runs) || runs < 1 || runs > 1000)) return fail("--runs: 1..1000");
   if (auto v = args->get("--seed"); v && !parse_u64(*v, &seed)) return fail("--seed: a non-negative integer");
-  if (auto v = args->get("--texture-seed"); v && !parse_u64(*v, &texture_seed)) return fail("--texture-seed: a non-negative integer");
+  if (args->get("--texture-seed") && args->get("--texture-seeds")) return fail("--texture-seed and --texture-seeds: give one");
+  std::vector<std::uint64_t> texture_seeds;
+  const auto seeds_flag = args->get("--texture-seeds") ? "--texture-seeds" : "--texture-seed";
+  for (const std::string& s : split(args->get(seeds_flag).value_or("1"))) {
+    std::uint64_t t = 0;
+    if (!parse_u64(s, &t)) return fail(std::string(seeds_flag) + ": '" + s + "' is not a non-negative integer");
+    texture_seeds.push_back(t);
+  }
+  if (texture_seeds.empty()) return fail(std::string(seeds_flag) + ": empty list");
+  double exposure_ms = 0;
+  if (auto v = args->get("--exposure-ms"); v && (!parse_double(*v, &exposure_ms) || exposure_ms < 0 || exposure_ms > 40)) {
+    return fail("--exposure-ms: a time in [0, 40] ms");
+  }
   if (auto v = args->get("--jobs"); v && (!parse_u64(*v, &jobs) || jobs < 1 || jobs > 64)) return fail("--jobs: 1..64");
   // Plans are part of the experiment, so by default they must not depend on the machine's
   // load: iteration budgets only (no wall-time limits, a far deadline). --config replaces this.
@@ -193,7 +214,8 @@ int main(int argc, char** argv) {
     if (ec) return fail("cannot create " + *out + ": " + ec.message());
   }
   EvalConfig econfig;
-  econfig.render.texture_seed = texture_seed;
+  econfig.exposure_s = 1e-3 * exposure_ms;
+  if (!(econfig.exposure_s < 1.0 / scenario->camera.rate_hz)) return fail("--exposure-ms: longer than one camera frame");
 
   Stopwatch total;
   std::vector<Row> rows;
@@ -224,50 +246,57 @@ int main(int argc, char** argv) {
         continue;
       }
       row.length_m = plan.summary.metrics.length_m;
-      const std::string tag = name + "_v" + speed_tag(vmax);
+      const std::string plan_tag = name + "_v" + speed_tag(vmax);
       if (out) {
-        if (auto s = write_trajectory_csv(*out + "/" + tag + "_plan.csv", plan.trajectory); !s) return fail(s.error().message);
+        if (auto s = write_trajectory_csv(*out + "/" + plan_tag + "_plan.csv", plan.trajectory); !s) return fail(s.error().message);
       }
-      row.runs.resize(runs);
-      std::vector<std::string> errors(runs);
-      std::atomic<std::uint64_t> next{0};
-      std::mutex log_mutex;
-      Stopwatch sw;
-      const auto worker = [&]() {
-        for (std::uint64_t k = next++; k < runs; k = next++) {
-          const std::uint64_t run_seed = seed * 1000003ULL + k;
-          auto r = run_closed_loop(sc, plan.trajectory, econfig, run_seed);
-          std::lock_guard<std::mutex> lock(log_mutex);
-          if (!r) {
-            errors[k] = r.error().message;
-            std::cerr << "apace-eval: " << tag << " run " << k << ": " << r.error().message << "\n";
-            continue;
+      const Row planned_row = row;
+      for (const std::uint64_t texture_seed : texture_seeds) {
+        row = planned_row;
+        row.texture_seed = texture_seed;
+        econfig.render.texture_seed = texture_seed;
+        const std::string tag = texture_seeds.size() > 1 ? plan_tag + "_t" + std::to_string(texture_seed) : plan_tag;
+        row.runs.resize(runs);
+        std::vector<std::string> errors(runs);
+        std::atomic<std::uint64_t> next{0};
+        std::mutex log_mutex;
+        Stopwatch sw;
+        const auto worker = [&]() {
+          for (std::uint64_t k = next++; k < runs; k = next++) {
+            const std::uint64_t run_seed = seed * 1000003ULL + k;
+            auto r = run_closed_loop(sc, plan.trajectory, econfig, run_seed);
+            std::lock_guard<std::mutex> lock(log_mutex);
+            if (!r) {
+              errors[k] = r.error().message;
+              std::cerr << "apace-eval: " << tag << " run " << k << ": " << r.error().message << "\n";
+              continue;
+            }
+            row.runs[k] = std::move(*r);
+            const RunResult& rr = row.runs[k];
+            std::cerr << "apace-eval: " << tag << " run " << k << ": rmse " << rr.rmse_m << " m, ge " << rr.goal_error_m
+                      << " m, max lost " << rr.max_lost_s << " s" << (rr.fail ? " FAIL (" + rr.fail_reason + ")" : "")
+                      << ", render " << rr.render_s << " s, vo " << rr.vo_s << " s\n";
           }
-          row.runs[k] = std::move(*r);
-          const RunResult& rr = row.runs[k];
-          std::cerr << "apace-eval: " << tag << " run " << k << ": rmse " << rr.rmse_m << " m, ge " << rr.goal_error_m
-                    << " m, max lost " << rr.max_lost_s << " s" << (rr.fail ? " FAIL (" + rr.fail_reason + ")" : "")
-                    << ", render " << rr.render_s << " s, vo " << rr.vo_s << " s\n";
+        };
+        std::vector<std::thread> pool;
+        for (std::uint64_t j = 1; j < jobs; ++j) pool.emplace_back(worker);
+        worker();
+        for (auto& t : pool) t.join();
+        row.eval_time_s = sw.elapsed_s();
+        for (const std::string& e : errors) {
+          if (!e.empty()) sim_error = true;
         }
-      };
-      std::vector<std::thread> pool;
-      for (std::uint64_t j = 1; j < jobs; ++j) pool.emplace_back(worker);
-      worker();
-      for (auto& t : pool) t.join();
-      row.eval_time_s = sw.elapsed_s();
-      for (const std::string& e : errors) {
-        if (!e.empty()) sim_error = true;
-      }
-      if (sim_error) return (std::cerr << "apace-eval: a run could not be simulated\n", 1);
-      row.stats = summarize_runs(row.runs);
-      std::cerr << "apace-eval: " << tag << ": " << runs << " runs in " << row.eval_time_s << " s\n";
-      if (out) {
-        for (std::uint64_t k = 0; k < runs; ++k) {
-          const std::string p = *out + "/runs/" + tag + "_run" + std::to_string(k) + ".csv";
-          if (auto s = write_run_csv(p, row.runs[k]); !s) return fail(s.error().message);
+        if (sim_error) return (std::cerr << "apace-eval: a run could not be simulated\n", 1);
+        row.stats = summarize_runs(row.runs);
+        std::cerr << "apace-eval: " << tag << ": " << runs << " runs in " << row.eval_time_s << " s\n";
+        if (out) {
+          for (std::uint64_t k = 0; k < runs; ++k) {
+            const std::string p = *out + "/runs/" + tag + "_run" + std::to_string(k) + ".csv";
+            if (auto s = write_run_csv(p, row.runs[k]); !s) return fail(s.error().message);
+          }
         }
+        rows.push_back(std::move(row));
       }
-      rows.push_back(std::move(row));
     }
   }
 
@@ -276,6 +305,7 @@ int main(int argc, char** argv) {
   for (const Row& r : rows) {
     json.begin_object();
     json.field("planner", r.planner).field("vmax_mps", r.vmax).field("plan_status", r.plan_status);
+    json.field("texture_seed", static_cast<long long>(r.texture_seed));
     json.field("length_m", r.length_m).field("planning_time_s", r.planning_time_s);
     json.field("fail", r.planned ? r.stats.fail : static_cast<int>(runs)).field("runs", static_cast<int>(runs));
     if (r.planned) {
@@ -294,14 +324,17 @@ int main(int argc, char** argv) {
     json.end_object();
   }
   json.end_array();
-  json.field("texture_seed", static_cast<long long>(texture_seed)).field("seed", static_cast<long long>(seed));
+  json.key("texture_seeds").begin_array();
+  for (const std::uint64_t t : texture_seeds) json.value(static_cast<long long>(t));
+  json.end_array();
+  json.field("seed", static_cast<long long>(seed)).field("exposure_ms", exposure_ms);
   json.field("total_time_s", total.elapsed_s());
   json.end_object();
   std::string text = json.str();
   if (text.empty() || text.back() != '\n') text += "\n";
   if (out) {
     if (auto s = write_text_file(*out + "/results.json", text); !s) return fail(s.error().message);
-    if (auto s = write_text_file(*out + "/table.md", markdown_table(rows, scenario->name, static_cast<int>(runs))); !s) {
+    if (auto s = write_text_file(*out + "/table.md", markdown_table(rows, scenario->name, static_cast<int>(runs), texture_seeds.size() > 1)); !s) {
       return fail(s.error().message);
     }
     if (auto s = write_scene_json(*out + "/scene.json", *scenario); !s) return fail(s.error().message);

@@ -3,14 +3,15 @@
 //
 // Views: four hand-picked ones (start, beside the grid box, close to the pile, the bare end
 // wall) and the camera poses of the evaluation flights (bench/data/paper_room_flight_views.csv:
-// every 5th frame of run 0 of each Table I row, plus the frames closest to a box face; see
-// bench/README.md), each rasterised and, for comparison, ray cast (the previous renderer).
+// every 5th frame of run 0 of each Table I row, plus the 30 frames closest to a box; see
+// bench/README.md), each rasterised and, for comparison, ray cast (the previous algorithm).
 //
 // Profiling without the benchmark loop (for callgrind):
 //   apace-render-bench --profile-view N --profile-images K [--reference]
 // renders flight view N K times (N = -1: every flight view once per image count).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -207,7 +208,11 @@ int main(int argc, char** argv) {
         static const Renderer fast = make_renderer(false, false);
         static const Renderer ref = make_renderer(false, true);
         render_loop(st, reference ? ref : fast, flight_views()[i].T_world_cam);
-      })->Unit(benchmark::kMillisecond)->MinTime(0.1);
+      })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(0.1)
+          // On the shared machine the least loaded repetition is the closest to the per-core cost.
+          ->ComputeStatistics("min", [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); });
     }
   }
   benchmark::Initialize(&argc, argv);

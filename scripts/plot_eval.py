@@ -42,7 +42,13 @@ def speed_tag(v):
 
 def main(out_dir):
     with open(os.path.join(out_dir, "results.json")) as f:
-        results = json.load(f)["results"]
+        doc = json.load(f)
+    results = doc["results"]
+    # Several texture seeds: run files are tagged _t<seed>; the plots show the first seed.
+    seeds = doc.get("texture_seeds", [])
+    seed_tag = f"_t{seeds[0]}" if len(seeds) > 1 else ""
+    if seed_tag:
+        results = [r for r in results if r.get("texture_seed") == seeds[0]]
     with open(os.path.join(out_dir, "scene.json")) as f:
         scene = json.load(f)
     speeds = sorted({r["vmax_mps"] for r in results})
@@ -50,7 +56,7 @@ def main(out_dir):
         rows = [r for r in results if r["vmax_mps"] == v]
         runs = {}
         for r in rows:
-            p = os.path.join(out_dir, "runs", f"{r['planner']}_v{speed_tag(v)}_run0.csv")
+            p = os.path.join(out_dir, "runs", f"{r['planner']}_v{speed_tag(v)}{seed_tag}_run0.csv")
             if os.path.exists(p):
                 runs[r["planner"]] = read_run(p)
         if not runs:

@@ -44,6 +44,30 @@ TEST(ApaceEval, UsageErrorsExitTwo) {
   EXPECT_EQ(run("--scenario " + scenario + " --runs 0").exit_code, 2);
   EXPECT_EQ(run("--scenario " + scenario + " --planners nope --runs 1").exit_code, 2);
   EXPECT_EQ(run("--scenario /nonexistent.yaml").exit_code, 2);
+  EXPECT_EQ(run("--scenario " + scenario + " --texture-seed 1 --texture-seeds 2,3").exit_code, 2);
+  EXPECT_EQ(run("--scenario " + scenario + " --texture-seeds 1,x").exit_code, 2);
+  EXPECT_EQ(run("--scenario " + scenario + " --exposure-ms 60").exit_code, 2);
+}
+
+// Two texture seeds and motion blur: one plan, a row per seed, run files tagged by seed.
+TEST(ApaceEval, TextureSeedsGiveOneRowEachWithBlur) {
+  const std::string dir = temp_dir("seeds");
+  const std::string scenario = dir + "/small.yaml";
+  std::ofstream(scenario) << kRoom;
+  const CliRun r = run("--scenario " + scenario + " --planners pag --runs 1 --texture-seeds 1,2 --exposure-ms 5 --no-plot --out " +
+                       dir + "/out");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* key : {"\"texture_seed\": 1", "\"texture_seed\": 2", "\"exposure_ms\": 5"}) {
+    EXPECT_NE(r.out.find(key), std::string::npos) << key << " in " << r.out;
+  }
+  EXPECT_NE(r.out.find("\"texture_seeds\": ["), std::string::npos) << r.out;
+  for (const char* f : {"/out/pag_v2_plan.csv", "/out/runs/pag_v2_t1_run0.csv", "/out/runs/pag_v2_t2_run0.csv"}) {
+    EXPECT_TRUE(fs::exists(dir + f)) << f;
+  }
+  std::ifstream md(dir + "/out/table.md");
+  std::stringstream ss;
+  ss << md.rdbuf();
+  EXPECT_NE(ss.str().find("| 2 m/s | pag | 2 |"), std::string::npos) << ss.str();
 }
 
 TEST(ApaceEval, SmallEvaluationWritesRowsTableAndCsvs) {

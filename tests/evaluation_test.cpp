@@ -115,6 +115,9 @@ TEST(Evaluation, BadInputIsAnError) {
   EvalConfig bad;
   bad.sim_dt_s = 0;
   EXPECT_FALSE(run_closed_loop(s, plan(s), bad, 1).has_value());
+  EvalConfig long_exposure;
+  long_exposure.exposure_s = 0.06;  // longer than a 20 Hz frame
+  EXPECT_FALSE(run_closed_loop(s, plan(s), long_exposure, 1).has_value());
 }
 
 }  // namespace
