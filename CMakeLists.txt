@@ -57,5 +57,5 @@ endif()
 if(NOT APACE_MODULES_ONLY)
   include(ApacePackaging)
   apace_install_programs(apace-plan apace-profile apace-eval apace-can apace-vio apace-planner apace-setpoint
-    apace-goal apace-launch apace-latency apace-bench)
+    apace-goal apace-launch apace-latency apace-bench apace-record apace-log apace-replay)
 endif()

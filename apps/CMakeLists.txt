@@ -38,3 +38,12 @@ if(TARGET apace_rt_processes)
   target_link_libraries(apace-launch PRIVATE apace::rt_processes apace::app)
   apace_warnings(apace-launch)
 endif()
+
+# MCAP logs (hil/): record, inspect/recover, replay.
+if(TARGET apace_hil_log)
+  foreach(p record log replay)
+    add_executable(apace-${p} apace_${p}_main.cpp)
+    target_link_libraries(apace-${p} PRIVATE apace::hil_log apace::app)
+    apace_warnings(apace-${p})
+  endforeach()
+endif()

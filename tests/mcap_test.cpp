@@ -199,8 +199,9 @@ TEST(Mcap, TruncatedFilesGiveErrorsWithOffsets) {
     const auto got = scan_all(*r, &st, &p);
     std::size_t complete = 0;  // messages in chunks that end before the cut
     for (const auto& ci : summary->chunk_indexes)
-      if (ci.chunk_start_offset + ci.chunk_length <= cut)
+      if (ci.chunk_start_offset + ci.chunk_length <= cut) {
         EXPECT_TRUE(r->read_chunk(ci, *summary, [&](const MessageView&) { return ++complete, true; }));
+      }
     if (!st) {
       EXPECT_EQ(st.error().message.rfind("offset ", 0), 0u) << st.error().message;
       EXPECT_EQ(got.size(), complete) << "cut at " << cut;

@@ -1,0 +1,115 @@
+// apace-record: records DDS topics into an MCAP log (CDR messages, ros2msg schemas, chunked,
+// with summary). SIGINT/SIGTERM close the file properly; after a crash, apace-log recover.
+#include <sys/resource.h>
+
+#include <cstdlib>
+#include <iostream>
+#include <sstream>
+
+#include "apace/app/cli.hpp"
+#include "apace/hil/recorder.hpp"
+#include "apace/rt/process_common.hpp"
+
+namespace {
+constexpr const char* kUsage =
+    "usage: apace-record --config FILE --out FILE.mcap [--topics T1,T2,...] [--compression zstd|lz4|none]\n"
+    "                    [--chunk-kib N] [--domain N] [--shm] [--duration S]\n"
+    "  --config FILE     process configuration (config/rt.yaml): DDS domain and transport\n"
+    "  --out FILE        the MCAP file to write (replaced if it exists)\n"
+    "  --topics LIST     comma-separated topics (default: every rt/apace topic)\n"
+    "  --compression C   chunk compression (default zstd)\n"
+    "  --chunk-kib N     uncompressed chunk size in KiB (default 4096)\n"
+    "  --duration S      stop after S seconds (default: until SIGINT/SIGTERM)\n"
+    "Exit 0 when the file was closed with its summary, 1 on a recording error, 2 for bad usage.\n";
+int usage_error(const std::string& m) {
+  std::cerr << "apace-record: " << m << "\n";
+  return 2;
+}
+bool parse_number(const std::string& s, double* v) {
+  char* end = nullptr;
+  *v = std::strtod(s.c_str(), &end);
+  return end != s.c_str() && *end == '\0';
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace apace;
+  const CliSpec spec{"apace-record", kUsage,
+                     {"--config", "--out", "--topics", "--compression", "--chunk-kib", "--domain", "--duration"},
+                     {"--shm"}};
+  int code = 0;
+  const auto args = parse_cli(argc, argv, spec, &code);
+  if (!args) return code;
+  if (!args->positional.empty()) return usage_error("unexpected argument '" + args->positional.front() + "'");
+  rt::CommonOptions common;
+  const auto config = args->get("--config");
+  if (!config) return usage_error("--config FILE is required (see --help)");
+  common.config_path = *config;
+  common.shm_override = args->has("--shm");
+  double v = 0;
+  if (const auto d = args->get("--domain")) {
+    if (!parse_number(*d, &v) || v < 0 || v > 230 || v != static_cast<int>(v)) return usage_error("--domain: integer in [0, 230]");
+    common.domain_override = static_cast<int>(v);
+  }
+  double duration_s = 0;
+  if (const auto d = args->get("--duration")) {
+    if (!parse_number(*d, &v) || v <= 0 || v > 1e7) return usage_error("--duration: seconds > 0");
+    duration_s = v;
+  }
+  hil::RecorderOptions options;
+  const auto out = args->get("--out");
+  if (!out) return usage_error("--out FILE is required (see --help)");
+  options.out_path = *out;
+  if (const auto t = args->get("--topics")) {
+    std::stringstream ss(*t);
+    std::string part;
+    while (std::getline(ss, part, ','))
+      if (!part.empty()) options.topics.push_back(part);
+    if (options.topics.empty()) return usage_error("--topics: empty list");
+  }
+  if (const auto c = args->get("--compression")) {
+    const auto k = hil::mcap::parse_compression(*c == "none" ? "" : *c);
+    if (!k || c->empty()) return usage_error("--compression: zstd, lz4 or none, got '" + *c + "'");
+    options.writer.compression = *k;
+  }
+  if (const auto c = args->get("--chunk-kib")) {
+    if (!parse_number(*c, &v) || v < 1 || v > 262144 || v != static_cast<int>(v)) return usage_error("--chunk-kib: integer in [1, 262144]");
+    options.writer.chunk_size = static_cast<std::size_t>(v) * 1024;
+  }
+  options.writer.library = std::string(apace_version()) + " apace-record";
+
+  const auto& stop = rt::install_stop_signals();
+  auto cfg = rt::load_with_overrides(common);
+  if (!cfg) {
+    std::cerr << "apace-record: " << cfg.error().message << "\n";
+    return 1;
+  }
+  auto transport = rt::open_transport("apace-record", *cfg);
+  if (!transport) {
+    std::cerr << "apace-record: " << transport.error().message << "\n";
+    return 1;
+  }
+  auto recorder = hil::Recorder::create(transport->participant, options);
+  if (!recorder) {
+    std::cerr << "apace-record: " << recorder.error().message << "\n";
+    return 1;
+  }
+  std::string topics;
+  for (const auto& t : recorder->topics()) topics += (topics.empty() ? "" : ",") + t;
+  rt::log_line("apace-record", "info", "recording " + topics + " to " + options.out_path);
+  const auto st = recorder->run(stop, duration_s);
+  const auto s = recorder->stats();
+  if (!st) {
+    std::cerr << "apace-record: " << st.error().message << "\n";
+    return 1;
+  }
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  const double cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+                       1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  rt::log_line("apace-record", "info",
+               "cpu_s=" + std::to_string(cpu_s) + " closed " + options.out_path + ": " + std::to_string(s.messages) + " messages, " +
+                   std::to_string(s.writer.chunks) + " chunks, " + std::to_string(s.writer.file_bytes) + " bytes" +
+                   (s.lost ? ", " + std::to_string(s.lost) + " samples lost in DDS" : ""));
+  return 0;
+}
