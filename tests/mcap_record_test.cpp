@@ -250,6 +250,10 @@ TEST_F(McapRecord, KillDashNineThenRecover) {
   const auto info = run(bin("apace-log") + " info " + file);
   EXPECT_EQ(info.code, 0) << info.out;
   EXPECT_NE(info.out.find("read from: linear scan"), std::string::npos) << info.out;
+  // Reading the cut-off file itself: the complete chunks, then a clean error naming the offset.
+  const auto cat = run(bin("apace-log") + " cat " + file + " --topic rt/apace/camera/frames");
+  EXPECT_EQ(cat.code, 1) << cat.out;
+  EXPECT_NE(cat.out.find("apace-log: " + file + ": offset "), std::string::npos) << cat.out.substr(cat.out.size() > 2000 ? cat.out.size() - 2000 : 0);
   const std::string fixed = (harness_.dir() / "recovered.mcap").string();
   const auto rec_out = run(bin("apace-log") + " recover " + file + " --out " + fixed);
   ASSERT_EQ(rec_out.code, 0) << rec_out.out;

@@ -102,6 +102,11 @@ std::string describe_sample(const LogTopic& t, const void* s) {
   return out;
 }
 
+Status with_path(const std::string& path, Status st) {
+  if (st) return st;
+  return make_error(st.error().code, path + ": " + st.error().message);
+}
+
 struct ChannelInfo {
   std::string topic, schema, encoding;
   std::uint64_t count = 0, first = 0, last = 0;
@@ -202,7 +207,7 @@ Status log_cat(const std::string& path, const std::string& topic, std::uint64_t 
     }
     return limit == 0 || ++printed < limit;
   };
-  return reader->scan(cb);
+  return with_path(path, reader->scan(cb));
 }
 
 Status log_export_csv(const std::string& path, const std::string& topic, std::ostream& out) {
@@ -258,7 +263,7 @@ Status log_export_csv(const std::string& path, const std::string& topic, std::os
     }
     return true;
   };
-  auto st = reader->scan(cb);
+  auto st = with_path(path, reader->scan(cb));
   if (!failure) return failure;
   if (!st) return st;
   if (kind.empty())
