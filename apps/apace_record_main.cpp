@@ -4,11 +4,9 @@
 
 #include <cstdlib>
 #include <iostream>
-#include <sstream>
 
-#include "apace/app/cli.hpp"
 #include "apace/hil/recorder.hpp"
-#include "apace/rt/process_common.hpp"
+#include "log_cli.hpp"
 
 namespace {
 constexpr const char* kUsage =
@@ -25,11 +23,7 @@ int usage_error(const std::string& m) {
   std::cerr << "apace-record: " << m << "\n";
   return 2;
 }
-bool parse_number(const std::string& s, double* v) {
-  char* end = nullptr;
-  *v = std::strtod(s.c_str(), &end);
-  return end != s.c_str() && *end == '\0';
-}
+using apace::log_cli::parse_number;
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -42,15 +36,8 @@ int main(int argc, char** argv) {
   if (!args) return code;
   if (!args->positional.empty()) return usage_error("unexpected argument '" + args->positional.front() + "'");
   rt::CommonOptions common;
-  const auto config = args->get("--config");
-  if (!config) return usage_error("--config FILE is required (see --help)");
-  common.config_path = *config;
-  common.shm_override = args->has("--shm");
+  if (auto e = log_cli::parse_dds_options(*args, &common); !e.empty()) return usage_error(e);
   double v = 0;
-  if (const auto d = args->get("--domain")) {
-    if (!parse_number(*d, &v) || v < 0 || v > 230 || v != static_cast<int>(v)) return usage_error("--domain: integer in [0, 230]");
-    common.domain_override = static_cast<int>(v);
-  }
   double duration_s = 0;
   if (const auto d = args->get("--duration")) {
     if (!parse_number(*d, &v) || v <= 0 || v > 1e7) return usage_error("--duration: seconds > 0");
@@ -60,13 +47,7 @@ int main(int argc, char** argv) {
   const auto out = args->get("--out");
   if (!out) return usage_error("--out FILE is required (see --help)");
   options.out_path = *out;
-  if (const auto t = args->get("--topics")) {
-    std::stringstream ss(*t);
-    std::string part;
-    while (std::getline(ss, part, ','))
-      if (!part.empty()) options.topics.push_back(part);
-    if (options.topics.empty()) return usage_error("--topics: empty list");
-  }
+  if (auto e = log_cli::parse_topics(*args, &options.topics); !e.empty()) return usage_error(e);
   if (const auto c = args->get("--compression")) {
     const auto k = hil::mcap::parse_compression(*c == "none" ? "" : *c);
     if (!k || c->empty()) return usage_error("--compression: zstd, lz4 or none, got '" + *c + "'");
@@ -79,24 +60,14 @@ int main(int argc, char** argv) {
   options.writer.library = std::string(apace_version()) + " apace-record";
 
   const auto& stop = rt::install_stop_signals();
-  auto cfg = rt::load_with_overrides(common);
-  if (!cfg) {
-    std::cerr << "apace-record: " << cfg.error().message << "\n";
-    return 1;
-  }
-  auto transport = rt::open_transport("apace-record", *cfg);
-  if (!transport) {
-    std::cerr << "apace-record: " << transport.error().message << "\n";
-    return 1;
-  }
+  auto transport = log_cli::open_dds("apace-record", common);
+  if (!transport) return 1;
   auto recorder = hil::Recorder::create(transport->participant, options);
   if (!recorder) {
     std::cerr << "apace-record: " << recorder.error().message << "\n";
     return 1;
   }
-  std::string topics;
-  for (const auto& t : recorder->topics()) topics += (topics.empty() ? "" : ",") + t;
-  rt::log_line("apace-record", "info", "recording " + topics + " to " + options.out_path);
+  rt::log_line("apace-record", "info", "recording " + log_cli::joined(recorder->topics()) + " to " + options.out_path);
   const auto st = recorder->run(stop, duration_s);
   const auto s = recorder->stats();
   if (!st) {

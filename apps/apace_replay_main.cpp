@@ -1,11 +1,9 @@
 // apace-replay: publishes a log's sensor topics on DDS with their recorded timing.
 #include <cstdlib>
 #include <iostream>
-#include <sstream>
 
-#include "apace/app/cli.hpp"
 #include "apace/hil/replayer.hpp"
-#include "apace/rt/process_common.hpp"
+#include "log_cli.hpp"
 
 namespace {
 constexpr const char* kUsage =
@@ -22,11 +20,7 @@ int usage_error(const std::string& m) {
   std::cerr << "apace-replay: " << m << "\n";
   return 2;
 }
-bool parse_number(const std::string& s, double* v) {
-  char* end = nullptr;
-  *v = std::strtod(s.c_str(), &end);
-  return end != s.c_str() && *end == '\0';
-}
+using apace::log_cli::parse_number;
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -40,15 +34,8 @@ int main(int argc, char** argv) {
   hil::ReplayOptions options;
   options.path = args->positional[0];
   rt::CommonOptions common;
-  const auto config = args->get("--config");
-  if (!config) return usage_error("--config FILE is required (see --help)");
-  common.config_path = *config;
-  common.shm_override = args->has("--shm");
+  if (auto e = log_cli::parse_dds_options(*args, &common); !e.empty()) return usage_error(e);
   double v = 0;
-  if (const auto d = args->get("--domain")) {
-    if (!parse_number(*d, &v) || v < 0 || v > 230 || v != static_cast<int>(v)) return usage_error("--domain: integer in [0, 230]");
-    common.domain_override = static_cast<int>(v);
-  }
   if (const auto r = args->get("--rate")) {
     if (args->has("--as-fast-as-possible")) return usage_error("--rate and --as-fast-as-possible exclude each other");
     if (!parse_number(*r, &v) || !(v > 0) || v > 1000) return usage_error("--rate: a factor in (0, 1000]");
@@ -61,32 +48,16 @@ int main(int argc, char** argv) {
   options.as_fast_as_possible = args->has("--as-fast-as-possible");
   options.loop = args->has("--loop");
   options.restamp = !args->has("--no-restamp");
-  if (const auto t = args->get("--topics")) {
-    std::stringstream ss(*t);
-    std::string part;
-    while (std::getline(ss, part, ','))
-      if (!part.empty()) options.topics.push_back(part);
-    if (options.topics.empty()) return usage_error("--topics: empty list");
-  }
+  if (auto e = log_cli::parse_topics(*args, &options.topics); !e.empty()) return usage_error(e);
   const auto& stop = rt::install_stop_signals();
-  auto cfg = rt::load_with_overrides(common);
-  if (!cfg) {
-    std::cerr << "apace-replay: " << cfg.error().message << "\n";
-    return 1;
-  }
-  auto transport = rt::open_transport("apace-replay", *cfg);
-  if (!transport) {
-    std::cerr << "apace-replay: " << transport.error().message << "\n";
-    return 1;
-  }
+  auto transport = log_cli::open_dds("apace-replay", common);
+  if (!transport) return 1;
   auto replayer = hil::Replayer::create(transport->participant, options);
   if (!replayer) {
     std::cerr << "apace-replay: " << replayer.error().message << "\n";
     return 1;
   }
-  std::string topics;
-  for (const auto& t : replayer->topics()) topics += (topics.empty() ? "" : ",") + t;
-  rt::log_line("apace-replay", "info", "replaying " + topics + " from " + options.path);
+  rt::log_line("apace-replay", "info", "replaying " + log_cli::joined(replayer->topics()) + " from " + options.path);
   const auto st = replayer->run(stop);
   const auto& s = replayer->stats();
   if (!st) {

@@ -22,6 +22,7 @@
 #include "apace/hil/mcap_reader.hpp"
 #include "apace/hil/mcap_writer.hpp"
 #include "apace/rt/messages.hpp"
+#include "mcap_reference_reader.hpp"
 
 namespace {
 using namespace apace;
@@ -182,34 +183,18 @@ TEST(McapLog, RoundTripOfEveryMessageType) {
   std::filesystem::remove(path);
 }
 
-struct Tool {
-  int code;
-  std::string out;
-};
-Tool run(const std::string& cmd) {
-  Tool t{-1, ""};
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return t;
-  char buf[4096];
-  while (std::size_t n = fread(buf, 1, sizeof buf, p)) t.out.append(buf, n);
-  const int status = pclose(p);
-  t.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return t;
-}
-
 // @mcap/core reads our files (streamed with CRC checks, and indexed), and Foxglove's ros2msg
 // parser + CDR reader decode every message with our schema to exactly its length.
 class ReferenceReader : public ::testing::TestWithParam<mcap::Compression> {};
 TEST_P(ReferenceReader, ReadsAndDecodesOurFiles) {
-  const std::string js = std::string(APACE_SOURCE_DIR) + "/tests/mcap_js";
-  ASSERT_TRUE(std::filesystem::exists(js + "/node_modules/@mcap/core"))
+  ASSERT_TRUE(apace::testing::reference_reader_installed())
       << "the reference reader is not installed: run scripts/install-deps";
   const std::string name(mcap::compression_name(GetParam()));
   const auto path = temp_path("ref_" + name + ".mcap");
   const int per_topic = 6;
   write_all_types(path, GetParam(), per_topic, 512 * 1024);
-  const auto r = run("node " + js + "/read_mcap.mjs " + path);
-  ASSERT_EQ(r.code, 0) << r.out;
+  const auto r = apace::testing::read_with_reference_reader(path);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   std::map<std::string, std::string> lines;  // topic -> its line; other keys -> value
   std::stringstream ss(r.out);
   for (std::string line; std::getline(ss, line);) {

@@ -9,12 +9,15 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include "apace/hil/log_topics.hpp"
 #include "apace/hil/mcap_reader.hpp"
 #include "apace/rt/messages.hpp"
+#include "mcap_reference_reader.hpp"
 #include "rt_process_harness.hpp"
+#include "support/run_tool.hpp"
 #include "rt_test_support.hpp"
 
 namespace {
@@ -28,22 +31,6 @@ std::uint64_t mono_ns() {
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ull + static_cast<std::uint64_t>(ts.tv_nsec);
 }
-
-struct Tool {
-  int code;
-  std::string out;
-};
-Tool run(const std::string& cmd) {
-  Tool t{-1, ""};
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return t;
-  char buf[4096];
-  while (std::size_t n = fread(buf, 1, sizeof buf, p)) t.out.append(buf, n);
-  const int status = pclose(p);
-  t.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return t;
-}
-std::string bin(const std::string& p) { return std::string(APACE_BINARY_DIR) + "/bin/" + p; }
 
 void fill_odometry(msg::Odometry& o, std::uint64_t i) {
   o = msg::Odometry{};
@@ -94,20 +81,31 @@ class McapRecord : public ::testing::Test {
     ASSERT_TRUE(p) << p.error().message;
     participant_ = std::make_unique<Participant>(std::move(*p));
   }
-  // Waits until both writers see a reader (the recorder's), up to 20 s.
-  template <class W1, class W2>
-  bool wait_matched(const W1& a, const W2& b) {
+  // Odometry and camera writers, once both see a reader (the recorder's; up to 20 s).
+  void start_publishers() {
+    auto odo_topic = Topic<msg::Odometry>::create(*participant_);
+    auto cam_topic = Topic<msg::CameraFrames>::create(*participant_);
+    ASSERT_TRUE(odo_topic && cam_topic);
+    auto odo = Writer<msg::Odometry>::create(*participant_, *odo_topic);
+    auto cam = Writer<msg::CameraFrames>::create(*participant_, *cam_topic);
+    ASSERT_TRUE(odo && cam);
+    odo_topic_.emplace(std::move(*odo_topic));
+    cam_topic_.emplace(std::move(*cam_topic));
+    odo_.emplace(std::move(*odo));
+    cam_.emplace(std::move(*cam));
     const auto end = Clock::now() + std::chrono::seconds(20);
-    while (Clock::now() < end) {
-      if (a.matched_readers() > 0 && b.matched_readers() > 0) return true;
+    while (Clock::now() < end && (odo_->matched_readers() == 0 || cam_->matched_readers() == 0))
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return false;
+    ASSERT_TRUE(odo_->matched_readers() > 0 && cam_->matched_readers() > 0) << harness_.all_logs();
   }
   ProcessHarness harness_;
   std::uint32_t domain_ = 0;
   std::string config_;
   std::unique_ptr<Participant> participant_;
+  std::optional<Topic<msg::Odometry>> odo_topic_;
+  std::optional<Topic<msg::CameraFrames>> cam_topic_;
+  std::optional<Writer<msg::Odometry>> odo_;
+  std::optional<Writer<msg::CameraFrames>> cam_;
 };
 
 TEST_F(McapRecord, RecordStopReadReplay) {
@@ -115,17 +113,11 @@ TEST_F(McapRecord, RecordStopReadReplay) {
   const pid_t rec = harness_.start("apace-record", {"--config", config_, "--out", file, "--topics",
                                                     "rt/apace/vio/odometry,rt/apace/camera/frames", "--chunk-kib", "2048"});
   ASSERT_GT(rec, 0);
-  auto odo_topic = Topic<msg::Odometry>::create(*participant_);
-  auto cam_topic = Topic<msg::CameraFrames>::create(*participant_);
-  ASSERT_TRUE(odo_topic && cam_topic);
-  auto odo = Writer<msg::Odometry>::create(*participant_, *odo_topic);
-  auto cam = Writer<msg::CameraFrames>::create(*participant_, *cam_topic);
-  ASSERT_TRUE(odo && cam);
-  ASSERT_TRUE(wait_matched(*odo, *cam)) << harness_.all_logs();
+  ASSERT_NO_FATAL_FAILURE(start_publishers());
   const int n = 40;
   for (int i = 1; i <= n; ++i) {  // 30 Hz, as the camera
-    ASSERT_TRUE(odo->publish([&](msg::Odometry& o) { fill_odometry(o, static_cast<std::uint64_t>(i)); }));
-    ASSERT_TRUE(cam->publish([&](msg::CameraFrames& f) { fill_frames(f, static_cast<std::uint64_t>(i)); }));
+    ASSERT_TRUE(odo_->publish([&](msg::Odometry& o) { fill_odometry(o, static_cast<std::uint64_t>(i)); }));
+    ASSERT_TRUE(cam_->publish([&](msg::CameraFrames& f) { fill_frames(f, static_cast<std::uint64_t>(i)); }));
     std::this_thread::sleep_for(std::chrono::milliseconds(33));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
@@ -154,16 +146,16 @@ TEST_F(McapRecord, RecordStopReadReplay) {
     EXPECT_EQ(std::memcmp(got->right, expected->right, sizeof got->right), 0) << seq;
     EXPECT_EQ(got->header.stamp_ns, expected->header.stamp_ns);
   }
-  const auto info = run(bin("apace-log") + " info " + file);
-  EXPECT_EQ(info.code, 0) << info.out;
+  const auto info = apace::testing::run_tool("apace-log", "info " + file);
+  EXPECT_EQ(info.exit_code, 0) << info.err;
   EXPECT_NE(info.out.find("read from: summary"), std::string::npos) << info.out;
-  const auto csv = run(bin("apace-log") + " export-csv " + file);
-  EXPECT_EQ(csv.code, 0) << csv.out;
+  const auto csv = apace::testing::run_tool("apace-log", "export-csv " + file);
+  EXPECT_EQ(csv.exit_code, 0) << csv.err;
   EXPECT_EQ(static_cast<std::size_t>(std::count(csv.out.begin(), csv.out.end(), '\n')), odoms.size() + 1);
 
   // The reference reader agrees on the counts.
-  const auto js = run("node " + std::string(APACE_SOURCE_DIR) + "/tests/mcap_js/read_mcap.mjs " + file);
-  ASSERT_EQ(js.code, 0) << js.out;
+  const auto js = apace::testing::read_with_reference_reader(file);
+  ASSERT_EQ(js.exit_code, 0) << js.out;
   EXPECT_NE(js.out.find("topic rt/apace/camera/frames schema=apace_msgs/msg/CameraFrames schema_encoding=ros2msg "
                         "message_encoding=cdr stream=" + std::to_string(frames.size()) + " indexed=" +
                         std::to_string(frames.size()) + " decoded=" + std::to_string(frames.size()) + " size_mismatch=0"),
@@ -177,7 +169,7 @@ TEST_F(McapRecord, RecordStopReadReplay) {
     dds_copy_qos(q, base.get());
   }
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 64);
-  const dds_entity_t reader = dds_create_reader(participant_->get(), cam_topic->get(), q, nullptr);
+  const dds_entity_t reader = dds_create_reader(participant_->get(), cam_topic_->get(), q, nullptr);
   dds_delete_qos(q);
   ASSERT_GT(reader, 0);
   const std::uint64_t replay_start = mono_ns();
@@ -219,6 +211,31 @@ TEST_F(McapRecord, RecordStopReadReplay) {
   if (received.size() >= 2) {
     EXPECT_GT(received.back().second - received.front().second, 800'000'000ull);
   }
+
+  // As fast as possible, in a loop: the frames come round again (a sequence number drops)
+  // until the replayer is stopped, which it does cleanly.
+  const pid_t loop = harness_.start("apace-replay", {file, "--config", config_, "--topics", "rt/apace/camera/frames",
+                                                     "--as-fast-as-possible", "--loop", "--wait", "20"});
+  ASSERT_GT(loop, 0);
+  std::uint64_t previous = 0, wraps = 0;
+  const auto loop_end = Clock::now() + std::chrono::seconds(40);
+  while (Clock::now() < loop_end && wraps < 2 && harness_.running(loop)) {
+    void* buf[1] = {nullptr};
+    dds_sample_info_t si[1];
+    const dds_return_t got = dds_take(reader, buf, si, 1, 1);
+    if (got <= 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      continue;
+    }
+    if (si[0].valid_data) {
+      const std::uint64_t seq = static_cast<const msg::CameraFrames*>(buf[0])->header.seq;
+      if (seq < previous) ++wraps;
+      previous = seq;
+    }
+    dds_return_loan(reader, buf, got);
+  }
+  EXPECT_GE(wraps, 2u) << harness_.all_logs();
+  EXPECT_EQ(harness_.stop(loop, SIGTERM, 10.0), 0) << harness_.all_logs();
 }
 
 TEST_F(McapRecord, KillDashNineThenRecover) {
@@ -227,36 +244,31 @@ TEST_F(McapRecord, KillDashNineThenRecover) {
                                                     "rt/apace/vio/odometry,rt/apace/camera/frames", "--chunk-kib", "1024",
                                                     "--compression", "lz4"});
   ASSERT_GT(rec, 0);
-  auto odo_topic = Topic<msg::Odometry>::create(*participant_);
-  auto cam_topic = Topic<msg::CameraFrames>::create(*participant_);
-  ASSERT_TRUE(odo_topic && cam_topic);
-  auto odo = Writer<msg::Odometry>::create(*participant_, *odo_topic);
-  auto cam = Writer<msg::CameraFrames>::create(*participant_, *cam_topic);
-  ASSERT_TRUE(odo && cam);
-  ASSERT_TRUE(wait_matched(*odo, *cam)) << harness_.all_logs();
+  ASSERT_NO_FATAL_FAILURE(start_publishers());
   for (int i = 1; i <= 30; ++i) {
-    ASSERT_TRUE(odo->publish([&](msg::Odometry& o) { fill_odometry(o, static_cast<std::uint64_t>(i)); }));
-    ASSERT_TRUE(cam->publish([&](msg::CameraFrames& f) { fill_frames(f, static_cast<std::uint64_t>(i)); }));
+    ASSERT_TRUE(odo_->publish([&](msg::Odometry& o) { fill_odometry(o, static_cast<std::uint64_t>(i)); }));
+    ASSERT_TRUE(cam_->publish([&](msg::CameraFrames& f) { fill_frames(f, static_cast<std::uint64_t>(i)); }));
     std::this_thread::sleep_for(std::chrono::milliseconds(33));
   }
   // Killed while odometry keeps coming: the last chunk is incomplete.
   for (int i = 31; i <= 40; ++i) {
-    ASSERT_TRUE(odo->publish([&](msg::Odometry& o) { fill_odometry(o, static_cast<std::uint64_t>(i)); }));
+    ASSERT_TRUE(odo_->publish([&](msg::Odometry& o) { fill_odometry(o, static_cast<std::uint64_t>(i)); }));
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   ASSERT_EQ(::kill(rec, SIGKILL), 0);
   harness_.stop(rec, SIGKILL, 5.0);
 
-  const auto info = run(bin("apace-log") + " info " + file);
-  EXPECT_EQ(info.code, 0) << info.out;
+  const auto info = apace::testing::run_tool("apace-log", "info " + file);
+  EXPECT_EQ(info.exit_code, 0) << info.err;
   EXPECT_NE(info.out.find("read from: linear scan"), std::string::npos) << info.out;
   // Reading the cut-off file itself: the complete chunks, then a clean error naming the offset.
-  const auto cat = run(bin("apace-log") + " cat " + file + " --topic rt/apace/camera/frames");
-  EXPECT_EQ(cat.code, 1) << cat.out;
-  EXPECT_NE(cat.out.find("apace-log: " + file + ": offset "), std::string::npos) << cat.out.substr(cat.out.size() > 2000 ? cat.out.size() - 2000 : 0);
+  const auto cat = apace::testing::run_tool("apace-log", "cat " + file + " --topic rt/apace/camera/frames");
+  EXPECT_EQ(cat.exit_code, 1) << cat.err;
+  EXPECT_EQ(cat.err.rfind("apace-log: " + file + ": offset ", 0), 0u) << cat.err;
+  EXPECT_NE(cat.out.find("rt/apace/camera/frames #1 "), std::string::npos) << "the complete chunks are printed first";
   const std::string fixed = (harness_.dir() / "recovered.mcap").string();
-  const auto rec_out = run(bin("apace-log") + " recover " + file + " --out " + fixed);
-  ASSERT_EQ(rec_out.code, 0) << rec_out.out;
+  const auto rec_out = apace::testing::run_tool("apace-log", "recover " + file + " --out " + fixed);
+  ASSERT_EQ(rec_out.exit_code, 0) << rec_out.err;
   EXPECT_NE(rec_out.out.find("recovered "), std::string::npos);
   bool ok = false;
   auto log = read_log(fixed, &ok);
@@ -273,8 +285,8 @@ TEST_F(McapRecord, KillDashNineThenRecover) {
     last = seq;
     EXPECT_EQ(bytes.size(), 4u + 24u + 4u + 4u + 8u + 2u * 307200u);
   }
-  const auto js = run("node " + std::string(APACE_SOURCE_DIR) + "/tests/mcap_js/read_mcap.mjs " + fixed);
-  EXPECT_EQ(js.code, 0) << js.out;
+  const auto js = apace::testing::read_with_reference_reader(fixed);
+  EXPECT_EQ(js.exit_code, 0) << js.out;
   EXPECT_NE(js.out.find("stream=" + std::to_string(frames.size()) + " indexed=" + std::to_string(frames.size())),
             std::string::npos)
       << js.out;

@@ -102,6 +102,21 @@ std::string describe_sample(const LogTopic& t, const void* s) {
   return out;
 }
 
+// Which apace type each channel of a scan carries (null: not a CDR apace_msgs channel).
+struct ChannelTypes {
+  std::map<std::uint16_t, std::string> schemas;
+  std::map<std::uint16_t, std::pair<std::string, const LogTopic*>> channels;
+  // `wanted` filters the channels whose type is kept (topic, type).
+  template <class Wanted>
+  void bind(mcap::ScanCallbacks& cb, Wanted wanted) {
+    cb.schema = [this](const mcap::Schema& s) { schemas[s.id] = s.name; };
+    cb.channel = [this, wanted](const mcap::Channel& c) {
+      const LogTopic* t = c.message_encoding == "cdr" ? find_log_type(schemas[c.schema_id]) : nullptr;
+      channels[c.id] = {c.topic, t && wanted(c.topic, *t) ? t : nullptr};
+    };
+  }
+};
+
 Status with_path(const std::string& path, Status st) {
   if (st) return st;
   return make_error(st.error().code, path + ": " + st.error().message);
@@ -182,20 +197,14 @@ Status log_info(const std::string& path, std::ostream& out) {
 Status log_cat(const std::string& path, const std::string& topic, std::uint64_t limit, std::ostream& out) {
   auto reader = mcap::McapReader::open_file(path);
   if (!reader) return Unexpected<Error>{reader.error()};
-  std::map<std::uint16_t, std::string> schemas;
-  std::map<std::uint16_t, std::pair<std::string, const LogTopic*>> channels;
   std::vector<std::uint8_t> scratch;
   SampleBuffer sample;
   std::uint64_t printed = 0;
-  Status decode_error;
+  ChannelTypes types;
   mcap::ScanCallbacks cb;
-  cb.schema = [&](const mcap::Schema& s) { schemas[s.id] = s.name; };
-  cb.channel = [&](const mcap::Channel& c) {
-    const LogTopic* t = c.message_encoding == "cdr" ? find_log_type(schemas[c.schema_id]) : nullptr;
-    channels[c.id] = {c.topic, t};
-  };
+  types.bind(cb, [](const std::string&, const LogTopic&) { return true; });
   cb.message = [&](const mcap::MessageView& m) {
-    const auto& [name, type] = channels[m.channel_id];
+    const auto& [name, type] = types.channels[m.channel_id];
     if (!topic.empty() && name != topic) return true;
     out << m.log_time_ns << " " << name << " #" << m.sequence << " ";
     if (!type) {
@@ -213,21 +222,17 @@ Status log_cat(const std::string& path, const std::string& topic, std::uint64_t 
 Status log_export_csv(const std::string& path, const std::string& topic, std::ostream& out) {
   auto reader = mcap::McapReader::open_file(path);
   if (!reader) return Unexpected<Error>{reader.error()};
-  std::map<std::uint16_t, std::string> schemas;
-  std::map<std::uint16_t, std::pair<std::string, const LogTopic*>> channels;
   std::vector<std::uint8_t> scratch;
   SampleBuffer sample;
   std::string kind;  // Odometry or Setpoint: one table per file
   Status failure;
+  ChannelTypes types;
   mcap::ScanCallbacks cb;
-  cb.schema = [&](const mcap::Schema& s) { schemas[s.id] = s.name; };
-  cb.channel = [&](const mcap::Channel& c) {
-    const LogTopic* t = c.message_encoding == "cdr" ? find_log_type(schemas[c.schema_id]) : nullptr;
-    const bool wanted = t && (topic.empty() ? t->type == "Odometry" : c.topic == topic);
-    channels[c.id] = {c.topic, wanted ? t : nullptr};
-  };
+  types.bind(cb, [topic](const std::string& name, const LogTopic& t) {
+    return topic.empty() ? t.type == "Odometry" : name == topic;
+  });
   cb.message = [&](const mcap::MessageView& m) {
-    const auto& [name, type] = channels[m.channel_id];
+    const auto& [name, type] = types.channels[m.channel_id];
     if (!type) return true;
     if (type->type != "Odometry" && type->type != "Setpoint") {
       failure = make_error(ErrorCode::kInvalidArgument,
