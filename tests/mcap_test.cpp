@@ -285,6 +285,22 @@ TEST(Mcap, MutatedFilesNeverCrash) {
     }
   }
   EXPECT_GT(errors, 300);  // CRCs catch nearly every change
+  // The same without CRC checks: the record parsers themselves meet the damage.
+  for (int trial = 0; trial < 400; ++trial) {
+    auto b = full;
+    for (int f = 0; f < 3; ++f) b[rng() % b.size()] = static_cast<std::uint8_t>(rng());
+    auto r = McapReader::from_bytes(b.data(), b.size());
+    if (!r) continue;
+    r->set_verify_crcs(false);
+    Status st;
+    scan_all(*r, &st);
+    if (!st) {
+      EXPECT_EQ(st.error().message.rfind("offset ", 0), 0u) << st.error().message;
+    }
+    if (auto s = r->read_summary()) {
+      for (const auto& ci : s->chunk_indexes) (void)r->read_chunk(ci, *s, [](const MessageView&) { return true; });
+    }
+  }
   std::filesystem::remove(path);
 }
 

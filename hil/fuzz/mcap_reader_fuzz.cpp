@@ -10,6 +10,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using namespace apace::hil::mcap;
   auto reader = McapReader::from_bytes(data, size);
   if (!reader) return 0;
+  // Half of the inputs (by their last byte) skip the CRC checks, so that mutations inside
+  // chunks and the summary reach the record parsers instead of stopping at a CRC mismatch.
+  reader->set_verify_crcs((data[size - 1] & 1) == 0);
   volatile std::uint64_t bytes = 0;  // the sum keeps the byte reads from being optimized away
   ScanCallbacks cb;
   cb.message = [&](const MessageView& m) {

@@ -137,7 +137,7 @@ Status McapReader::parse_chunk(std::uint64_t offset, std::uint64_t length, std::
   std::string err;
   if (!decompress(*kind, records, records_size, static_cast<std::size_t>(uncompressed_size), buffer, err))
     return parse_error(records_at, "Chunk: " + err);
-  if (crc != 0) {
+  if (crc != 0 && verify_crcs_) {
     const std::uint32_t actual = crc32(buffer.data(), buffer.size());
     if (actual != crc)
       return parse_error(offset, "Chunk: CRC mismatch (stored " + std::to_string(crc) + ", computed " +
@@ -274,7 +274,7 @@ Status McapReader::scan(const ScanCallbacks& cb, ScanProgress* progress) const {
         FieldReader fr(data_ + rec->content, static_cast<std::size_t>(rec->length), rec->content, "DataEnd");
         const std::uint32_t crc = fr.u32();
         if (!fr.ok()) return make_error(ErrorCode::kParseError, fr.error());
-        if (crc != 0) {
+        if (crc != 0 && verify_crcs_) {
           const std::uint32_t actual = crc32(data_, static_cast<std::size_t>(pos));
           if (actual != crc)
             return parse_error(pos, "data section CRC mismatch (stored " + std::to_string(crc) + ", computed " +
@@ -324,7 +324,7 @@ Result<Summary> McapReader::read_summary() const {
     return parse_error(footer_at + kRecordPrefix + 8, "Footer: summary_offset_start " +
                                                           std::to_string(footer->summary_offset_start) +
                                                           " lies outside the summary");
-  if (footer->summary_crc != 0) {
+  if (footer->summary_crc != 0 && verify_crcs_) {
     const std::uint64_t n = footer_at + kRecordPrefix + 16 - footer->summary_start;
     const std::uint32_t actual = crc32(data_ + footer->summary_start, static_cast<std::size_t>(n));
     if (actual != footer->summary_crc)

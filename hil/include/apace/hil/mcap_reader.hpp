@@ -50,6 +50,9 @@ class McapReader {
   static Result<McapReader> from_bytes(const std::uint8_t* data, std::size_t size);
 
   const Header& header() const noexcept { return header_; }
+  // CRC checks (chunk, data section, summary) are on by default; the fuzzer turns them off to
+  // reach the parsing behind them.
+  void set_verify_crcs(bool on) noexcept { verify_crcs_ = on; }
   std::uint64_t size() const noexcept { return size_; }
 
   // The summary through the footer (CRC-checked when the file has one). An error for a
@@ -72,6 +75,7 @@ class McapReader {
   std::uint64_t size_ = 0;
   std::uint64_t first_record_ = 0;  // after the header record
   Header header_;
+  bool verify_crcs_ = true;
 };
 
 }  // namespace apace::hil::mcap
