@@ -87,6 +87,10 @@ endif()
 # MCAP logs (hil/): writer/reader; message types, recorder, recovery, replay; the reference reader.
 apace_test_if(apace_mcap mcap_test SOURCES mcap_test.cpp DEPS apace::mcap)
 apace_test_if(apace_hil_log mcap_log_test SOURCES mcap_log_test.cpp DEPS apace::hil_log TIMEOUT 120)
+if(TARGET apace_hil_log)
+  # Runs node on tests/mcap_js/read_mcap.mjs (packages: scripts/install-deps).
+  apace_test(mcap_conformance_test SOURCES mcap_conformance_test.cpp DEPS apace::hil_log LABELS integration TIMEOUT 120)
+endif()
 if(TARGET apace-record AND TARGET apace-log AND TARGET apace-replay)
   apace_test(mcap_record_test SOURCES mcap_record_test.cpp DEPS apace::hil_log LABELS integration TIMEOUT 120)
   add_dependencies(mcap_record_test apace-record apace-log apace-replay)

@@ -1,7 +1,6 @@
 // The ROS 2 side of the MCAP logs (hil/log_*): generated ros2msg schemas, CDR of every
-// message type through Cyclone, round trips through the writer and reader, the apace-log
-// commands (info, export-csv, recover) and the reference reader @mcap/core (with Foxglove's
-// ros2msg/CDR decoders) reading our files, zstd and lz4.
+// message type through Cyclone, round trips through the writer and reader, and the apace-log
+// commands (info, cat, export-csv, recover). The reference reader: mcap_conformance_test.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -22,43 +21,12 @@
 #include "apace/hil/mcap_reader.hpp"
 #include "apace/hil/mcap_writer.hpp"
 #include "apace/rt/messages.hpp"
-#include "mcap_reference_reader.hpp"
+#include "mcap_log_samples.hpp"
 
 namespace {
 using namespace apace;
 using namespace apace::hil;
-
-std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("apace_mcaplog_" + std::to_string(getpid()) + "_" + name)).string();
-}
-std::string read_text(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-// A sample of topic `t` with every byte random (seeded), then made valid CDR (booleans 0/1)
-// and given a recognisable header.
-std::vector<std::max_align_t> random_sample(const LogTopic& t, std::uint32_t seed, std::uint64_t seq) {
-  std::vector<std::max_align_t> buf((t.sample_size() + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t));
-  auto* b = reinterpret_cast<std::uint8_t*>(buf.data());
-  std::mt19937 rng(seed);
-  for (std::size_t i = 0; i < t.sample_size(); ++i) b[i] = static_cast<std::uint8_t>(rng());
-  if (t.type == "Goal") reinterpret_cast<rt::msg::Goal*>(b)->has_yaw = (seed & 1) != 0;
-  auto& h = *reinterpret_cast<rt::msg::Header*>(b);
-  h.version = rt::msg::kVersion;
-  h.frame = static_cast<std::uint8_t>(seed % 3);
-  h.seq = seq;
-  h.stamp_ns = 1'000'000'000ull * seq + seed;
-  return buf;
-}
-
-std::vector<std::uint8_t> cdr_of(const LogTopic& t, const void* sample) {
-  CdrWriter w;
-  const auto s = w.serialize(t, sample);
-  return {s.begin(), s.end()};
-}
+using namespace apace::testing;
 
 TEST(McapLog, EveryTopicHasAGeneratedRos2Schema) {
   ASSERT_EQ(log_topics().size(), 8u);
@@ -112,44 +80,6 @@ TEST(McapLog, CdrRejectsBadInput) {
   EXPECT_FALSE(deserialize_cdr(t, xcdr2.data(), xcdr2.size(), out.data(), scratch));
 }
 
-// Writes `per_topic` messages of every type; returns their CDR per topic.
-std::map<std::string, std::vector<std::vector<std::uint8_t>>> write_all_types(const std::string& path,
-                                                                              mcap::Compression c, int per_topic,
-                                                                              std::size_t chunk = 256 * 1024,
-                                                                              bool close = true) {
-  mcap::WriterOptions o;
-  o.compression = c;
-  o.chunk_size = chunk;
-  auto w = mcap::McapWriter::open(path, o);
-  EXPECT_TRUE(w);
-  std::map<std::string, std::uint16_t> channel;
-  for (const auto& t : log_topics()) {
-    auto s = w->add_schema(t.schema_name(), "ros2msg", std::string(ros2_schema_text(t)));
-    auto ch = w->add_channel(*s, std::string(t.topic), "cdr");
-    channel[std::string(t.topic)] = *ch;
-  }
-  std::map<std::string, std::vector<std::vector<std::uint8_t>>> out;
-  std::uint64_t time = 1'700'000'000'000'000'000ull;
-  for (int i = 0; i < per_topic; ++i) {
-    for (const auto& t : log_topics()) {
-      auto s = random_sample(t, static_cast<std::uint32_t>(i * 31 + t.type.size()), static_cast<std::uint64_t>(i + 1));
-      auto bytes = cdr_of(t, s.data());
-      time += 3'000'000;
-      EXPECT_TRUE(w->write({channel[std::string(t.topic)], static_cast<std::uint32_t>(i + 1), time, time - 1000,
-                            bytes.data(), bytes.size()}));
-      out[std::string(t.topic)].push_back(std::move(bytes));
-    }
-  }
-  if (close) {
-    EXPECT_TRUE(w->close());
-  } else {
-    // A crash: the process ends with the writer open (called in a forked child).
-    if (!w->flush()) std::_Exit(1);
-    std::_Exit(0);
-  }
-  return out;
-}
-
 // Reads every message back, decodes it through Cyclone and re-serializes: the same bytes.
 TEST(McapLog, RoundTripOfEveryMessageType) {
   const auto path = temp_path("all.mcap");
@@ -182,49 +112,6 @@ TEST(McapLog, RoundTripOfEveryMessageType) {
   for (const auto& t : log_topics()) EXPECT_EQ(next[std::string(t.topic)], 5u) << t.topic;
   std::filesystem::remove(path);
 }
-
-// @mcap/core reads our files (streamed with CRC checks, and indexed), and Foxglove's ros2msg
-// parser + CDR reader decode every message with our schema to exactly its length.
-class ReferenceReader : public ::testing::TestWithParam<mcap::Compression> {};
-TEST_P(ReferenceReader, ReadsAndDecodesOurFiles) {
-  ASSERT_TRUE(apace::testing::reference_reader_installed())
-      << "the reference reader is not installed: run scripts/install-deps";
-  const std::string name(mcap::compression_name(GetParam()));
-  const auto path = temp_path("ref_" + name + ".mcap");
-  const int per_topic = 6;
-  write_all_types(path, GetParam(), per_topic, 512 * 1024);
-  const auto r = apace::testing::read_with_reference_reader(path);
-  ASSERT_EQ(r.exit_code, 0) << r.out;
-  std::map<std::string, std::string> lines;  // topic -> its line; other keys -> value
-  std::stringstream ss(r.out);
-  for (std::string line; std::getline(ss, line);) {
-    const auto sp = line.find(' ');
-    if (line.rfind("topic ", 0) == 0) {
-      const auto sp2 = line.find(' ', 6);
-      lines[line.substr(6, sp2 - 6)] = line.substr(sp2 + 1);
-    } else if (sp != std::string::npos) {
-      lines[line.substr(0, sp)] = line.substr(sp + 1);
-    }
-  }
-  EXPECT_EQ(lines["profile"], "ros2");
-  EXPECT_EQ(lines["footer"], "true");
-  EXPECT_EQ(lines["compression"], name);
-  EXPECT_EQ(lines["messages"], std::to_string(per_topic * log_topics().size()));
-  EXPECT_GE(std::stoi(lines["chunks"]), 3);  // camera frames fill chunks
-  for (const auto& t : log_topics()) {
-    const std::string& l = lines[std::string(t.topic)];
-    const std::string n = std::to_string(per_topic);
-    EXPECT_NE(l.find("schema=" + t.schema_name() + " "), std::string::npos) << l;
-    EXPECT_NE(l.find("schema_encoding=ros2msg message_encoding=cdr "), std::string::npos) << l;
-    EXPECT_NE(l.find("stream=" + n + " indexed=" + n + " decoded=" + n + " size_mismatch=0 "), std::string::npos)
-        << t.topic << ": " << l;
-    EXPECT_NE(l.find("first_version=" + std::to_string(rt::msg::kVersion) + " "), std::string::npos) << l;
-    EXPECT_NE(l.find("seqs=1,2,3,4,5,6"), std::string::npos) << l;
-  }
-  std::filesystem::remove(path);
-}
-INSTANTIATE_TEST_SUITE_P(Chunked, ReferenceReader, ::testing::Values(mcap::Compression::kZstd, mcap::Compression::kLz4),
-                         [](const auto& p) { return std::string(mcap::compression_name(p.param)); });
 
 TEST(McapLog, InfoAndCsv) {
   const auto path = temp_path("info.mcap");
