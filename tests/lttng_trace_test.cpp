@@ -69,6 +69,9 @@ class SessionDaemon {
 };
 
 TEST(LttngTrace, OneApacePlanGivesItsPlanAndStageEvents) {
+  if (!std::string(APACE_TEST_LAUNCHER).empty())
+    GTEST_SKIP() << "cross build: the emulator's timeout wrapper runs apace-plan under another PID than the "
+                    "session's vpid filter names, and an emulated tracer is not what the Orin runs; trace on the target";
   ASSERT_EQ(shell("command -v lttng"), 0) << "lttng (lttng-tools) missing: run scripts/install-deps";
   ASSERT_EQ(shell("command -v babeltrace2"), 0) << "babeltrace2 missing: run scripts/install-deps";
   const SessionDaemon daemon;

@@ -75,7 +75,7 @@ TEST(Packaging, StagedInstallHasUnitsThatSystemdAccepts) {
     }
   }
   // The installed process runs from the installed config (its relative paths resolve there).
-  const Output planner = run("cd " + scratch("run").string() + " && timeout -s KILL 60 " + prefix.string() +
+  const Output planner = run("cd " + scratch("run").string() + " && timeout -s KILL 60 " + APACE_TEST_LAUNCHER + prefix.string() +
                              "/bin/apace-planner --config " + prefix.string() + "/share/apace/config/rt-deploy.yaml --duration 1");
   EXPECT_EQ(planner.code, 0) << planner.text;
   EXPECT_NE(planner.text.find("share/apace/scenarios/paper_room.yaml"), std::string::npos) << planner.text;

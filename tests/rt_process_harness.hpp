@@ -83,7 +83,8 @@ class ProcessHarness {
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     std::string path = exe;
     const std::string launcher = APACE_TEST_LAUNCHER;
-    if (!launcher.empty()) {
+    const bool project_binary = exe.rfind(APACE_BINARY_DIR, 0) == 0;  // not a host tool such as iox-roudi
+    if (!launcher.empty() && project_binary) {
       // Cross builds: an aarch64 child cannot be exec'd without binfmt_misc, so it runs
       // through the emulator; `exec` keeps the PID (qemu-user delivers signals to its program).
       std::string cmd = "exec " + launcher;
