@@ -48,7 +48,8 @@ planner:
   max_start_deviation_m: 0.5              # current trajectory this far from the odometry: plan from the odometry
 
 flight:                                   # flight state machine (apace-planner): idle -> ready -> offboard -> tracking -> hold -> land
-  autopilot_link: none                    # none: no link input, the autopilot counts as connected, armed, offboard, airborne
+  autopilot_link: none                    # none: no link input, the autopilot counts as connected, armed, offboard, airborne;
+                                          # autopilot_status: from rt/apace/autopilot/status (apace-setpoint with setpoint.link)
   link_timeout_s: 0.5                     # [0.01, 10] autopilot silent this long: land
   estimator_timeout_s: 0.5                # [0.01, 10] no tracking odometry this long (stale or lost): estimator lost -> hold
   planner_timeout_s: 1.0                  # [0.05, 60] tracking without a new valid trajectory: hold

@@ -27,6 +27,8 @@ class Estimator {
     odom_topic_ = must(Topic<msg::Odometry>::create(p_));
     sp_topic_ = must(Topic<msg::Setpoint>::create(p_));
     fs_topic_ = must(Topic<msg::FlightState>::create(p_));
+    ap_topic_ = must(Topic<msg::AutopilotStatus>::create(p_));
+    ap_writer_ = must(Writer<msg::AutopilotStatus>::create(p_, ap_topic_));
     odom_writer_ = must(Writer<msg::Odometry>::create(p_, odom_topic_));
     sp_reader_ = must(Reader<msg::Setpoint>::create(p_, sp_topic_));
     fs_reader_ = must(Reader<msg::FlightState>::create(p_, fs_topic_));
@@ -35,6 +37,11 @@ class Estimator {
   }
   bool ok() const { return ok_; }
   msg::EstimatorState state = msg::EstimatorState::kTracking;
+  // Plays apace-setpoint's autopilot link when set: rt/apace/autopilot/status with each step,
+  // last heard now while `autopilot_heard` (frozen after: the autopilot went silent).
+  bool publish_autopilot = false;
+  bool autopilot_heard = true;
+  msg::AutopilotStatus autopilot{};
 
   // Publishes odometry every 20 ms (at the last setpoint: perfect tracking) until pred() or timeout.
   template <class Pred>
@@ -56,7 +63,10 @@ class Estimator {
       if (have_sp_) {
         double d2 = 0;
         for (int d = 0; d < 3; ++d) d2 += (sp.position_m[d] - last_sp_.position_m[d]) * (sp.position_m[d] - last_sp_.position_m[d]);
-        max_step_m_ = std::max(max_step_m_, std::sqrt(d2));
+        // A jump is what flying between the two stamps cannot explain (3 m/s is above the
+        // scenario's v_max): a loaded machine may skip setpoint periods, which is no jump.
+        const double dt_s = static_cast<double>(sp.header.stamp_ns - last_sp_.header.stamp_ns) * 1e-9;
+        max_step_m_ = std::max(max_step_m_, std::sqrt(d2) - 3.0 * std::max(dt_s, 0.0));
       }
       last_sp_ = sp;
       have_sp_ = true;
@@ -75,6 +85,11 @@ class Estimator {
     o.estimator_state = static_cast<std::uint8_t>(state);
     o.source = static_cast<std::uint8_t>(msg::OdometrySource::kSimulated);
     EXPECT_TRUE(odom_writer_.write(o));
+    if (publish_autopilot) {
+      stamp(autopilot.header, msg::kFrameMapEnu, ++ap_seq_, monotonic_ns());
+      if (autopilot_heard) autopilot.last_heard_ns = monotonic_ns();
+      EXPECT_TRUE(ap_writer_.write(autopilot));
+    }
   }
   bool in(FlightState s) const { return have_flight_ && flight_.state == static_cast<std::uint8_t>(s); }
   const msg::FlightState& flight() const { return flight_; }
@@ -88,6 +103,9 @@ class Estimator {
   Topic<msg::Odometry> odom_topic_;
   Topic<msg::Setpoint> sp_topic_;
   Topic<msg::FlightState> fs_topic_;
+  Topic<msg::AutopilotStatus> ap_topic_;
+  Writer<msg::AutopilotStatus> ap_writer_;
+  std::uint64_t ap_seq_ = 0;
   Writer<msg::Odometry> odom_writer_;
   Reader<msg::Setpoint> sp_reader_;
   Reader<msg::FlightState> fs_reader_;
@@ -172,6 +190,49 @@ TEST(RtFlightStateProcess, GoalsCommandsAndEstimatorLoss) {
   est.run_until([] { return false; }, 0.3);
   // Holds start where the setpoints are: no step between consecutive setpoints at any transition.
   EXPECT_LT(est.max_step_m(), 0.1) << h.all_logs();
+  EXPECT_EQ(h.stop(planner), 0) << h.all_logs();
+}
+
+// flight.autopilot_link: autopilot_status: the machine follows what the link reports
+// (PX4-style: armed and offboard known): no arm, no ready; offboard engages on the autopilot's
+// word; the autopilot going silent while airborne is the link-loss failsafe (land).
+TEST(RtFlightStateProcess, AutopilotStatusDrivesArmOffboardAndLinkLoss) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(12);
+  const std::string cfg = h.write_config(
+      domain, "flight:\n  autopilot_link: autopilot_status\n  link_timeout_s: 0.5\n  estimator_timeout_s: 0.3\n");
+  Estimator est(domain);
+  ASSERT_TRUE(est.ok());
+  est.publish_autopilot = true;
+  est.autopilot.header.version = msg::kVersion;
+  est.autopilot.link = 2;        // px4
+  est.autopilot.link_state = 1;  // connected
+  est.autopilot.state_known = true;
+  const pid_t planner = h.start("apace-planner", {"--config", cfg, "--duration", "60"});
+  auto wait_state = [&](FlightState to, TransitionReason why, double timeout_s) {
+    return est.run_until([&] { return est.in(to) && est.flight().reason == static_cast<std::uint8_t>(why); },
+                         timeout_s);
+  };
+  // Disarmed: the machine stays idle however long the estimator tracks.
+  est.run_until([] { return false; }, 1.5);
+  EXPECT_TRUE(est.in(FlightState::kIdle)) << h.all_logs();
+  EXPECT_TRUE(est.flight().link_configured);
+
+  est.autopilot.armed = true;
+  ASSERT_TRUE(wait_state(FlightState::kReady, TransitionReason::kPreflightOk, 15.0)) << h.all_logs();
+  est.run_until([] { return false; }, 0.5);
+  EXPECT_TRUE(est.in(FlightState::kReady)) << "offboard engaged before the autopilot said so";
+  est.autopilot.offboard = true;
+  ASSERT_TRUE(wait_state(FlightState::kOffboard, TransitionReason::kOffboardEngaged, 10.0)) << h.all_logs();
+
+  // The autopilot goes silent (status keeps coming, its last_heard_ns stops).
+  est.autopilot_heard = false;
+  const std::uint64_t silent_ns = monotonic_ns();
+  ASSERT_TRUE(wait_state(FlightState::kLand, TransitionReason::kLinkLost, 10.0)) << h.all_logs();
+  const double after_s = static_cast<double>(monotonic_ns() - silent_ns) * 1e-9;
+  EXPECT_GE(after_s, 0.4) << "link lost before link_timeout_s";
+  EXPECT_NE(h.log_of(planner).find("flight state offboard -> land (reason link_lost)"), std::string::npos)
+      << h.log_of(planner);
   EXPECT_EQ(h.stop(planner), 0) << h.all_logs();
 }
 

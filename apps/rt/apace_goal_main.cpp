@@ -94,10 +94,7 @@ int main(int argc, char** argv) {
   auto cfg = load_with_overrides(options);
   if (!cfg) return usage_error(cfg.error().message);
   auto transport = open_transport(kName, *cfg);
-  if (!transport) {
-    log_line(kName, "error", transport.error().message);
-    return 1;
-  }
+  if (log_failure(kName, transport)) return 1;
   auto topic = Topic<msg::Goal>::create(transport->participant);
   if (!topic) return usage_error(topic.error().message);
   auto writer = Writer<msg::Goal>::create(transport->participant, *topic);

@@ -45,15 +45,9 @@ int run_sim(const rt::CommonOptions& options) {
   using namespace apace::rt;
   constexpr std::string_view kName = "apace-sim";
   auto cfg = load_with_overrides(options);
-  if (!cfg) {
-    log_line(kName, "error", cfg.error().message);
-    return 2;
-  }
+  if (log_failure(kName, cfg)) return 2;
   auto scenario = load_scenario(cfg->scenario);
-  if (!scenario) {
-    log_line(kName, "error", scenario.error().message);
-    return 2;
-  }
+  if (log_failure(kName, scenario)) return 2;
   const PinholeCamera cam = PinholeCamera::from_spec(scenario->camera);
   if (cam.width_px != static_cast<int>(msg::kImageWidthPx) || cam.height_px != static_cast<int>(msg::kImageHeightPx)) {
     log_line(kName, "error", cfg->scenario + ": camera: CameraFrames_ carries " + std::to_string(msg::kImageWidthPx) + "x" +
@@ -64,34 +58,22 @@ int run_sim(const rt::CommonOptions& options) {
   rc.noise_sigma = cfg->sim.image_noise_sigma;
   rc.texture_seed = cfg->sim.texture_seed;
   auto renderer = Renderer::create(*scenario, cam, rc);
-  if (!renderer) {
-    log_line(kName, "error", renderer.error().message);
-    return 2;
-  }
+  if (log_failure(kName, renderer)) return 2;
   const double camera_rate_hz = cfg->sim.camera_rate_hz > 0 ? cfg->sim.camera_rate_hz : scenario->camera.rate_hz;
   const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
-  if (!transport) {
-    log_line(kName, "error", transport.error().message);
-    return 1;
-  }
+  if (log_failure(kName, transport)) return 1;
   const Participant& pp = transport->participant;
   auto sp_topic = Topic<msg::Setpoint>::create(pp);
   auto frames_topic = Topic<msg::CameraFrames>::create(pp);
   auto gt_topic = Topic<msg::Odometry>::create(pp, kGroundTruthTopic);
   auto status_topic = Topic<msg::LoopStatus>::create(pp);
-  if (const Status s = first_error(sp_topic, frames_topic, gt_topic, status_topic); !s) {
-    log_line(kName, "error", s.error().message);
-    return 1;
-  }
+  if (log_failure(kName, first_error(sp_topic, frames_topic, gt_topic, status_topic))) return 1;
   auto sp_reader = Reader<msg::Setpoint>::create(pp, *sp_topic);
   auto frames_writer = Writer<msg::CameraFrames>::create(pp, *frames_topic);
   auto gt_writer = Writer<msg::Odometry>::create(pp, *gt_topic);
   auto status_writer = Writer<msg::LoopStatus>::create(pp, *status_topic);
-  if (const Status s = first_error(sp_reader, frames_writer, gt_writer, status_writer); !s) {
-    log_line(kName, "error", s.error().message);
-    return 1;
-  }
+  if (log_failure(kName, first_error(sp_reader, frames_writer, gt_writer, status_writer))) return 1;
   log_line(kName, "info", "scenario=" + cfg->scenario + " camera_rate_hz=" + std::to_string(camera_rate_hz) +
                               " (simulated vehicle and rendered stereo camera)");
 

@@ -83,10 +83,7 @@ std::vector<std::string> split_exec_prefix(const char* text) {
 
 int run_launcher(const LaunchOptions& options) {
   auto cfg = load_with_overrides(options.common);
-  if (!cfg) {
-    log_line(kName, "error", cfg.error().message);
-    return 2;
-  }
+  if (log_failure(kName, cfg)) return 2;
   const auto& stop_flag = install_stop_signals();
   std::vector<Child> children;
   Child roudi{"iox-roudi"};

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "apace/planner/planner_config.hpp"
+#include "apace/rt/autopilot_inputs.hpp"
 #include "apace/rt/flight_state.hpp"
 #include "apace/rt/processes.hpp"
 #include "apace/rt/tracing.hpp"
@@ -42,41 +43,23 @@ std::int64_t to_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
 int run_planner(const CommonOptions& options) {
   constexpr std::string_view kName = "apace-planner";
   auto cfg = load_with_overrides(options);
-  if (!cfg) {
-    log_line(kName, "error", cfg.error().message);
-    return 2;
-  }
+  if (log_failure(kName, cfg)) return 2;
   auto scenario = load_scenario(cfg->scenario);
-  if (!scenario) {
-    log_line(kName, "error", scenario.error().message);
-    return 2;
-  }
+  if (log_failure(kName, scenario)) return 2;
   PlannerConfig planner_config;
   if (!cfg->planner.planner_config.empty()) {
     auto pc = load_planner_config(cfg->planner.planner_config);
-    if (!pc) {
-      log_line(kName, "error", pc.error().message);
-      return 2;
-    }
+    if (log_failure(kName, pc)) return 2;
     planner_config = *pc;
   }
   auto world = build_world(*scenario);
-  if (!world) {
-    log_line(kName, "error", world.error().message);
-    return 2;
-  }
+  if (log_failure(kName, world)) return 2;
   auto planner = make_planner(cfg->planner.method, *world, planner_config);
-  if (!planner) {
-    log_line(kName, "error", planner.error().message);
-    return 2;
-  }
+  if (log_failure(kName, planner)) return 2;
   install_lttng_tracing();  // plan and stage boundaries as LTTng events, when built in
   const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
-  if (!transport) {
-    log_line(kName, "error", transport.error().message);
-    return 1;
-  }
+  if (log_failure(kName, transport)) return 1;
   const Participant& pp = transport->participant;
   auto goal_topic = Topic<msg::Goal>::create(pp);
   auto odom_topic = Topic<msg::Odometry>::create(pp);
@@ -84,21 +67,20 @@ int run_planner(const CommonOptions& options) {
   auto pstatus_topic = Topic<msg::PlannerStatus>::create(pp);
   auto lstatus_topic = Topic<msg::LoopStatus>::create(pp);
   auto flight_topic = Topic<msg::FlightState>::create(pp);
-  if (const Status s = first_error(goal_topic, odom_topic, traj_topic, pstatus_topic, lstatus_topic, flight_topic); !s) {
-    log_line(kName, "error", s.error().message);
+  auto autopilot_topic = Topic<msg::AutopilotStatus>::create(pp);
+  if (log_failure(kName, first_error(goal_topic, odom_topic, traj_topic, pstatus_topic, lstatus_topic, flight_topic,
+                                     autopilot_topic)))
     return 1;
-  }
   auto goal_reader = Reader<msg::Goal>::create(pp, *goal_topic);
   auto odom_reader = Reader<msg::Odometry>::create(pp, *odom_topic);
   auto traj_writer = Writer<msg::Trajectory>::create(pp, *traj_topic);
   auto pstatus_writer = Writer<msg::PlannerStatus>::create(pp, *pstatus_topic);
   auto lstatus_writer = Writer<msg::LoopStatus>::create(pp, *lstatus_topic);
   auto flight_writer = Writer<msg::FlightState>::create(pp, *flight_topic);
-  if (const Status s = first_error(goal_reader, odom_reader, traj_writer, pstatus_writer, lstatus_writer, flight_writer);
-      !s) {
-    log_line(kName, "error", s.error().message);
+  auto autopilot_reader = Reader<msg::AutopilotStatus>::create(pp, *autopilot_topic);
+  if (log_failure(kName, first_error(goal_reader, odom_reader, traj_writer, pstatus_writer, lstatus_writer,
+                                     flight_writer, autopilot_reader)))
     return 1;
-  }
   log_line(kName, "info", "planner=" + cfg->planner.method + " scenario=" + cfg->scenario + " deadline_s=" +
                               std::to_string(planner_config.deadline_s));
 
@@ -134,7 +116,12 @@ int run_planner(const CommonOptions& options) {
   bool last_plan_ok = false, at_goal_seen = false, hold_published = false;
   std::uint64_t last_tracking_stamp_ns = 0;
   FlightState hold_for = FlightState::kIdle;  // the state the current hold trajectory was made for
+  // autopilot_status: the autopilot inputs come from rt/apace/autopilot/status (apace-setpoint's
+  // link). Its last_heard_ns stops moving when the link or apace-setpoint goes away, so the
+  // link timeout applies either way.
   const bool link_configured = cfg->flight.autopilot_link != "none";
+  msg::AutopilotStatus autopilot{};
+  ReceiveCounters autopilot_rx;
   log_line(kName, "info", "flight state machine: autopilot_link=" + cfg->flight.autopilot_link +
                               (link_configured ? "" : " (no link input: the autopilot counts as connected, armed, offboard)"));
   auto publish_flight_state = [&](std::uint64_t now_ns) {
@@ -176,6 +163,10 @@ int run_planner(const CommonOptions& options) {
       fin.autopilot_heartbeat_ns = now_ns;
       fin.armed = fin.offboard = true;
       fin.landed = false;
+    } else if (auto r = take_latest_valid(*autopilot_reader, autopilot, autopilot_rx); !r) {
+      ++dds_errors;
+    } else if (*r) {
+      apply_autopilot_status(autopilot, fin);
     }
     // The estimator counts as lost when no tracking odometry came for flight.estimator_timeout_s
     // (stale, or lost / initializing all that time): a single lost frame, after which the VO

@@ -115,7 +115,8 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     la->finish();
   }
   if (auto fl = root.optional("flight")) {
-    if (auto n = fl->optional("autopilot_link")) c.flight.autopilot_link = n->choice<std::string>({{"none", "none"}});
+    if (auto n = fl->optional("autopilot_link")) c.flight.autopilot_link =
+        n->choice<std::string>({{"none", "none"}, {"autopilot_status", "autopilot_status"}});
     c.flight.link_timeout_s = fl->number_or("link_timeout_s", c.flight.link_timeout_s, 0.01, 10.0);
     c.flight.estimator_timeout_s = fl->number_or("estimator_timeout_s", c.flight.estimator_timeout_s, 0.01, 10.0);
     c.flight.planner_timeout_s = fl->number_or("planner_timeout_s", c.flight.planner_timeout_s, 0.05, 60.0);

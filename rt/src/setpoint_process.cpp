@@ -17,16 +17,10 @@ namespace apace::rt {
 int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_sink) {
   constexpr std::string_view kName = "apace-setpoint";
   auto cfg = load_with_overrides(options);
-  if (!cfg) {
-    log_line(kName, "error", cfg.error().message);
-    return 2;
-  }
+  if (log_failure(kName, cfg)) return 2;
   const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
-  if (!transport) {
-    log_line(kName, "error", transport.error().message);
-    return 1;
-  }
+  if (log_failure(kName, transport)) return 1;
   const Participant& pp = transport->participant;
   auto traj_topic = Topic<msg::Trajectory>::create(pp);
   auto odom_topic = Topic<msg::Odometry>::create(pp);
@@ -40,10 +34,7 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   auto odom_reader = Reader<msg::Odometry>::create(pp, *odom_topic);
   auto sp_writer = Writer<msg::Setpoint>::create(pp, *sp_topic);
   auto status_writer = Writer<msg::LoopStatus>::create(pp, *status_topic);
-  if (const Status s = first_error(traj_reader, odom_reader, sp_writer, status_writer); !s) {
-    log_line(kName, "error", s.error().message);
-    return 1;
-  }
+  if (log_failure(kName, first_error(traj_reader, odom_reader, sp_writer, status_writer))) return 1;
 
   const LinkSettings& link_cfg = cfg->setpoint.link;
   std::unique_ptr<SetpointSink> sink;
@@ -61,15 +52,9 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
     log_line(kName, "info", "autopilot link: " + link_cfg.kind);
   }
   auto ap_topic = Topic<msg::AutopilotStatus>::create(pp);
-  if (!ap_topic) {
-    log_line(kName, "error", ap_topic.error().message);
-    return 1;
-  }
+  if (log_failure(kName, ap_topic)) return 1;
   auto ap_writer = Writer<msg::AutopilotStatus>::create(pp, *ap_topic);
-  if (!ap_writer) {
-    log_line(kName, "error", ap_writer.error().message);
-    return 1;
-  }
+  if (log_failure(kName, ap_writer)) return 1;
 
   SetpointLimits limits;
   limits.max_trajectory_age_ns = static_cast<std::int64_t>(cfg->setpoint.max_trajectory_age_s * 1e9);

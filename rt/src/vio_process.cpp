@@ -28,48 +28,30 @@ Result<std::unique_ptr<StereoFrameSource>> make_frame_source(const ProcessConfig
 int run_vio(const CommonOptions& options) {
   constexpr std::string_view kName = "apace-vio";
   auto cfg = load_with_overrides(options);
-  if (!cfg) {
-    log_line(kName, "error", cfg.error().message);
-    return 2;
-  }
+  if (log_failure(kName, cfg)) return 2;
   auto scenario = load_scenario(cfg->scenario);
-  if (!scenario) {
-    log_line(kName, "error", scenario.error().message);
-    return 2;
-  }
+  if (log_failure(kName, scenario)) return 2;
   const bool simulated = cfg->vio.source == "simulated";
   StereoCalibration calibration;
   if (!simulated) {
     auto cal = load_stereo_calibration(cfg->vio.calibration);
-    if (!cal) {
-      log_line(kName, "error", cal.error().message);
-      return 2;
-    }
+    if (log_failure(kName, cal)) return 2;
     calibration = *cal;
   }
   const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
-  if (!transport) {
-    log_line(kName, "error", transport.error().message);
-    return 1;
-  }
+  if (log_failure(kName, transport)) return 1;
   const Participant& pp = transport->participant;
   auto sp_topic = Topic<msg::Setpoint>::create(pp);
   auto odom_topic = Topic<msg::Odometry>::create(pp);
   auto feat_topic = Topic<msg::Features>::create(pp);
   auto status_topic = Topic<msg::LoopStatus>::create(pp);
-  if (const Status s = first_error(sp_topic, odom_topic, feat_topic, status_topic); !s) {
-    log_line(kName, "error", s.error().message);
-    return 1;
-  }
+  if (log_failure(kName, first_error(sp_topic, odom_topic, feat_topic, status_topic))) return 1;
   auto sp_reader = Reader<msg::Setpoint>::create(pp, *sp_topic);
   auto odom_writer = Writer<msg::Odometry>::create(pp, *odom_topic);
   auto feat_writer = Writer<msg::Features>::create(pp, *feat_topic);
   auto status_writer = Writer<msg::LoopStatus>::create(pp, *status_topic);
-  if (const Status s = first_error(sp_reader, odom_writer, feat_writer, status_writer); !s) {
-    log_line(kName, "error", s.error().message);
-    return 1;
-  }
+  if (log_failure(kName, first_error(sp_reader, odom_writer, feat_writer, status_writer))) return 1;
 
   const double start[3] = {scenario->start_position_m.x(), scenario->start_position_m.y(),
                            scenario->start_position_m.z()};
@@ -80,18 +62,12 @@ int run_vio(const CommonOptions& options) {
     log_line(kName, "warn", "odometry source: SIMULATED (perfect tracking of the last setpoint + noise), not visual odometry");
   } else {
     auto frames = make_frame_source(*cfg, pp, calibration);
-    if (!frames) {
-      log_line(kName, "error", frames.error().message);
-      return 1;
-    }
+    if (log_failure(kName, frames)) return 1;
     Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
     T_wb.linear() = Eigen::AngleAxisd(scenario->start_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T_wb.translation() = scenario->start_position_m;
     auto vo = VisualOdometrySource::create(std::move(*frames), calibration, T_wb);
-    if (!vo) {
-      log_line(kName, "error", vo.error().message);
-      return 2;
-    }
+    if (log_failure(kName, vo)) return 2;
     visual = std::move(*vo);
     log_line(kName, "info", "odometry source: visual odometry (StereoVo) on " + cfg->vio.source + " frames, calibration " +
                                 cfg->vio.calibration + ", start pose of " + cfg->scenario);

@@ -4,8 +4,9 @@
 // loss and planner failure. Pure logic (no DDS, no clock of its own, no allocation): the
 // caller feeds inputs with a monotonic time and logs each returned transition with its reason.
 //
-// apace-planner runs it (flight: in config/rt.yaml). Until an autopilot link input is
-// configured there, the autopilot inputs are "connected, armed, offboard, airborne".
+// apace-planner runs it (flight: in config/rt.yaml). With flight.autopilot_link: none the
+// autopilot inputs are "connected, armed, offboard, airborne"; with autopilot_status they come
+// from rt/apace/autopilot/status (apace-setpoint's link, autopilot_inputs.hpp).
 #include <cstdint>
 #include <string_view>
 

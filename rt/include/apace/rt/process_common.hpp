@@ -17,6 +17,15 @@ namespace apace::rt {
 // "apace-setpoint level=warn msg=..." on stderr (start-up and shutdown only: allocates).
 void log_line(std::string_view process, std::string_view level, std::string_view message);
 
+// True, after one error line naming the failure, when a start-up result holds an error:
+// `if (log_failure(kName, cfg)) return 2;`.
+template <class R>
+bool log_failure(std::string_view process, const R& result) {
+  if (result) return false;
+  log_line(process, "error", result.error().message);
+  return true;
+}
+
 // SIGINT/SIGTERM set the returned flag (async-signal-safe); SIGPIPE is ignored.
 const std::atomic<bool>& install_stop_signals();
 

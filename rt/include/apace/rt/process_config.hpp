@@ -73,7 +73,7 @@ struct LinkSettings {
 // The flight state machine in apace-planner (flight_state.hpp).
 struct FlightSettings {
   // none: no autopilot link input (the autopilot is taken as connected, armed, in offboard
-  // and airborne). The autopilot link's health input will name its source here.
+  // and airborne); autopilot_status: rt/apace/autopilot/status from apace-setpoint's link.
   std::string autopilot_link = "none";
   double link_timeout_s = 0.5;
   double estimator_timeout_s = 0.5;      // no tracking odometry this long (stale, or lost all along): estimator lost
