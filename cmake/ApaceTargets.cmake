@@ -31,6 +31,13 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
   endforeach()
   set(APACE_EMULATED_TIMEOUT_SCALE 4 CACHE STRING "Test timeouts are multiplied by this under the emulator")
 endif()
+# The emulator alone (no `timeout` wrapper), for tests that start long-running project
+# processes and stop them by PID: a SIGKILL to a `timeout` would leave its emulated child
+# running. Compile definition APACE_TEST_EMULATOR; empty on host builds.
+set(APACE_TEST_EMULATOR "")
+if(CMAKE_CROSSCOMPILING AND APACE_QEMU)
+  set(APACE_TEST_EMULATOR "'${APACE_QEMU}' '-L' '${CMAKE_SYSROOT}' ")
+endif()
 
 # apace_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s] [RESOURCE_LOCK name]): a GoogleTest
 # executable; each case is a ctest test. RESOURCE_LOCK serializes its cases with every other test
@@ -45,7 +52,8 @@ function(apace_test name)
   target_link_libraries(${name} PRIVATE ${A_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE APACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    APACE_BINARY_DIR="${PROJECT_BINARY_DIR}" APACE_TEST_LAUNCHER="${APACE_TEST_LAUNCHER}")
+    APACE_BINARY_DIR="${PROJECT_BINARY_DIR}" APACE_TEST_LAUNCHER="${APACE_TEST_LAUNCHER}"
+    APACE_TEST_EMULATOR="${APACE_TEST_EMULATOR}")
   apace_warnings(${name})
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 300)

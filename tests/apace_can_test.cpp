@@ -58,7 +58,7 @@ class Process {
       const int e = ::open(err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       dup2(o, 1);
       dup2(e, 2);
-      const std::string launcher = APACE_TEST_LAUNCHER;
+      const std::string launcher = APACE_TEST_EMULATOR;
       if (!launcher.empty()) {
         // Cross builds: through the emulator; `exec` keeps the PID (qemu-user delivers signals
         // to the program it runs).

@@ -31,7 +31,7 @@ class ProcessHarness {
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     // Cross builds: apace-launch starts its processes through the same emulator.
-    std::string prefix = APACE_TEST_LAUNCHER;
+    std::string prefix = APACE_TEST_EMULATOR;
     std::erase(prefix, '\'');
     if (!prefix.empty()) setenv("APACE_EXEC_PREFIX", prefix.c_str(), 1);
   }
@@ -82,7 +82,7 @@ class ProcessHarness {
     std::vector<std::string> argv_s{exe};
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     std::string path = exe;
-    const std::string launcher = APACE_TEST_LAUNCHER;
+    const std::string launcher = APACE_TEST_EMULATOR;
     const bool project_binary = exe.rfind(APACE_BINARY_DIR, 0) == 0;  // not a host tool such as iox-roudi
     if (!launcher.empty() && project_binary) {
       // Cross builds: an aarch64 child cannot be exec'd without binfmt_misc, so it runs
