@@ -8,6 +8,7 @@
 
 #include "apace/app/cli.hpp"
 #include "apace/app/plan_report.hpp"
+#include "apace/app/planning_inputs.hpp"
 #include "apace/planner/planner_config.hpp"
 #include "apace/rt/tracing.hpp"
 #include "apace/scenario/scenario.hpp"
@@ -43,20 +44,13 @@ int main(int argc, char** argv) {
   if (!scenario_path) return fail("--scenario FILE is required (see --help)");
   const std::string planner_name = args->get("--planner").value_or("apace");
 
-  auto scenario = load_scenario(*scenario_path);
-  if (!scenario) return fail(scenario.error().message);
-  PlannerConfig config;
-  if (const auto cfg = args->get("--config")) {
-    auto loaded = load_planner_config(*cfg);
-    if (!loaded) return fail(loaded.error().message);
-    config = *loaded;
-  }
-  auto world = build_world(*scenario);
-  if (!world) return fail(world.error().message);
-  auto planner = make_planner(planner_name, *world, config);
+  auto inputs = load_planning_inputs(*scenario_path, args->get("--config"));
+  if (!inputs) return fail(inputs.error().message);
+  const PlannerConfig& config = inputs->config;
+  auto planner = make_planner(planner_name, *inputs->world, config);
   if (!planner) return fail(planner.error().message);
 
-  const PlanRequest request = scenario_request(*scenario);
+  const PlanRequest request = scenario_request(inputs->scenario);
   PlanResult result = (*planner)->plan(request);
 
   const auto out = args->get("--out");
@@ -67,13 +61,13 @@ int main(int argc, char** argv) {
   }
   if (out && result.has_trajectory) {
     if (auto s = write_trajectory_csv(*out + "/trajectory.csv", result.trajectory); !s) return fail(s.error().message);
-    if (auto s = write_scene_json(*out + "/scene.json", *scenario); !s) return fail(s.error().message);
+    if (auto s = write_scene_json(*out + "/scene.json", inputs->scenario); !s) return fail(s.error().message);
     if (!args->has("--no-plot")) {
       if (auto s = render_plan_plot(*out, planner_name); !s) result.summary.warnings.push_back(s.error().message);
     }
   }
   PerceptionMetrics perception;
-  if (result.has_trajectory) perception = measure_perception(result.trajectory, world->features_m, world->camera);
+  if (result.has_trajectory) perception = measure_perception(result.trajectory, inputs->world->features_m, inputs->world->camera);
   const std::string summary = plan_summary_json(planner_name, result, result.has_trajectory ? &perception : nullptr);
   if (out) {
     if (auto s = write_text_file(*out + "/summary.json", summary); !s) return fail(s.error().message);

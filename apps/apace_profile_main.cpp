@@ -13,6 +13,7 @@
 
 #include "apace/app/cli.hpp"
 #include "apace/app/plan_report.hpp"
+#include "apace/app/planning_inputs.hpp"
 #include "apace/app/profile.hpp"
 #include "apace/planner/planner_config.hpp"
 #include "apace/rt/tracing.hpp"
@@ -101,21 +102,14 @@ int main(int argc, char** argv) {
     base_json = ss.str();
   }
 
-  auto scenario = load_scenario(*scenario_path);
-  if (!scenario) return fail(scenario.error().message);
-  PlannerConfig config;
-  if (const auto cfg = args->get("--config")) {
-    auto loaded = load_planner_config(*cfg);
-    if (!loaded) return fail(loaded.error().message);
-    config = *loaded;
-  }
-  auto world = build_world(*scenario);
-  if (!world) return fail(world.error().message);
-  const PlanRequest request = scenario_request(*scenario);
+  auto inputs = load_planning_inputs(*scenario_path, args->get("--config"));
+  if (!inputs) return fail(inputs.error().message);
+  const PlannerConfig& config = inputs->config;
+  const PlanRequest request = scenario_request(inputs->scenario);
 
   std::vector<PlannerProfile> profiles;
   for (const std::string& name : names) {
-    auto planner = make_planner(name, *world, config);
+    auto planner = make_planner(name, *inputs->world, config);
     if (!planner) return fail(planner.error().message);
     const int n = name == "paw" ? paw_plans : plans;
     const double deadline = name == "paw" ? config.paw.deadline_s : config.deadline_s;

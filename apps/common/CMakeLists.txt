@@ -6,7 +6,7 @@ apace_warnings(apace_app)
 
 # Plan outputs (summary JSON, CSV, plots) need the planner.
 if(TARGET apace_planner)
-  add_library(apace_plan_report STATIC src/plan_report.cpp)
+  add_library(apace_plan_report STATIC src/plan_report.cpp src/planning_inputs.cpp)
   add_library(apace::plan_report ALIAS apace_plan_report)
   target_include_directories(apace_plan_report PUBLIC include)
   target_link_libraries(apace_plan_report PUBLIC apace_app apace::planner apace::scenario)

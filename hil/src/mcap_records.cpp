@@ -4,6 +4,8 @@
 
 #include <cstring>
 #include <limits>
+#include <tuple>
+#include <type_traits>
 
 namespace apace::hil::mcap {
 
@@ -56,6 +58,133 @@ std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc) noexc
   return static_cast<std::uint32_t>(c);
 }
 
+// ---- one field list per record ------------------------------------------------------
+// The writer and the parser walk the same list (Emit writes each field, Take reads it), so
+// the two cannot disagree on a record's layout.
+namespace {
+template <class T, class U>
+constexpr bool kIs = std::is_same_v<std::remove_const_t<T>, U>;
+
+template <class F, class R>
+  requires kIs<R, Header>
+void visit_fields(F& f, R& h) {
+  f(h.profile);
+  f(h.library);
+}
+template <class F, class R>
+  requires kIs<R, Schema>
+void visit_fields(F& f, R& s) {
+  f(s.id);
+  f(s.name);
+  f(s.encoding);
+  f(s.data);  // bytes: u32 length + content, the same layout as a string
+}
+template <class F, class R>
+  requires kIs<R, Channel>
+void visit_fields(F& f, R& c) {
+  f(c.id);
+  f(c.schema_id);
+  f(c.topic);
+  f(c.message_encoding);
+  f(c.metadata);
+}
+template <class F, class R>
+  requires kIs<R, MessageView>
+void visit_fields(F& f, R& m) {
+  f(m.channel_id);
+  f(m.sequence);
+  f(m.log_time_ns);
+  f(m.publish_time_ns);
+  f.rest(m.data, m.size);
+}
+template <class F, class R>
+  requires kIs<R, ChunkIndex>
+void visit_fields(F& f, R& c) {
+  f(c.message_start_time);
+  f(c.message_end_time);
+  f(c.chunk_start_offset);
+  f(c.chunk_length);
+  f(c.message_index_offsets);
+  f(c.message_index_length);
+  f(c.compression);
+  f(c.compressed_size);
+  f(c.uncompressed_size);
+}
+template <class F, class R>
+  requires kIs<R, Statistics>
+void visit_fields(F& f, R& s) {
+  f(s.message_count);
+  f(s.schema_count);
+  f(s.channel_count);
+  f(s.attachment_count);
+  f(s.metadata_count);
+  f(s.chunk_count);
+  f(s.message_start_time);
+  f(s.message_end_time);
+  f(s.channel_message_counts);
+}
+template <class F, class R>
+  requires kIs<R, SummaryOffset>
+void visit_fields(F& f, R& s) {
+  f(s.group_opcode);
+  f(s.group_start);
+  f(s.group_length);
+}
+template <class F, class R>
+  requires kIs<R, Footer>
+void visit_fields(F& f, R& s) {
+  f(s.summary_start);
+  f(s.summary_offset_start);
+  f(s.summary_crc);
+}
+
+struct Emit {
+  RecordWriter& w;
+  void operator()(std::uint8_t v) { w.u8(v); }
+  void operator()(std::uint16_t v) { w.u16(v); }
+  void operator()(std::uint32_t v) { w.u32(v); }
+  void operator()(std::uint64_t v) { w.u64(v); }
+  void operator()(const std::string& v) { w.str(v); }
+  template <class K, class V>
+  void operator()(const std::vector<std::pair<K, V>>& map) {  // u32 byte length, then the entries
+    const auto at = w.begin_u32_length();
+    for (const auto& [k, v] : map) {
+      (*this)(k);
+      (*this)(v);
+    }
+    w.end_u32_length(at);
+  }
+  void rest(const std::uint8_t* data, std::size_t size) { w.raw(data, size); }
+};
+
+struct Take {
+  FieldReader& r;
+  void operator()(std::uint8_t& v) { v = r.u8(); }
+  void operator()(std::uint16_t& v) { v = r.u16(); }
+  void operator()(std::uint32_t& v) { v = r.u32(); }
+  void operator()(std::uint64_t& v) { v = r.u64(); }
+  void operator()(std::string& v) { v = r.str(); }
+  void operator()(std::vector<std::pair<std::uint16_t, std::uint64_t>>& v) { v = r.map_u16_u64(); }
+  void operator()(std::vector<std::pair<std::string, std::string>>& v) { v = r.map_str_str(); }
+  void rest(const std::uint8_t*& data, std::size_t& size) { std::tie(data, size) = r.rest(); }
+};
+
+template <class R>
+void emit_record(RecordWriter& w, Opcode op, const R& record) {
+  const auto at = w.begin_record(op);
+  Emit emit{w};
+  visit_fields(emit, record);
+  w.end_record(at);
+}
+template <class R>
+std::optional<R> read_fields(FieldReader& r) {
+  R record;
+  Take take{r};
+  visit_fields(take, record);
+  return r.ok() ? std::optional<R>(std::move(record)) : std::nullopt;
+}
+}  // namespace
+
 // ---- writing --------------------------------------------------------------------------
 void RecordWriter::le(std::uint64_t v, int bytes) {
   for (int i = 0; i < bytes; ++i) out_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
@@ -88,86 +217,13 @@ void RecordWriter::end_u32_length(std::size_t begin) {
   for (int i = 0; i < 4; ++i) out_[begin + i] = static_cast<std::uint8_t>(len >> (8 * i));
 }
 
-void write_header(RecordWriter& w, const Header& h) {
-  const auto r = w.begin_record(Opcode::kHeader);
-  w.str(h.profile);
-  w.str(h.library);
-  w.end_record(r);
-}
-void write_schema(RecordWriter& w, const Schema& s) {
-  const auto r = w.begin_record(Opcode::kSchema);
-  w.u16(s.id);
-  w.str(s.name);
-  w.str(s.encoding);
-  w.str(s.data);  // bytes: u32 length + content, the same layout as a string
-  w.end_record(r);
-}
-void write_channel(RecordWriter& w, const Channel& c) {
-  const auto r = w.begin_record(Opcode::kChannel);
-  w.u16(c.id);
-  w.u16(c.schema_id);
-  w.str(c.topic);
-  w.str(c.message_encoding);
-  const auto m = w.begin_u32_length();
-  for (const auto& [k, v] : c.metadata) {
-    w.str(k);
-    w.str(v);
-  }
-  w.end_u32_length(m);
-  w.end_record(r);
-}
-void write_message(RecordWriter& w, const MessageView& m) {
-  const auto r = w.begin_record(Opcode::kMessage);
-  w.u16(m.channel_id);
-  w.u32(m.sequence);
-  w.u64(m.log_time_ns);
-  w.u64(m.publish_time_ns);
-  w.raw(m.data, m.size);
-  w.end_record(r);
-}
-void write_chunk_index(RecordWriter& w, const ChunkIndex& c) {
-  const auto r = w.begin_record(Opcode::kChunkIndex);
-  w.u64(c.message_start_time);
-  w.u64(c.message_end_time);
-  w.u64(c.chunk_start_offset);
-  w.u64(c.chunk_length);
-  const auto m = w.begin_u32_length();
-  for (const auto& [ch, off] : c.message_index_offsets) {
-    w.u16(ch);
-    w.u64(off);
-  }
-  w.end_u32_length(m);
-  w.u64(c.message_index_length);
-  w.str(c.compression);
-  w.u64(c.compressed_size);
-  w.u64(c.uncompressed_size);
-  w.end_record(r);
-}
-void write_statistics(RecordWriter& w, const Statistics& s) {
-  const auto r = w.begin_record(Opcode::kStatistics);
-  w.u64(s.message_count);
-  w.u16(s.schema_count);
-  w.u32(s.channel_count);
-  w.u32(s.attachment_count);
-  w.u32(s.metadata_count);
-  w.u32(s.chunk_count);
-  w.u64(s.message_start_time);
-  w.u64(s.message_end_time);
-  const auto m = w.begin_u32_length();
-  for (const auto& [ch, n] : s.channel_message_counts) {
-    w.u16(ch);
-    w.u64(n);
-  }
-  w.end_u32_length(m);
-  w.end_record(r);
-}
-void write_summary_offset(RecordWriter& w, const SummaryOffset& s) {
-  const auto r = w.begin_record(Opcode::kSummaryOffset);
-  w.u8(s.group_opcode);
-  w.u64(s.group_start);
-  w.u64(s.group_length);
-  w.end_record(r);
-}
+void write_header(RecordWriter& w, const Header& h) { emit_record(w, Opcode::kHeader, h); }
+void write_schema(RecordWriter& w, const Schema& s) { emit_record(w, Opcode::kSchema, s); }
+void write_channel(RecordWriter& w, const Channel& c) { emit_record(w, Opcode::kChannel, c); }
+void write_message(RecordWriter& w, const MessageView& m) { emit_record(w, Opcode::kMessage, m); }
+void write_chunk_index(RecordWriter& w, const ChunkIndex& c) { emit_record(w, Opcode::kChunkIndex, c); }
+void write_statistics(RecordWriter& w, const Statistics& s) { emit_record(w, Opcode::kStatistics, s); }
+void write_summary_offset(RecordWriter& w, const SummaryOffset& s) { emit_record(w, Opcode::kSummaryOffset, s); }
 void write_data_end(RecordWriter& w, std::uint32_t data_crc) {
   const auto r = w.begin_record(Opcode::kDataEnd);
   w.u32(data_crc);
@@ -269,79 +325,12 @@ std::vector<std::pair<std::uint64_t, std::uint64_t>> FieldReader::array_u64_u64(
   return out;
 }
 
-std::optional<Header> parse_header(FieldReader& r) {
-  Header h;
-  h.profile = r.str();
-  h.library = r.str();
-  return r.ok() ? std::optional<Header>(std::move(h)) : std::nullopt;
-}
-std::optional<Schema> parse_schema(FieldReader& r) {
-  Schema s;
-  s.id = r.u16();
-  s.name = r.str();
-  s.encoding = r.str();
-  s.data = r.str();
-  return r.ok() ? std::optional<Schema>(std::move(s)) : std::nullopt;
-}
-std::optional<Channel> parse_channel(FieldReader& r) {
-  Channel c;
-  c.id = r.u16();
-  c.schema_id = r.u16();
-  c.topic = r.str();
-  c.message_encoding = r.str();
-  c.metadata = r.map_str_str();
-  return r.ok() ? std::optional<Channel>(std::move(c)) : std::nullopt;
-}
-std::optional<MessageView> parse_message(FieldReader& r) {
-  MessageView m;
-  m.channel_id = r.u16();
-  m.sequence = r.u32();
-  m.log_time_ns = r.u64();
-  m.publish_time_ns = r.u64();
-  const auto [p, n] = r.rest();
-  m.data = p;
-  m.size = n;
-  return r.ok() ? std::optional<MessageView>(m) : std::nullopt;
-}
-std::optional<ChunkIndex> parse_chunk_index(FieldReader& r) {
-  ChunkIndex c;
-  c.message_start_time = r.u64();
-  c.message_end_time = r.u64();
-  c.chunk_start_offset = r.u64();
-  c.chunk_length = r.u64();
-  c.message_index_offsets = r.map_u16_u64();
-  c.message_index_length = r.u64();
-  c.compression = r.str();
-  c.compressed_size = r.u64();
-  c.uncompressed_size = r.u64();
-  return r.ok() ? std::optional<ChunkIndex>(std::move(c)) : std::nullopt;
-}
-std::optional<Statistics> parse_statistics(FieldReader& r) {
-  Statistics s;
-  s.message_count = r.u64();
-  s.schema_count = r.u16();
-  s.channel_count = r.u32();
-  s.attachment_count = r.u32();
-  s.metadata_count = r.u32();
-  s.chunk_count = r.u32();
-  s.message_start_time = r.u64();
-  s.message_end_time = r.u64();
-  s.channel_message_counts = r.map_u16_u64();
-  return r.ok() ? std::optional<Statistics>(std::move(s)) : std::nullopt;
-}
-std::optional<SummaryOffset> parse_summary_offset(FieldReader& r) {
-  SummaryOffset s;
-  s.group_opcode = r.u8();
-  s.group_start = r.u64();
-  s.group_length = r.u64();
-  return r.ok() ? std::optional<SummaryOffset>(s) : std::nullopt;
-}
-std::optional<Footer> parse_footer(FieldReader& r) {
-  Footer f;
-  f.summary_start = r.u64();
-  f.summary_offset_start = r.u64();
-  f.summary_crc = r.u32();
-  return r.ok() ? std::optional<Footer>(f) : std::nullopt;
-}
-
+std::optional<Header> parse_header(FieldReader& r) { return read_fields<Header>(r); }
+std::optional<Schema> parse_schema(FieldReader& r) { return read_fields<Schema>(r); }
+std::optional<Channel> parse_channel(FieldReader& r) { return read_fields<Channel>(r); }
+std::optional<MessageView> parse_message(FieldReader& r) { return read_fields<MessageView>(r); }
+std::optional<ChunkIndex> parse_chunk_index(FieldReader& r) { return read_fields<ChunkIndex>(r); }
+std::optional<Statistics> parse_statistics(FieldReader& r) { return read_fields<Statistics>(r); }
+std::optional<SummaryOffset> parse_summary_offset(FieldReader& r) { return read_fields<SummaryOffset>(r); }
+std::optional<Footer> parse_footer(FieldReader& r) { return read_fields<Footer>(r); }
 }  // namespace apace::hil::mcap

@@ -88,35 +88,6 @@ inline float sample_texture(const FlatMips& tex, float s, float t, float fp) noe
   return v0 + a * (v1 - v0);
 }
 
-// The sequence of apace::Rng (core/rng.cpp: splitmix64-seeded xoshiro256**), inlined: the
-// noise takes one draw per pixel.
-class RowNoise {
- public:
-  explicit RowNoise(std::uint64_t seed) noexcept {
-    for (auto& x : s_) {
-      std::uint64_t z = (seed += 0x9e3779b97f4a7c15ULL);
-      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-      z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-      x = z ^ (z >> 31);
-    }
-  }
-  std::uint64_t next() noexcept {
-    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-    const std::uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = rotl(s_[3], 45);
-    return result;
-  }
-
- private:
-  static std::uint64_t rotl(std::uint64_t x, int k) noexcept { return (x << k) | (x >> (64 - k)); }
-  std::uint64_t s_[4];
-};
-
 float face_shade(const Eigen::Vector3f& normal) {
   const Eigen::Vector3f light = Eigen::Vector3f(0.4f, 0.25f, 0.88f).normalized();
   return 0.7f + 0.25f * normal.dot(light);
@@ -616,9 +587,9 @@ Status Renderer::render_poses(const Eigen::Isometry3d* poses, int shaded, int de
         }
         if (add_noise) {
           // Approximately normal: the sum of four 16-bit uniforms (Irwin-Hall), unit variance.
-          RowNoise row_rng(noise_seed + 0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(v + 1));
+          Rng row_rng(noise_seed + 0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(v + 1));
           for (int u = 0; u < W; ++u) {
-            const std::uint64_t r = row_rng.next();
+            const std::uint64_t r = row_rng.next_u64();
             const int sum = static_cast<int>((r & 0xffff) + ((r >> 16) & 0xffff) + ((r >> 32) & 0xffff) + (r >> 48));
             arow[u] += sigma * (static_cast<float>(sum) * (1.0f / 65536.0f) - 2.0f) * 1.7320508f;
           }
