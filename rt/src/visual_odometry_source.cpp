@@ -17,21 +17,27 @@ Result<std::unique_ptr<VisualOdometrySource>> VisualOdometrySource::create(std::
                                                                            const Eigen::Isometry3d& T_world_body_start,
                                                                            const StereoVoConfig& vo) {
   if (!frames) return make_error(ErrorCode::kInvalidArgument, "visual odometry: no frame source");
-  auto est = StereoVo::create(calibration.vo_config(vo));
+  auto rect = StereoRectifier::create(calibration);
+  if (!rect) return Unexpected<Error>{rect.error()};
+  auto est = StereoVo::create(rect->vo_config(vo));
   if (!est) return Unexpected<Error>{est.error()};
-  if (auto s = est->reset(T_world_body_start * calibration.T_body_left); !s) return Unexpected<Error>{s.error()};
+  if (auto s = est->reset(T_world_body_start * rect->T_body_left()); !s) return Unexpected<Error>{s.error()};
   return std::unique_ptr<VisualOdometrySource>(
-      new VisualOdometrySource(std::move(frames), std::move(*est), calibration, T_world_body_start));
+      new VisualOdometrySource(std::move(frames), std::move(*est), std::move(*rect), T_world_body_start));
 }
 
 VisualOdometrySource::VisualOdometrySource(std::unique_ptr<StereoFrameSource> frames, StereoVo vo,
-                                           const StereoCalibration& calibration,
-                                           const Eigen::Isometry3d& T_world_body_start)
+                                           StereoRectifier rectifier, const Eigen::Isometry3d& T_world_body_start)
     : frames_(std::move(frames)),
       vo_(std::move(vo)),
-      calibration_(calibration),
+      rectifier_(std::move(rectifier)),
       T_world_body_start_(T_world_body_start),
-      T_left_body_(calibration.T_body_left.inverse()) {}
+      T_left_body_(rectifier_.T_body_left().inverse()) {
+  if (!rectifier_.identity()) {
+    rect_left_.create(rectifier_.height_px(), rectifier_.width_px(), CV_8UC1);
+    rect_right_.create(rectifier_.height_px(), rectifier_.width_px(), CV_8UC1);
+  }
+}
 
 bool VisualOdometrySource::estimate(std::uint64_t now_ns, msg::Odometry& out) noexcept {
   if (failed_) return false;
@@ -58,7 +64,15 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
   }
   if (!have_last_) first_stamp_ns_ = frame_.stamp_ns;
   const double t_s = static_cast<double>(frame_.stamp_ns - first_stamp_ns_) * 1e-9;
-  auto fr = vo_.process(frame_.left, frame_.right, t_s);
+  if (!rectifier_.identity()) {
+    if (auto s = rectifier_.rectify(frame_.left, frame_.right, rect_left_, rect_right_); !s) {
+      failed_ = true, error_ = s.error();
+      return false;
+    }
+  }
+  const cv::Mat& left = rectifier_.identity() ? frame_.left : rect_left_;
+  const cv::Mat& right = rectifier_.identity() ? frame_.right : rect_right_;
+  auto fr = vo_.process(left, right, t_s);
   if (!fr) {
     failed_ = true, error_ = fr.error();
     error_.message += " (pair stamp_ns " + std::to_string(frame_.stamp_ns) + ", previous " + std::to_string(last_stamp_ns_) +
@@ -111,7 +125,7 @@ void VisualOdometrySource::features(std::uint64_t seq, msg::Features& out) const
   out.count = 0;
   if (!have_last_) return;
   const Eigen::Isometry3d T_cam_world = last_.T_world_cam.inverse();
-  const double fb = calibration_.K_left(0, 0) * calibration_.baseline_m();
+  const double fb = rectifier_.fx() * rectifier_.baseline_m();
   for (const VoTrack& t : last_.tracks) {
     if (out.count >= msg::kMaxFeatures) break;
     msg::Feature& f = out.features[out.count++];

@@ -5,6 +5,14 @@
 // (the scenario's start position and yaw, level) when the first pair arrives; the calibration's
 // T_body_left carries the left-camera estimate to the body.
 //
+// Raw cameras: a calibration that is not already rectified (distortion, unequal intrinsics,
+// rotated cameras) is rectified here. The StereoRectifier maps are computed once in create();
+// every pair is remapped into buffers allocated there, and StereoVo runs on the rectified
+// pair with the rectified intrinsics and baseline; the estimate is the rectified left
+// camera's, carried to the body by T_body_left with the rectifying rotation folded in. An
+// already rectified calibration skips the remap (pairs go to StereoVo as they arrive).
+// Features_ pixels and disparities are in the rectified left image.
+//
 // Odometry_ per processed pair: pose (body FLU -> map ENU), velocity and body rates by finite
 // differences between consecutive measured frames (zero after a lost frame), estimator_state
 // tracking / lost (StereoVo's lost-state policy; the first pair builds the map: initializing),
@@ -18,6 +26,7 @@
 #include "apace/rt/odometry_source.hpp"
 #include "apace/rt/stereo_frame_source.hpp"
 #include "apace/vio/camera_calibration.hpp"
+#include "apace/vio/stereo_rectification.hpp"
 #include "apace/vio/stereo_vo.hpp"
 
 namespace apace::rt {
@@ -40,18 +49,21 @@ class VisualOdometrySource final : public OdometrySource {
   std::uint64_t frames() const noexcept { return frames_done_; }
   std::uint64_t lost_frames() const noexcept { return lost_frames_; }
   std::uint64_t rejected_frames() const noexcept { return frames_->rejected() + skipped_frames_; }
+  // The rectification in use (identity() for an already rectified calibration).
+  const StereoRectifier& rectifier() const noexcept { return rectifier_; }
 
  private:
-  VisualOdometrySource(std::unique_ptr<StereoFrameSource> frames, StereoVo vo, const StereoCalibration& calibration,
+  VisualOdometrySource(std::unique_ptr<StereoFrameSource> frames, StereoVo vo, StereoRectifier rectifier,
                        const Eigen::Isometry3d& T_world_body_start);
   bool process(msg::Odometry& out);
 
   std::unique_ptr<StereoFrameSource> frames_;
   StereoVo vo_;
-  StereoCalibration calibration_;
+  StereoRectifier rectifier_;
   Eigen::Isometry3d T_world_body_start_;
   Eigen::Isometry3d T_left_body_;
   StereoFrame frame_;
+  cv::Mat rect_left_, rect_right_;  // rectified pair (raw rig only), allocated in create()
   VoFrame last_;
   bool have_last_ = false;
   bool last_measured_ = false;
