@@ -10,7 +10,9 @@
 #include <sstream>
 
 #include <opencv2/core/persistence.hpp>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "apace/hil/renderer.hpp"
 #include "apace/rt/visual_odometry_source.hpp"
@@ -52,6 +54,7 @@ TEST(CameraCalibration, ShippedFileIsTheRenderersRig) {
   EXPECT_NEAR(cal->baseline_m(), rig.baseline_m, 1e-12);
   EXPECT_TRUE(cal->T_body_left.matrix().isApprox(rig.T_body_left().matrix(), 1e-12)) << cal->T_body_left.matrix();
   EXPECT_TRUE(cal->T_body_right().matrix().isApprox(rig.T_body_right().matrix(), 1e-12)) << cal->T_body_right().matrix();
+  EXPECT_TRUE(cal->rectified());  // no remap for the simulator's rig
   const StereoVoConfig vo = cal->vo_config();
   EXPECT_NEAR(vo.fx, cam.fx, 1e-9);
   EXPECT_NEAR(vo.baseline_m, rig.baseline_m, 1e-12);
@@ -89,9 +92,13 @@ TEST(CameraCalibration, StrictKeysAndShapes) {
   ASSERT_FALSE(shape);
   EXPECT_NE(shape.error().message.find("T: must be 3x1"), std::string::npos) << shape.error().message;
 
+  // Distortion is a raw rig now (rectified at start-up), no longer an error.
   auto distorted = parse_edited("data: [ 0., 0., 0., 0., 0. ]", "data: [ 0.1, 0., 0., 0., 0. ]");
-  ASSERT_FALSE(distorted);
-  EXPECT_NE(distorted.error().message.find("distortion_coefficients_left"), std::string::npos);
+  ASSERT_TRUE(distorted) << distorted.error().message;
+  EXPECT_FALSE(distorted->rectified());
+  auto short_dist = parse_edited("data: [ 0., 0., 0., 0., 0. ]", "data: [ 0., 0. ]");
+  ASSERT_FALSE(short_dist);
+  EXPECT_NE(short_dist.error().message.find("distortion_coefficients_left"), std::string::npos);
 
   auto not_rigid = parse_edited("data: [ 0., 0., 1., 0.10,", "data: [ 0., 0., 2., 0.10,");
   ASSERT_FALSE(not_rigid);
@@ -134,10 +141,8 @@ TEST(FrameSources, DirectoryRejectsBadTimestamps) {
   std::filesystem::remove_all(d);
 }
 
-// Renders a short flight (forward along x at 0.5 m/s, 20 Hz) into the directory layout and
-// replays it through VisualOdometrySource with explicit times (no wall clock involved).
-TEST(VisualOdometrySource, DirectoryReplayTracksTheTruth) {
-  auto scenario = parse_scenario(R"(version: 1
+Result<Scenario> textured_room() {
+  return parse_scenario(R"(version: 1
 name: textured_room
 world: {min_m: [-4.0, -3.0, 0.0], max_m: [4.0, 3.0, 3.0], resolution_m: 0.1, walls_texture: rich}
 obstacles:
@@ -148,6 +153,12 @@ goal: {position_m: [1.0, 0.0, 1.3]}
 limits: {v_max_mps: 1.0, a_max_mps2: 1.0, yaw_rate_max_radps: 1.0}
 camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz: 20.0, depth_m: 5.0}
 )", "textured_room", "");
+}
+
+// Renders a short flight (forward along x at 0.5 m/s, 20 Hz) into the directory layout and
+// replays it through VisualOdometrySource with explicit times (no wall clock involved).
+TEST(VisualOdometrySource, DirectoryReplayTracksTheTruth) {
+  auto scenario = textured_room();
   ASSERT_TRUE(scenario) << scenario.error().message;
   auto cal = load_stereo_calibration(kCalibration);
   ASSERT_TRUE(cal) << cal.error().message;
@@ -214,6 +225,134 @@ camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz:
   EXPECT_LT(max_err, 0.05) << "VO position error against the rendered truth";
   // The last estimate moved with the vehicle (0.5 m/s) in the map frame.
   EXPECT_NEAR(odom.velocity_mps[0], 0.5, 0.15);
+  std::filesystem::remove_all(d);
+}
+
+// A raw rig through the same path: the renderer's pinhole images resampled into distorted
+// images of tilted cameras with their own intrinsics (plumb_bob), a raw calibration file
+// written for them, and the directory replay through VisualOdometrySource, which rectifies.
+// The body pose must come out right, orientation included: the rectifying rotation is folded
+// into the extrinsic (without the fold the attitude would be off by R_rect_left's angle).
+TEST(VisualOdometrySource, RawDistortedRigIsRectifiedAndTracksTheTruth) {
+  auto scenario = textured_room();
+  ASSERT_TRUE(scenario) << scenario.error().message;
+  const PinholeCamera render_cam = PinholeCamera::from_spec(scenario->camera);
+  auto renderer = Renderer::create(*scenario, render_cam, RenderConfig{});
+  ASSERT_TRUE(renderer) << renderer.error().message;
+  auto shipped = load_stereo_calibration(kCalibration);
+  ASSERT_TRUE(shipped);
+
+  // The raw rig: the left camera tilted by ~1.5 deg in the body, the right one rotated ~2 deg
+  // against it, both with barrel distortion and their own camera matrices.
+  StereoCalibration raw;
+  raw.width_px = 640, raw.height_px = 480;
+  raw.K_left << 500.0, 0, 322.0, 0, 498.5, 241.0, 0, 0, 1;
+  raw.K_right << 503.0, 0, 317.5, 0, 501.0, 238.5, 0, 0, 1;
+  raw.dist_left << -0.08, 0.01, 0.0004, -0.0003, 0, 0, 0, 0;
+  raw.dist_right << -0.075, 0.009, -0.0003, 0.0002, 0, 0, 0, 0;
+  const Eigen::Vector3d rv(0.012, -0.028, 0.01);
+  raw.R = Eigen::AngleAxisd(rv.norm(), rv.normalized()).toRotationMatrix();
+  raw.T = Eigen::Vector3d(-0.05, 0.0006, 0.0004);
+  raw.T_body_left = shipped->T_body_left;
+  raw.T_body_left.linear() = raw.T_body_left.linear() * Eigen::AngleAxisd(0.026, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+
+  const auto d = fresh_dir("apace_vio_raw_dir");
+  {
+    cv::FileStorage fs((d / "calibration.yaml").string(), cv::FileStorage::WRITE);
+    auto m3 = [](const Eigen::Matrix3d& e) {
+      cv::Mat c(3, 3, CV_64F);
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) c.at<double>(r, k) = e(r, k);
+      return c;
+    };
+    cv::Mat dl(1, 4, CV_64F), dr(1, 4, CV_64F), t(3, 1, CV_64F), tb(4, 4, CV_64F);
+    for (int i = 0; i < 4; ++i) dl.at<double>(0, i) = raw.dist_left[i], dr.at<double>(0, i) = raw.dist_right[i];
+    for (int i = 0; i < 3; ++i) t.at<double>(i, 0) = raw.T[i];
+    for (int r = 0; r < 4; ++r)
+      for (int k = 0; k < 4; ++k) tb.at<double>(r, k) = raw.T_body_left.matrix()(r, k);
+    fs << "image_width" << 640 << "image_height" << 480 << "distortion_model" << "plumb_bob"
+       << "camera_matrix_left" << m3(raw.K_left) << "distortion_coefficients_left" << dl << "camera_matrix_right"
+       << m3(raw.K_right) << "distortion_coefficients_right" << dr << "R" << m3(raw.R) << "T" << t << "T_body_left" << tb;
+  }
+  auto cal = load_stereo_calibration((d / "calibration.yaml").string());
+  ASSERT_TRUE(cal) << cal.error().message;
+  ASSERT_FALSE(cal->rectified());
+
+  // Raw pixel -> pixel of the pinhole render of the same camera pose (the inverse distortion).
+  auto raw_to_render = [&](const Eigen::Matrix3d& K, const StereoCalibration::Distortion& dist) {
+    std::vector<cv::Point2f> px;
+    for (int v = 0; v < 480; ++v)
+      for (int u = 0; u < 640; ++u) px.emplace_back(static_cast<float>(u), static_cast<float>(v));
+    cv::Mat Kc(3, 3, CV_64F), D(1, 4, CV_64F);
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) Kc.at<double>(r, k) = K(r, k);
+    for (int i = 0; i < 4; ++i) D.at<double>(0, i) = dist[i];
+    const cv::Mat P = (cv::Mat_<double>(3, 3) << render_cam.fx, 0, render_cam.cx, 0, render_cam.fy, render_cam.cy, 0, 0, 1);
+    std::vector<cv::Point2f> out;
+    cv::undistortPoints(px, out, Kc, D, cv::noArray(), P, cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-9));
+    return cv::Mat(out, true).reshape(2, 480);
+  };
+  const cv::Mat map_l = raw_to_render(raw.K_left, raw.dist_left), map_r = raw_to_render(raw.K_right, raw.dist_right);
+
+  std::filesystem::create_directories(d / "left");
+  std::filesystem::create_directories(d / "right");
+  std::ofstream ts(d / "timestamps.txt");
+  constexpr int kFrames = 30;
+  constexpr double kDt = 0.05;
+  std::vector<Eigen::Isometry3d> truth;
+  Rng noise(5);
+  for (int i = 0; i < kFrames; ++i) {
+    Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+    T_wb.linear() = Eigen::AngleAxisd(0.2 + 0.005 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T_wb.translation() = scenario->start_position_m + Eigen::Vector3d(0.5 * kDt * i, 0.0, 0.0);
+    truth.push_back(T_wb);
+    cv::Mat left, right, raw_l, raw_r;
+    ASSERT_TRUE(renderer->render(T_wb * raw.T_body_left, &noise, &left, nullptr));
+    ASSERT_TRUE(renderer->render(T_wb * raw.T_body_right(), &noise, &right, nullptr));
+    cv::remap(left, raw_l, map_l, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::remap(right, raw_r, map_r, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d", i);
+    ASSERT_TRUE(cv::imwrite((d / "left" / (std::string(name) + ".png")).string(), raw_l));
+    ASSERT_TRUE(cv::imwrite((d / "right" / (std::string(name) + ".png")).string(), raw_r));
+    ts << name << " " << kDt * i << "\n";
+  }
+  ts.close();
+
+  auto frames = make_directory_source(d.string(), cal->width_px, cal->height_px);
+  ASSERT_TRUE(frames) << frames.error().message;
+  auto vo = VisualOdometrySource::create(std::move(*frames), *cal, truth.front());
+  ASSERT_TRUE(vo) << vo.error().message;
+  ASSERT_FALSE((*vo)->rectifier().identity());
+  const double fold_deg = Eigen::AngleAxisd((*vo)->rectifier().R_rect_left()).angle() * 180.0 / M_PI;
+  msg::Odometry odom{};
+  auto features = std::make_unique<msg::Features>();
+  int published = 0, tracking = 0;
+  double max_err = 0.0, max_att_deg = 0.0;
+  for (int k = 0; k < kFrames * 5 + 5; ++k) {
+    const std::uint64_t now = 1'000'000'000ull + static_cast<std::uint64_t>(k) * 10'000'000ull;
+    if (!(*vo)->estimate(now, odom)) continue;
+    ASSERT_EQ(check(odom), Rejection::kNone);
+    const Eigen::Isometry3d& T = truth[static_cast<std::size_t>(published)];
+    const Eigen::Vector3d p(odom.position_m[0], odom.position_m[1], odom.position_m[2]);
+    const Eigen::Quaterniond q(odom.orientation_xyzw[3], odom.orientation_xyzw[0], odom.orientation_xyzw[1],
+                               odom.orientation_xyzw[2]);
+    max_err = std::max(max_err, (p - T.translation()).norm());
+    max_att_deg = std::max(max_att_deg, Eigen::AngleAxisd(q.toRotationMatrix().transpose() * T.linear()).angle() * 180.0 / M_PI);
+    if (odom.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking)) ++tracking;
+    (*vo)->features(static_cast<std::uint64_t>(published + 1), *features);
+    EXPECT_EQ(check(*features), Rejection::kNone);
+    EXPECT_GT(features->count, 30u);
+    ++published;
+  }
+  ASSERT_EQ((*vo)->error(), nullptr) << (*vo)->error()->message;
+  EXPECT_EQ(published, kFrames);
+  EXPECT_EQ(tracking, kFrames - 1);
+  std::printf("raw rig: rectifying rotation %.2f deg, max position error %.3f m, max attitude error %.2f deg\n", fold_deg,
+              max_err, max_att_deg);
+  EXPECT_LT(max_err, 0.05) << "VO position error against the rendered truth";
+  EXPECT_GT(fold_deg, 0.5);  // the fold is large enough for the attitude bound to see it missing
+  EXPECT_LT(max_att_deg, 0.6) << "attitude error (a missing fold would show " << fold_deg << " deg)";
   std::filesystem::remove_all(d);
 }
 
