@@ -6,8 +6,8 @@
 //   v4l2          a V4L2 camera through OpenCV's VideoCapture, delivering the pair side by
 //                 side in one frame (left half, right half: the usual UVC stereo format),
 //                 converted to grey
-// Every source delivers rectified 8-bit grey pairs of the calibration's size, stamped on
-// CLOCK_MONOTONIC. Not real-time code: frames are copied into fresh cv::Mats (the estimator
+// Every source delivers 8-bit grey pairs of the calibration's size as the cameras give them
+// (raw or rectified: VisualOdometrySource rectifies raw ones), stamped on CLOCK_MONOTONIC. Not real-time code: frames are copied into fresh cv::Mats (the estimator
 // behind allocates per frame anyway).
 //
 // Directory layout:
