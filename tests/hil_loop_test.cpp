@@ -9,15 +9,18 @@
 // motion between the pairs the VO gets stays small when a loaded machine makes it skip some.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "apace/hil/renderer.hpp"
 #include "apace/scenario/scenario.hpp"
 #include "rt_observer.hpp"
+#include "support/raw_stereo.hpp"
 
 namespace apace::rt::testing {
 namespace {
@@ -265,6 +268,88 @@ TEST(HilLoop, DirectorySourceReplaysARecordedSequence) {
     EXPECT_GT(w.odom[i].header.stamp_ns, w.odom[i - 1].header.stamp_ns);
   }
   EXPECT_NEAR(w.odom.back().position_m[0], scenario->start_position_m.x() + 0.02 * (kPairs - 1), 0.05);
+  EXPECT_GT(w.max_features, 30u);
+}
+
+// apace-vio on a recording of a RAW rig (config/camera_calibration_raw_example.yaml:
+// distorted, unequal intrinsics, rotated cameras): the process rectifies at start-up and the
+// odometry tracks the body's true position and the direction of its motion. The raw images are resampled from
+// a wider pinhole render of each raw camera's pose (960x720, 97 x 81 deg: it covers the
+// barrel-distorted view).
+TEST(HilLoop, DirectorySourceRectifiesARawRig) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(27);
+  std::string cfg_path = write_hil_config(h, domain, "vio:\n  source: directory\n  directory: recording\n");
+  const std::string raw_path = std::string(APACE_SOURCE_DIR) + "/config/camera_calibration_raw_example.yaml";
+  {
+    std::string text = ProcessHarness::read(cfg_path);
+    const std::string shipped = std::string(APACE_SOURCE_DIR) + "/config/camera_calibration.yaml";
+    ASSERT_NE(text.find(shipped), std::string::npos);
+    text.replace(text.find(shipped), shipped.size(), raw_path);
+    std::ofstream(cfg_path) << text;
+  }
+  auto scenario = load_scenario((h.dir() / "hil_room.yaml").string());
+  ASSERT_TRUE(scenario) << scenario.error().message;
+  auto raw = load_stereo_calibration(raw_path);
+  ASSERT_TRUE(raw) << raw.error().message;
+  ASSERT_FALSE(raw->rectified());
+  PinholeCamera wide;
+  wide.width_px = 960, wide.height_px = 720, wide.fx = wide.fy = 420.0, wide.cx = 479.5, wide.cy = 359.5;
+  auto renderer = Renderer::create(*scenario, wide, RenderConfig{});
+  ASSERT_TRUE(renderer) << renderer.error().message;
+  const cv::Mat map_l = apace::testing::raw_from_render_map(raw->K_left, raw->dist_left, 640, 480, wide);
+  const cv::Mat map_r = apace::testing::raw_from_render_map(raw->K_right, raw->dist_right, 640, 480, wide);
+  const auto rec = h.dir() / "recording";
+  std::filesystem::create_directories(rec / "left");
+  std::filesystem::create_directories(rec / "right");
+  std::ofstream ts(rec / "timestamps.txt");
+  constexpr int kPairs = 40;
+  Rng noise(6);
+  Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+  T_wb.linear() = Eigen::AngleAxisd(scenario->start_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d step(0.02, 0.012, 0.006);  // forward, left and up at 20 Hz
+  for (int i = 0; i < kPairs; ++i) {
+    T_wb.translation() = scenario->start_position_m + step * i;
+    cv::Mat l, r, raw_l, raw_r;
+    ASSERT_TRUE(renderer->render(T_wb * raw->T_body_left, &noise, &l, nullptr));
+    ASSERT_TRUE(renderer->render(T_wb * raw->T_body_right(), &noise, &r, nullptr));
+    cv::remap(l, raw_l, map_l, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::remap(r, raw_r, map_r, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d", i);
+    ASSERT_TRUE(cv::imwrite((rec / "left" / (std::string(name) + ".png")).string(), raw_l));
+    ASSERT_TRUE(cv::imwrite((rec / "right" / (std::string(name) + ".png")).string(), raw_r));
+    ts << name << " " << 0.05 * i << "\n";
+  }
+  ts.close();
+  Watcher w(domain);
+  ASSERT_TRUE(w.ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const pid_t vio = h.start("apace-vio", {"--config", cfg_path, "--duration", "30"});
+  ASSERT_TRUE(w.wait_for([&] { return !h.running(vio); }, 20.0)) << h.all_logs();
+  w.wait_for([] { return false; }, 0.2);
+  const std::string log = h.log_of(vio);
+  EXPECT_EQ(h.stop(vio), 0) << log;
+  EXPECT_NE(log.find("end of the recorded sequence"), std::string::npos) << log;
+  ASSERT_GE(w.odom.size(), static_cast<std::size_t>(kPairs * 5 / 8)) << log;
+  for (std::size_t i = 1; i < w.odom.size(); ++i)
+    EXPECT_EQ(w.odom[i].estimator_state, static_cast<std::uint8_t>(msg::EstimatorState::kTracking)) << i;
+  const auto& last = w.odom.back();
+  const Eigen::Vector3d last_p(last.position_m[0], last.position_m[1], last.position_m[2]);
+  EXPECT_LT((last_p - T_wb.translation()).norm(), 0.05);
+  // Direction of the travelled displacement (from the start pose, where the VO starts): a
+  // missing fold of the rectifying rotation would turn it.
+  const Eigen::Vector3d true_d = T_wb.translation() - scenario->start_position_m, est_d = last_p - scenario->start_position_m;
+  const double dir_deg = std::acos(std::clamp(true_d.normalized().dot(est_d.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+  const Eigen::Quaterniond q(last.orientation_xyzw[3], last.orientation_xyzw[0], last.orientation_xyzw[1],
+                             last.orientation_xyzw[2]);
+  const double att_deg = Eigen::AngleAxisd(q.toRotationMatrix().transpose() * T_wb.linear()).angle() * 180.0 / M_PI;
+  std::printf("raw rig through apace-vio: %zu odometry samples, last position error %.3f m, attitude error %.2f deg, "
+              "displacement direction error %.2f deg\n",
+              w.odom.size(), (last_p - T_wb.translation()).norm(), att_deg, dir_deg);
+  EXPECT_LT(att_deg, 0.6);
+  // Measured: 0.24 deg; 1.1 deg with the fold left out of the extrinsic.
+  EXPECT_LT(dir_deg, 0.6) << "displacement direction error (is the rectifying rotation folded into T_body_left?)";
   EXPECT_GT(w.max_features, 30u);
 }
 

@@ -4,6 +4,7 @@
 // in the map frame from the known start pose and publishes finite features.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +19,7 @@
 #include "apace/rt/visual_odometry_source.hpp"
 #include "apace/scenario/scenario.hpp"
 #include "apace/vio/camera_calibration.hpp"
+#include "support/raw_stereo.hpp"
 
 namespace apace::rt {
 namespace {
@@ -231,8 +233,8 @@ TEST(VisualOdometrySource, DirectoryReplayTracksTheTruth) {
 // A raw rig through the same path: the renderer's pinhole images resampled into distorted
 // images of tilted cameras with their own intrinsics (plumb_bob), a raw calibration file
 // written for them, and the directory replay through VisualOdometrySource, which rectifies.
-// The body pose must come out right, orientation included: the rectifying rotation is folded
-// into the extrinsic (without the fold the attitude would be off by R_rect_left's angle).
+// The body pose must come out right: the rectifying rotation is folded into the extrinsic
+// (without the fold the VO's motion, anchored at the start pose, would be turned by it).
 TEST(VisualOdometrySource, RawDistortedRigIsRectifiedAndTracksTheTruth) {
   auto scenario = textured_room();
   ASSERT_TRUE(scenario) << scenario.error().message;
@@ -279,20 +281,8 @@ TEST(VisualOdometrySource, RawDistortedRigIsRectifiedAndTracksTheTruth) {
   ASSERT_FALSE(cal->rectified());
 
   // Raw pixel -> pixel of the pinhole render of the same camera pose (the inverse distortion).
-  auto raw_to_render = [&](const Eigen::Matrix3d& K, const StereoCalibration::Distortion& dist) {
-    std::vector<cv::Point2f> px;
-    for (int v = 0; v < 480; ++v)
-      for (int u = 0; u < 640; ++u) px.emplace_back(static_cast<float>(u), static_cast<float>(v));
-    cv::Mat Kc(3, 3, CV_64F), D(1, 4, CV_64F);
-    for (int r = 0; r < 3; ++r)
-      for (int k = 0; k < 3; ++k) Kc.at<double>(r, k) = K(r, k);
-    for (int i = 0; i < 4; ++i) D.at<double>(0, i) = dist[i];
-    const cv::Mat P = (cv::Mat_<double>(3, 3) << render_cam.fx, 0, render_cam.cx, 0, render_cam.fy, render_cam.cy, 0, 0, 1);
-    std::vector<cv::Point2f> out;
-    cv::undistortPoints(px, out, Kc, D, cv::noArray(), P, cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-9));
-    return cv::Mat(out, true).reshape(2, 480);
-  };
-  const cv::Mat map_l = raw_to_render(raw.K_left, raw.dist_left), map_r = raw_to_render(raw.K_right, raw.dist_right);
+  const cv::Mat map_l = apace::testing::raw_from_render_map(raw.K_left, raw.dist_left, 640, 480, render_cam);
+  const cv::Mat map_r = apace::testing::raw_from_render_map(raw.K_right, raw.dist_right, 640, 480, render_cam);
 
   std::filesystem::create_directories(d / "left");
   std::filesystem::create_directories(d / "right");
@@ -304,7 +294,8 @@ TEST(VisualOdometrySource, RawDistortedRigIsRectifiedAndTracksTheTruth) {
   for (int i = 0; i < kFrames; ++i) {
     Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
     T_wb.linear() = Eigen::AngleAxisd(0.2 + 0.005 * i, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    T_wb.translation() = scenario->start_position_m + Eigen::Vector3d(0.5 * kDt * i, 0.0, 0.0);
+    // forward, left and up: a wrong camera rotation in the extrinsic rotates this displacement
+    T_wb.translation() = scenario->start_position_m + Eigen::Vector3d(0.5, 0.3, 0.15) * (kDt * i);
     truth.push_back(T_wb);
     cv::Mat left, right, raw_l, raw_r;
     ASSERT_TRUE(renderer->render(T_wb * raw.T_body_left, &noise, &left, nullptr));
@@ -329,6 +320,7 @@ TEST(VisualOdometrySource, RawDistortedRigIsRectifiedAndTracksTheTruth) {
   auto features = std::make_unique<msg::Features>();
   int published = 0, tracking = 0;
   double max_err = 0.0, max_att_deg = 0.0;
+  Eigen::Vector3d first_p = Eigen::Vector3d::Zero(), last_p = Eigen::Vector3d::Zero();
   for (int k = 0; k < kFrames * 5 + 5; ++k) {
     const std::uint64_t now = 1'000'000'000ull + static_cast<std::uint64_t>(k) * 10'000'000ull;
     if (!(*vo)->estimate(now, odom)) continue;
@@ -338,6 +330,8 @@ TEST(VisualOdometrySource, RawDistortedRigIsRectifiedAndTracksTheTruth) {
     const Eigen::Quaterniond q(odom.orientation_xyzw[3], odom.orientation_xyzw[0], odom.orientation_xyzw[1],
                                odom.orientation_xyzw[2]);
     max_err = std::max(max_err, (p - T.translation()).norm());
+    if (published == 0) first_p = p;
+    last_p = p;
     max_att_deg = std::max(max_att_deg, Eigen::AngleAxisd(q.toRotationMatrix().transpose() * T.linear()).angle() * 180.0 / M_PI);
     if (odom.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking)) ++tracking;
     (*vo)->features(static_cast<std::uint64_t>(published + 1), *features);
@@ -348,11 +342,18 @@ TEST(VisualOdometrySource, RawDistortedRigIsRectifiedAndTracksTheTruth) {
   ASSERT_EQ((*vo)->error(), nullptr) << (*vo)->error()->message;
   EXPECT_EQ(published, kFrames);
   EXPECT_EQ(tracking, kFrames - 1);
-  std::printf("raw rig: rectifying rotation %.2f deg, max position error %.3f m, max attitude error %.2f deg\n", fold_deg,
-              max_err, max_att_deg);
+  // Direction of the travelled displacement: a missing fold of the rectifying rotation turns
+  // it by (the part perpendicular to it of) that rotation.
+  const Eigen::Vector3d true_d = truth.back().translation() - truth.front().translation(), est_d = last_p - first_p;
+  const double dir_deg = std::acos(std::clamp(true_d.normalized().dot(est_d.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+  std::printf("raw rig: rectifying rotation %.2f deg, max position error %.3f m, max attitude error %.2f deg, "
+              "displacement direction error %.2f deg\n",
+              fold_deg, max_err, max_att_deg, dir_deg);
   EXPECT_LT(max_err, 0.05) << "VO position error against the rendered truth";
-  EXPECT_GT(fold_deg, 0.5);  // the fold is large enough for the attitude bound to see it missing
-  EXPECT_LT(max_att_deg, 0.6) << "attitude error (a missing fold would show " << fold_deg << " deg)";
+  EXPECT_GT(fold_deg, 0.5);
+  EXPECT_LT(max_att_deg, 0.6);
+  // Measured: 0.33 deg; 2.1 deg with the fold left out of the extrinsic.
+  EXPECT_LT(dir_deg, 0.8) << "displacement direction error (is the rectifying rotation folded into T_body_left?)";
   std::filesystem::remove_all(d);
 }
 
