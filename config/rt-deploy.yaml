@@ -30,10 +30,12 @@ planner:
   replan_period_s: 0.5                    # [0.05, 10]
   expected_latency_s: 0.1                 # a plan starts this far ahead on the current trajectory [0, 1]
   goal_tolerance_m: 0.2                   # at rest this close to the goal: no new plan [0.01, 5]
-  max_start_deviation_m: 0.5              # current trajectory this far from the odometry: plan from the odometry
+  max_start_deviation_m: 0.5              # odometry this far from the trajectory: plan from the odometry (< setpoint.max_rejoin_distance_m)
 
 setpoint:
   rate_hz: 100.0                          # [1, 1000]
   max_trajectory_age_s: 1.0               # older (header stamp): hold; must exceed planner.replan_period_s
   max_odometry_age_s: 0.2                 # older: hold
-  max_jump_m: 0.5                         # a larger step between setpoints: hold
+  max_jump_m: 0.5                         # a larger discontinuity is rejoined at rejoin_speed_mps
+  rejoin_speed_mps: 1.0                   # closing speed of a rejoin
+  max_rejoin_distance_m: 1.5              # a trajectory further than this from the setpoints: hold

@@ -45,7 +45,9 @@ planner:
   replan_period_s: 0.5                    # [0.05, 10]
   expected_latency_s: 0.1                 # a plan starts this far ahead on the current trajectory [0, 1]
   goal_tolerance_m: 0.2                   # at rest this close to the goal: no new plan [0.01, 5]
-  max_start_deviation_m: 0.5              # current trajectory this far from the odometry: plan from the odometry
+  max_start_deviation_m: 0.5              # [0.01, 10] odometry further than this from the current trajectory (at the
+                                          # odometry's stamp): plan from the odometry (moved on to the plan's start),
+                                          # else from the trajectory; must be below setpoint.max_rejoin_distance_m
 
 flight:                                   # flight state machine (apace-planner): idle -> ready -> offboard -> tracking -> hold -> land
   autopilot_link: none                    # none: no link input, the autopilot counts as connected, armed, offboard, airborne;
@@ -59,7 +61,12 @@ setpoint:
   rate_hz: 100.0                          # [1, 1000]
   max_trajectory_age_s: 1.0               # older (header stamp): hold; must exceed planner.replan_period_s
   max_odometry_age_s: 0.2                 # older: hold
-  max_jump_m: 0.5                         # a larger step between setpoints: hold
+  max_jump_m: 0.5                         # [0.001, 10] largest discontinuity stepped over; a trajectory further
+                                          # from the setpoints is rejoined (mode rejoining)
+  rejoin_speed_mps: 1.0                   # [0.05, 5] closing speed of a rejoin, on top of the trajectory's velocity;
+                                          # rejoin_speed_mps / rate_hz must not exceed max_jump_m
+  max_rejoin_distance_m: 1.5              # [0.01, 5] a trajectory further than this from the setpoints is not
+                                          # rejoined (the straight line is not collision-checked): hold
   link:                                   # apace-setpoint also hands every setpoint to an autopilot link
     kind: none                            # none | cyphal | px4 (drivers/README.md)
     status_rate_hz: 10.0                  # rt/apace/autopilot/status while a link is on [0.5, 100]

@@ -1,6 +1,6 @@
 // No heap allocation (global operator new, counted per thread) in the setpoint loop's
-// steady state: taking samples, the generator, the DDS hand-off (copy path) and the loop
-// itself, after start-up. Cyclone's own C allocations (malloc inside ddsc) are outside what
+// steady state: taking samples, the generator (tracking, and rejoining a trajectory that
+// moved 1 m away), the DDS hand-off (copy path) and the loop itself, after start-up. Cyclone's own C allocations (malloc inside ddsc) are outside what
 // this counter sees; Cyclone's loan path (SHM) is what avoids serialization copies.
 #include <gtest/gtest.h>
 
@@ -41,8 +41,13 @@ TEST(RtAlloc, SetpointLoopAllocatesNothingAfterStartUp) {
   msg::Setpoint sp{}, sp_in{};
   ReceiveCounters rx;
   std::uint64_t seq = 0, published = 0, received = 0;
+  std::uint64_t shift_at = ~0ull;  // from then on the trajectory is 1 m to the side: a rejoin
   auto iteration = [&](std::uint64_t now) noexcept {
     ++seq;
+    if (seq == shift_at) {
+      for (int i = 0; i < 8; ++i) traj.position_m[3 * i + 1] = 1.0;
+      ++traj.plan_id;
+    }
     stamp(traj.header, msg::kFrameMapEnu, seq, now);
     traj.start_time_ns = now;
     stamp(odom.header, msg::kFrameMapEnu, seq, now);
@@ -58,6 +63,7 @@ TEST(RtAlloc, SetpointLoopAllocatesNothingAfterStartUp) {
   std::atomic<bool> stop{false};
   ASSERT_TRUE(warm.run(iteration, stop, 50));
   PeriodicLoop loop(1'000'000);  // 1 kHz: the test stays short
+  shift_at = seq + 100;
   apace::testing::AllocationCounter counter;
   auto r = loop.run(iteration, stop, 300);
   const std::size_t allocations = counter.count();
@@ -67,6 +73,8 @@ TEST(RtAlloc, SetpointLoopAllocatesNothingAfterStartUp) {
   EXPECT_GE(published, 300u);
   EXPECT_GT(received, 200u);
   EXPECT_GT(gen.counters().tracking, 0u);
+  EXPECT_EQ(gen.counters().rejoins, 1u);
+  EXPECT_GT(gen.counters().rejoining, 0u);
   EXPECT_EQ(rx.rejected(), 0u);
 }
 

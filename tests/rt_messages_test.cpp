@@ -115,6 +115,11 @@ TEST(RtMessages, ChecksRejectVersionNaNAndRange) {
   msg::Setpoint s{};
   stamp(s.header, msg::kFrameMapEnu, 1, 1);
   EXPECT_EQ(check(s), Rejection::kNone);
+  s.mode = static_cast<std::uint8_t>(msg::SetpointMode::kRejoining);
+  EXPECT_EQ(check(s), Rejection::kNone);
+  s.mode = 4;
+  EXPECT_EQ(check(s), Rejection::kRange);
+  s.mode = 0;
   s.yaw_rate_radps = kNaN;
   EXPECT_EQ(check(s), Rejection::kNonFinite);
 

@@ -238,6 +238,50 @@ TEST(RtProcessConfig, StrictErrorsNameTheKey) {
   EXPECT_NE(ages.error().message.find("setpoint.max_trajectory_age_s"), std::string::npos) << ages.error().message;
 }
 
+// The setpoint rejoin keys and the joint rule with the planner's restart from the odometry.
+TEST(RtProcessConfig, RejoinKeysAndTheirConsistency) {
+  const std::string base = "version: 1\nscenario: s.yaml\ndds: {udp_config: u.xml, shm_config: s.xml}\n";
+  auto d = parse_process_config(base, "rt.yaml", "");
+  ASSERT_TRUE(d) << d.error().message;
+  EXPECT_DOUBLE_EQ(d->setpoint.rejoin_speed_mps, 1.0);
+  EXPECT_DOUBLE_EQ(d->setpoint.max_rejoin_distance_m, 1.5);
+  auto c = parse_process_config(base + "planner: {max_start_deviation_m: 0.8}\n"
+                                       "setpoint: {rejoin_speed_mps: 0.5, max_rejoin_distance_m: 2.0}\n",
+                                "rt.yaml", "");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_DOUBLE_EQ(c->setpoint.rejoin_speed_mps, 0.5);
+  EXPECT_DOUBLE_EQ(c->setpoint.max_rejoin_distance_m, 2.0);
+  EXPECT_DOUBLE_EQ(c->planner.max_start_deviation_m, 0.8);
+  const auto error_of = [&](const std::string& extra) {
+    auto r = parse_process_config(base + extra, "rt.yaml", "");
+    return r ? std::string("accepted") : r.error().message;
+  };
+  const std::string unknown = error_of("setpoint: {rejoin_speed: 1}\n");
+  EXPECT_NE(unknown.find("rejoin_speed"), std::string::npos) << unknown;
+  for (const char* bad : {"setpoint: {rejoin_speed_mps: 0}\n", "setpoint: {rejoin_speed_mps: 9}\n"}) {
+    const std::string e = error_of(bad);
+    EXPECT_NE(e.find("setpoint.rejoin_speed_mps"), std::string::npos) << e;
+  }
+  const std::string far = error_of("setpoint: {max_rejoin_distance_m: 6}\n");
+  EXPECT_NE(far.find("setpoint.max_rejoin_distance_m"), std::string::npos) << far;
+  // A restart from the odometry the rejoin could not reach.
+  const std::string joint = error_of("planner: {max_start_deviation_m: 1.5}\nsetpoint: {max_rejoin_distance_m: 1.5}\n");
+  EXPECT_NE(joint.find("planner.max_start_deviation_m"), std::string::npos) << joint;
+  EXPECT_NE(joint.find("setpoint.max_rejoin_distance_m"), std::string::npos) << joint;
+  const std::string jump = error_of("planner: {max_start_deviation_m: 0.1}\nsetpoint: {max_jump_m: 1.0, max_rejoin_distance_m: 0.8}\n");
+  EXPECT_NE(jump.find("setpoint.max_jump_m"), std::string::npos) << jump;
+  EXPECT_NE(jump.find("setpoint.max_rejoin_distance_m"), std::string::npos) << jump;
+  // One closing step (2 m/s at 2 Hz: 1 m) larger than max_jump_m.
+  const std::string step = error_of("setpoint: {rate_hz: 2, rejoin_speed_mps: 2.0}\n");
+  EXPECT_NE(step.find("setpoint.rejoin_speed_mps"), std::string::npos) << step;
+  EXPECT_NE(step.find("setpoint.max_jump_m"), std::string::npos) << step;
+  for (const char* shipped : {"rt.yaml", "rt-hil.yaml", "rt-deploy.yaml"}) {
+    auto s = load_process_config(std::string(APACE_SOURCE_DIR) + "/config/" + shipped);
+    ASSERT_TRUE(s) << shipped << ": " << s.error().message;
+    EXPECT_LT(s->planner.max_start_deviation_m, s->setpoint.max_rejoin_distance_m) << shipped;
+  }
+}
+
 // setpoint.link: the shipped default is none; each backend's keys parse and are checked.
 TEST(RtProcessConfig, SetpointLinkSection) {
   const std::string base = "version: 1\nscenario: s.yaml\ndds: {udp_config: u.xml, shm_config: s.xml}\n";

@@ -1,6 +1,8 @@
 // rt/ trajectory sampling and the setpoint generator: sampling matches modules/bspline;
-// stale trajectory or odometry, non-finite samples and jumps hold the last position with
-// zero velocity; tracking resumes with a fresh trajectory; no NaN ever leaves.
+// stale trajectory or odometry, non-finite samples and trajectories beyond
+// max_rejoin_distance_m hold the last position with zero velocity; a trajectory further than
+// max_jump_m is rejoined at rejoin_speed_mps with bounded steps, then tracked exactly;
+// tracking resumes with a fresh trajectory; no NaN ever leaves.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,12 +20,12 @@ namespace {
 constexpr std::uint64_t kSec = 1'000'000'000ull;
 
 // A straight 8-point spline along x with a yaw ramp.
-Trajectory line_trajectory(double x0 = 0.0) {
+Trajectory line_trajectory(double x0 = 0.0, double y0 = 0.0) {
   Trajectory tr;
   PositionSpline::ControlPoints q(3, 8);
   YawSpline::ControlPoints y(1, 8);
   for (int i = 0; i < 8; ++i) {
-    q.col(i) = Eigen::Vector3d(x0 + 0.2 * i, 0.1 * i * i * 0.05, 1.0);
+    q.col(i) = Eigen::Vector3d(x0 + 0.2 * i, y0 + 0.1 * i * i * 0.05, 1.0);
     y(0, i) = 0.05 * i;
   }
   tr.position = PositionSpline(q, 0.25);
@@ -201,6 +203,188 @@ TEST(RtSetpointGenerator, RefusesJumpsAndNonFiniteSamples) {
   EXPECT_DOUBLE_EQ(s.position_m[0], x);
   EXPECT_EQ(g.counters().held_jump, 1u);
   EXPECT_EQ(g.counters().held_nonfinite, 1u);
+}
+
+SetpointLimits rejoin_limits() {
+  SetpointLimits l = limits();
+  l.rejoin_speed_mps = 1.0;
+  l.max_rejoin_distance_m = 1.5;
+  return l;
+}
+
+msg::Trajectory still_at(double x, std::uint64_t stamp_ns, std::uint32_t id) {
+  msg::Trajectory m{};
+  const double p[3] = {x, 0.0, 1.0};
+  hold_trajectory(p, 0.0, stamp_ns, id, 1, m);
+  stamp(m.header, msg::kFrameMapEnu, id, stamp_ns);
+  EXPECT_EQ(check(m), Rejection::kNone);
+  return m;
+}
+
+double distance(const double a[3], const double b[3]) {
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+// A still trajectory 1.005 m away (> max_jump_m 0.3, < max_rejoin_distance_m 1.5): 100 Hz
+// steps of 1 m/s close 10 mm each, so 100 rejoining setpoints, then exact tracking.
+TEST(RtSetpointGenerator, RejoinsAFartherTrajectoryAtTheClosingSpeed) {
+  SetpointGenerator g(rejoin_limits());
+  const std::uint64_t t0 = 10 * kSec, dt = kSec / 100;
+  g.set_odometry(odometry_at(0.0, t0));
+  g.set_trajectory(still_at(0.0, t0, 1));
+  msg::Setpoint s{};
+  ASSERT_TRUE(g.step(t0, s));
+  ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking));
+  g.set_trajectory(still_at(1.005, t0, 2));
+  int rejoining = 0;
+  double last[3] = {s.position_m[0], s.position_m[1], s.position_m[2]};
+  std::uint64_t now = t0;
+  for (int k = 1; k <= 150; ++k) {
+    now += dt;
+    g.set_odometry(odometry_at(0.0, now));
+    g.set_trajectory(still_at(1.005, now, 2));  // re-sent (the planner's heartbeat): same plan
+    ASSERT_TRUE(g.step(now, s));
+    expect_finite(s);
+    EXPECT_LE(distance(s.position_m, last), 0.01 + 1e-9) << k;
+    for (int d = 0; d < 3; ++d) last[d] = s.position_m[d];
+    if (s.mode == static_cast<std::uint8_t>(msg::SetpointMode::kRejoining)) {
+      ++rejoining;
+      EXPECT_EQ(k, rejoining) << "rejoining is one stretch";
+      EXPECT_NEAR(s.position_m[0], 0.01 * k, 1e-9);
+      EXPECT_NEAR(s.velocity_mps[0], 1.0, 1e-12);  // the closing velocity: the position's rate
+      EXPECT_EQ(g.last_reason(), HoldReason::kNone);
+    } else {
+      ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking)) << k;
+      EXPECT_DOUBLE_EQ(s.position_m[0], 1.005);
+      EXPECT_EQ(s.velocity_mps[0], 0.0);
+    }
+  }
+  EXPECT_EQ(rejoining, 100);
+  EXPECT_EQ(g.counters().rejoining, 100u);
+  EXPECT_EQ(g.counters().rejoins, 1u);
+  EXPECT_EQ(g.counters().held_jump, 0u);
+  EXPECT_EQ(g.counters().tracking, 51u);
+}
+
+// A moving trajectory 0.8 m to the side: every step is at most (|v| + rejoin speed)·dt and
+// below max_jump_m, the velocity feed-forward is the emitted positions' rate, and once it
+// has closed the setpoint is the sample itself.
+TEST(RtSetpointGenerator, RejoinsAMovingTrajectoryWithBoundedSteps) {
+  const SetpointLimits l = rejoin_limits();
+  SetpointGenerator g(l);
+  const std::uint64_t t0 = 10 * kSec, dt = kSec / 100;
+  const Trajectory side = line_trajectory(0.0, 0.8);
+  g.set_odometry(odometry_at(0.0, t0));
+  g.set_trajectory(still_at(0.0, t0, 1));
+  msg::Setpoint s{};
+  ASSERT_TRUE(g.step(t0, s));
+  const msg::Trajectory m = message_of(side, t0, t0, 2);
+  g.set_trajectory(m);
+  double last[3] = {s.position_m[0], s.position_m[1], s.position_m[2]};
+  double last_v[3] = {0, 0, 0};
+  int rejoining = 0, tracking_after = 0;
+  for (std::uint64_t now = t0 + dt; now <= t0 + kSec; now += dt) {
+    g.set_odometry(odometry_at(0.0, now));
+    ASSERT_TRUE(g.step(now, s));
+    expect_finite(s);
+    const TrajectorySample x = sample_trajectory(m, now);
+    const double v = std::sqrt(x.velocity_mps[0] * x.velocity_mps[0] + x.velocity_mps[1] * x.velocity_mps[1]);
+    const double step = distance(s.position_m, last);
+    EXPECT_LE(step, (v + l.rejoin_speed_mps) * 0.01 + 1e-3);  // + the trajectory's curvature over dt
+    EXPECT_LT(step, l.max_jump_m);
+    if (s.mode == static_cast<std::uint8_t>(msg::SetpointMode::kRejoining)) {
+      EXPECT_EQ(tracking_after, 0) << "no rejoin after tracking again";
+      if (rejoining > 0)  // the emitted positions move at the previous feed-forward velocity
+        for (int d = 0; d < 3; ++d) EXPECT_NEAR((s.position_m[d] - last[d]) / 0.01, last_v[d], 0.05) << d;
+      ++rejoining;
+    } else {
+      ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking));
+      ++tracking_after;
+      for (int d = 0; d < 3; ++d) {
+        EXPECT_DOUBLE_EQ(s.position_m[d], x.position_m[d]);
+        EXPECT_DOUBLE_EQ(s.velocity_mps[d], x.velocity_mps[d]);
+      }
+    }
+    for (int d = 0; d < 3; ++d) last[d] = s.position_m[d], last_v[d] = s.velocity_mps[d];
+  }
+  // 0.83 m from (0, 0) to the trajectory's start at 10 mm per step.
+  EXPECT_GE(rejoining, 80);
+  EXPECT_LE(rejoining, 86);
+  EXPECT_GT(tracking_after, 10);
+}
+
+// A rejoin in progress goes on through a new trajectory, even one within max_jump_m: no step.
+TEST(RtSetpointGenerator, NewTrajectoryDuringARejoinKeepsClosing) {
+  SetpointGenerator g(rejoin_limits());
+  const std::uint64_t t0 = 10 * kSec, dt = kSec / 100;
+  g.set_odometry(odometry_at(0.0, t0));
+  g.set_trajectory(still_at(0.0, t0, 1));
+  msg::Setpoint s{};
+  ASSERT_TRUE(g.step(t0, s));
+  g.set_trajectory(still_at(1.0, t0, 2));
+  std::uint64_t now = t0;
+  for (int k = 0; k < 80; ++k) {
+    now += dt;
+    g.set_odometry(odometry_at(0.0, now));
+    ASSERT_TRUE(g.step(now, s));
+  }
+  ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kRejoining));
+  const double x = s.position_m[0];
+  EXPECT_NEAR(x, 0.8, 1e-9);
+  // The next plan (joined to the trajectory: the same still point) 0.2 m ahead.
+  g.set_trajectory(still_at(1.0, now, 3));
+  now += dt;
+  g.set_odometry(odometry_at(0.0, now));
+  ASSERT_TRUE(g.step(now, s));
+  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kRejoining));
+  EXPECT_EQ(s.plan_id, 3u);
+  EXPECT_NEAR(s.position_m[0], x + 0.01, 1e-9);
+  EXPECT_EQ(g.counters().rejoins, 1u);
+}
+
+// The absolute bound: a trajectory beyond max_rejoin_distance_m holds (held_jump), one within
+// it is rejoined; held on stale odometry while the trajectory moved on, it rejoins too.
+TEST(RtSetpointGenerator, HoldsBeyondTheRejoinDistanceAndRejoinsAfterAStaleHold) {
+  SetpointGenerator g(rejoin_limits());
+  const std::uint64_t t0 = 10 * kSec, dt = kSec / 100;
+  g.set_odometry(odometry_at(0.0, t0));
+  g.set_trajectory(still_at(0.0, t0, 1));
+  msg::Setpoint s{};
+  ASSERT_TRUE(g.step(t0, s));
+  g.set_trajectory(still_at(1.6, t0, 2));
+  for (int k = 1; k <= 3; ++k) {
+    g.set_odometry(odometry_at(0.0, t0 + k * dt));
+    ASSERT_TRUE(g.step(t0 + k * dt, s));
+    EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
+    EXPECT_EQ(g.last_reason(), HoldReason::kJump);
+    EXPECT_DOUBLE_EQ(s.position_m[0], 0.0);
+    EXPECT_EQ(s.velocity_mps[0], 0.0);
+  }
+  EXPECT_EQ(g.counters().held_jump, 3u);
+  g.set_trajectory(still_at(1.4, t0, 3));
+  std::uint64_t now = t0 + 4 * dt;
+  g.set_odometry(odometry_at(0.0, now));
+  ASSERT_TRUE(g.step(now, s));
+  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kRejoining));
+  EXPECT_NEAR(s.position_m[0], 0.01, 1e-9);
+
+  // A moving trajectory; the odometry stops (0.5 s: stale) while the trajectory moves on by
+  // more than max_jump_m; fresh odometry again: rejoined, not held.
+  SetpointGenerator h(rejoin_limits());
+  const Trajectory tr = line_trajectory();
+  h.set_odometry(odometry_at(0.0, t0));
+  h.set_trajectory(message_of(tr, t0, t0, 1));
+  ASSERT_TRUE(h.step(t0, s));
+  ASSERT_TRUE(h.step(t0 + kSec / 2, s));
+  EXPECT_EQ(h.last_reason(), HoldReason::kStaleOdometry);
+  const double held = s.position_m[0];
+  now = t0 + kSec / 2 + dt;
+  h.set_odometry(odometry_at(held, now));
+  ASSERT_TRUE(h.step(now, s));
+  EXPECT_GT(sample_trajectory(message_of(tr, t0, t0, 1), now).position_m[0] - held, 0.3);
+  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kRejoining));
+  EXPECT_LT(std::fabs(s.position_m[0] - held), 0.02);
+  expect_finite(s);
 }
 
 }  // namespace

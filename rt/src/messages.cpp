@@ -65,7 +65,7 @@ Rejection check(const msg::Setpoint& m) noexcept {
   if (!finite(m.position_m) || !finite(m.velocity_mps) || !finite(m.acceleration_mps2) || !finite(m.yaw_rad) ||
       !finite(m.yaw_rate_radps))
     return Rejection::kNonFinite;
-  if (m.mode > 2) return Rejection::kRange;
+  if (m.mode > 3) return Rejection::kRange;
   return Rejection::kNone;
 }
 

@@ -9,6 +9,7 @@
 // none = connected); it gates planning: fly-to goals are planned in offboard / tracking (and
 // in hold for a new goal with a tracking estimator), hold and land publish a hold trajectory.
 // Every transition is logged and published on rt/apace/flight_state (also once a second).
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -233,15 +234,24 @@ int run_planner(const CommonOptions& options) {
     next_plan_ns = now_ns + replan_ns;
 
     // Start state: the current trajectory at t0 (consecutive plans join), else the odometry.
+    // The deviation compares the odometry with the trajectory at the odometry's own stamp
+    // (its latency is no deviation); beyond max_start_deviation_m the plan starts from the
+    // odometry moved on to t0 with its velocity, and apace-setpoint rejoins it (at most
+    // setpoint.max_rejoin_distance_m away, which the config check keeps above this bound).
     const std::uint64_t t0 = now_ns + latency_ns;
     PlanRequest req;
     req.goal_m = Eigen::Vector3d(goal.position_m[0], goal.position_m[1], goal.position_m[2]);
     const Eigen::Vector3d odom_p(odom.position_m[0], odom.position_m[1], odom.position_m[2]);
+    const Eigen::Vector3d odom_v(odom.velocity_mps[0], odom.velocity_mps[1], odom.velocity_mps[2]);
     bool from_trajectory = false;
+    double deviation_m = 0.0;
     if (have_current) {
+      const TrajectorySample at_odom = sample_trajectory(current, odom.header.stamp_ns);
+      const Eigen::Vector3d p_odom(at_odom.position_m[0], at_odom.position_m[1], at_odom.position_m[2]);
       const TrajectorySample s = sample_trajectory(current, t0);
       const Eigen::Vector3d p(s.position_m[0], s.position_m[1], s.position_m[2]);
-      if ((p - odom_p).norm() <= cfg->planner.max_start_deviation_m) {
+      deviation_m = (p_odom - odom_p).norm();
+      if (deviation_m <= cfg->planner.max_start_deviation_m) {
         req.start.position_m = p;
         req.start.velocity_mps = Eigen::Vector3d(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]);
         req.start.acceleration_mps2 =
@@ -252,11 +262,17 @@ int run_planner(const CommonOptions& options) {
       }
     }
     if (!from_trajectory) {
-      req.start.position_m = odom_p;
-      req.start.velocity_mps = Eigen::Vector3d(odom.velocity_mps[0], odom.velocity_mps[1], odom.velocity_mps[2]);
+      constexpr double kMaxPropagationS = 0.5;  // older odometry is not moved on further
+      const double age_s =
+          t0 > odom.header.stamp_ns ? std::min(static_cast<double>(t0 - odom.header.stamp_ns) * 1e-9, kMaxPropagationS) : 0.0;
+      req.start.position_m = odom_p + odom_v * age_s;
+      req.start.velocity_mps = odom_v;
       req.start.acceleration_mps2.setZero();
       req.start_yaw_rad = yaw_of(odom);
       req.start_yaw_rate_radps = 0.0;
+      if (have_current)
+        log_line(kName, "warn", "start from the odometry: " + std::to_string(deviation_m) +
+                                    " m from the current trajectory (planner.max_start_deviation_m)");
     }
 
     ++pstatus.plans;

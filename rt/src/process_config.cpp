@@ -128,6 +128,9 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     c.setpoint.max_trajectory_age_s = sp->number_or("max_trajectory_age_s", c.setpoint.max_trajectory_age_s, 0.01, 60.0);
     c.setpoint.max_odometry_age_s = sp->number_or("max_odometry_age_s", c.setpoint.max_odometry_age_s, 0.005, 10.0);
     c.setpoint.max_jump_m = sp->number_or("max_jump_m", c.setpoint.max_jump_m, 0.001, 10.0);
+    c.setpoint.rejoin_speed_mps = sp->number_or("rejoin_speed_mps", c.setpoint.rejoin_speed_mps, 0.05, 5.0);
+    c.setpoint.max_rejoin_distance_m =
+        sp->number_or("max_rejoin_distance_m", c.setpoint.max_rejoin_distance_m, 0.01, 5.0);
     if (auto link = sp->optional("link")) read_link(*link, c.setpoint.link);
     sp->finish();
   }
@@ -140,6 +143,24 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
                       c.source_path + ": setpoint.max_trajectory_age_s: must exceed planner.replan_period_s (" +
                           std::to_string(c.planner.replan_period_s) + "), got " +
                           std::to_string(c.setpoint.max_trajectory_age_s));
+  // The planner's restart from the odometry and the setpoint rejoin are one rule: a restart
+  // (a trajectory about max_start_deviation_m or more from the setpoints) must be within
+  // reach of the rejoin, and one closing step must stay below the step bound.
+  if (c.planner.max_start_deviation_m >= c.setpoint.max_rejoin_distance_m)
+    return make_error(ErrorCode::kInvalidArgument,
+                      c.source_path + ": planner.max_start_deviation_m (" + std::to_string(c.planner.max_start_deviation_m) +
+                          "): must be below setpoint.max_rejoin_distance_m (" +
+                          std::to_string(c.setpoint.max_rejoin_distance_m) + ")");
+  if (c.setpoint.max_jump_m > c.setpoint.max_rejoin_distance_m)
+    return make_error(ErrorCode::kInvalidArgument,
+                      c.source_path + ": setpoint.max_jump_m (" + std::to_string(c.setpoint.max_jump_m) +
+                          "): must not exceed setpoint.max_rejoin_distance_m (" +
+                          std::to_string(c.setpoint.max_rejoin_distance_m) + ")");
+  if (c.setpoint.rejoin_speed_mps / c.setpoint.rate_hz > c.setpoint.max_jump_m)
+    return make_error(ErrorCode::kInvalidArgument,
+                      c.source_path + ": setpoint.rejoin_speed_mps (" + std::to_string(c.setpoint.rejoin_speed_mps) +
+                          "): one period's closing step (/ setpoint.rate_hz) exceeds setpoint.max_jump_m (" +
+                          std::to_string(c.setpoint.max_jump_m) + ")");
   return c;
 }
 }  // namespace

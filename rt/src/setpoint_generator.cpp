@@ -41,18 +41,24 @@ void SetpointGenerator::hold(msg::Setpoint& out, msg::SetpointMode mode) noexcep
   out.yaw_rad = last_yaw_;
   out.yaw_rate_radps = 0.0;
   out.mode = static_cast<std::uint8_t>(mode);
-  for (int d = 0; d < 3; ++d) last_pos_[d] = hold_pos_[d];
+  rejoining_ = false;
+  for (int d = 0; d < 3; ++d) last_pos_[d] = hold_pos_[d], last_vel_[d] = 0.0;
 }
 
 bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept {
   if (!has_last_) {
     if (!has_odom_) return false;
     // First setpoint: where the vehicle is.
-    for (int d = 0; d < 3; ++d) last_pos_[d] = odom_.position_m[d];
+    for (int d = 0; d < 3; ++d) last_pos_[d] = odom_.position_m[d], last_vel_[d] = 0.0;
     last_yaw_ = yaw_of(odom_);
+    last_ns_ = now_ns;
     has_last_ = true;
     holding_ = false;
   }
+  // Time since the last setpoint; beyond kMaxStepS the last velocity is no guess any more.
+  constexpr double kMaxStepS = 0.25;
+  const double dt = now_ns > last_ns_ ? std::fmin(static_cast<double>(now_ns - last_ns_) * 1e-9, kMaxStepS) : 0.0;
+  last_ns_ = now_ns;
   stamp(out.header, msg::kFrameMapEnu, ++seq_, now_ns);
   out.plan_id = has_traj_ ? traj_.plan_id : 0;
 
@@ -72,38 +78,76 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
   }
   const TrajectorySample s = sample_trajectory(traj_, now_ns);
   bool finite = std::isfinite(s.yaw_rad) && std::isfinite(s.yaw_rate_radps);
-  double jump2 = 0.0;
-  for (int d = 0; d < 3; ++d) {
+  for (int d = 0; d < 3; ++d)
     finite = finite && std::isfinite(s.position_m[d]) && std::isfinite(s.velocity_mps[d]) &&
              std::isfinite(s.acceleration_mps2[d]);
-    const double e = s.position_m[d] - last_pos_[d];
-    jump2 += e * e;
-  }
   if (!finite) {
     reason_ = HoldReason::kNonFinite;
     ++counters_.held_nonfinite;
     hold(out, msg::SetpointMode::kHolding);
     return true;
   }
-  if (jump2 > limits_.max_jump_m * limits_.max_jump_m) {
-    reason_ = HoldReason::kJump;
-    ++counters_.held_jump;
-    hold(out, msg::SetpointMode::kHolding);
-    return true;
+
+  // Offset of the setpoint stream from the sample: kept while rejoining the same trajectory
+  // (so it closes along a fixed direction), else where the last setpoint would be now had it
+  // gone on with its trajectory's velocity (the closing is applied below, once).
+  double e[3];
+  double n2 = 0.0;
+  const bool was_rejoining = rejoining_;
+  if (rejoining_ && traj_.plan_id == rejoin_plan_id_) {
+    for (int d = 0; d < 3; ++d) e[d] = offset_[d], n2 += e[d] * e[d];
+  } else {
+    double step2 = 0.0;  // of the setpoint, were it the sample
+    for (int d = 0; d < 3; ++d) {
+      e[d] = last_pos_[d] + last_vel_[d] * dt - s.position_m[d];
+      n2 += e[d] * e[d];
+      step2 += (s.position_m[d] - last_pos_[d]) * (s.position_m[d] - last_pos_[d]);
+    }
+    if (n2 > limits_.max_rejoin_distance_m * limits_.max_rejoin_distance_m) {
+      reason_ = HoldReason::kJump;
+      ++counters_.held_jump;
+      hold(out, msg::SetpointMode::kHolding);
+      return true;
+    }
+    // Tracking (or held) and the step to the sample within max_jump_m: take it. Else rejoin
+    // (after skipped periods that is at once back to tracking: the offset is about zero). A
+    // rejoin in progress goes on with a new trajectory however close, so it never ends in a step.
+    if (!rejoining_ && step2 <= limits_.max_jump_m * limits_.max_jump_m) {
+      n2 = 0.0;
+    } else {
+      rejoining_ = true;
+      rejoin_plan_id_ = traj_.plan_id;
+    }
   }
+  const double n = std::sqrt(n2);
+  const double close_m = limits_.rejoin_speed_mps * dt;
   holding_ = false;
   reason_ = HoldReason::kNone;
-  ++counters_.tracking;
-  for (int d = 0; d < 3; ++d) {
-    out.position_m[d] = s.position_m[d];
-    out.velocity_mps[d] = s.velocity_mps[d];
-    out.acceleration_mps2[d] = s.acceleration_mps2[d];
-    last_pos_[d] = s.position_m[d];
+  if (rejoining_ && n > close_m) {
+    const double scale = (n - close_m) / n;
+    ++counters_.rejoining;
+    if (!was_rejoining) ++counters_.rejoins;
+    for (int d = 0; d < 3; ++d) {
+      offset_[d] = e[d] * scale;
+      out.position_m[d] = s.position_m[d] + offset_[d];
+      out.velocity_mps[d] = s.velocity_mps[d] - limits_.rejoin_speed_mps * e[d] / n;
+      out.acceleration_mps2[d] = s.acceleration_mps2[d];
+    }
+    out.mode = static_cast<std::uint8_t>(msg::SetpointMode::kRejoining);
+  } else {
+    rejoining_ = false;
+    ++counters_.tracking;
+    for (int d = 0; d < 3; ++d) {
+      out.position_m[d] = s.position_m[d];
+      out.velocity_mps[d] = s.velocity_mps[d];
+      out.acceleration_mps2[d] = s.acceleration_mps2[d];
+    }
+    out.mode = static_cast<std::uint8_t>(msg::SetpointMode::kTracking);
   }
+  for (int d = 0; d < 3; ++d) last_pos_[d] = out.position_m[d], last_vel_[d] = s.velocity_mps[d];
   out.yaw_rad = s.has_yaw ? s.yaw_rad : last_yaw_;
   out.yaw_rate_radps = s.has_yaw ? s.yaw_rate_radps : 0.0;
   last_yaw_ = out.yaw_rad;
-  out.mode = static_cast<std::uint8_t>(msg::SetpointMode::kTracking);
   return true;
 }
 

@@ -60,6 +60,8 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   limits.max_trajectory_age_ns = static_cast<std::int64_t>(cfg->setpoint.max_trajectory_age_s * 1e9);
   limits.max_odometry_age_ns = static_cast<std::int64_t>(cfg->setpoint.max_odometry_age_s * 1e9);
   limits.max_jump_m = cfg->setpoint.max_jump_m;
+  limits.rejoin_speed_mps = cfg->setpoint.rejoin_speed_mps;
+  limits.max_rejoin_distance_m = cfg->setpoint.max_rejoin_distance_m;
   SetpointGenerator generator(limits);
   msg::Trajectory traj{};
   msg::Odometry odom{};
@@ -131,7 +133,8 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
 
   const SetpointCounters& c = generator.counters();
   std::ostringstream extra;
-  extra << "\"setpoints\":{\"tracking\":" << c.tracking << ",\"held_stale\":" << c.held_stale
+  extra << "\"setpoints\":{\"tracking\":" << c.tracking << ",\"rejoining\":" << c.rejoining
+        << ",\"rejoins\":" << c.rejoins << ",\"held_stale\":" << c.held_stale
         << ",\"held_jump\":" << c.held_jump << ",\"held_nonfinite\":" << c.held_nonfinite << ",\"idle\":" << c.idle
         << "},\"received\":{\"trajectory\":" << traj_rx.accepted << ",\"odometry\":" << odom_rx.accepted
         << "},\"dropped\":{\"wrong_version\":" << traj_rx.rejected_version + odom_rx.rejected_version

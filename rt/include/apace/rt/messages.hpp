@@ -37,7 +37,7 @@ inline constexpr std::uint8_t kFrameCameraLeft = apace_msgs_msg_FRAME_CAMERA_LEF
 enum class EstimatorState : std::uint8_t { kInitializing = 0, kTracking = 1, kDegraded = 2, kLost = 3 };
 enum class OdometrySource : std::uint8_t { kSimulated = 0, kVisualOdometry = 1, kGroundTruth = 2 };
 enum class GoalCommand : std::uint8_t { kFlyTo = 0, kHold = 1, kLand = 2 };
-enum class SetpointMode : std::uint8_t { kTracking = 0, kHolding = 1, kIdle = 2 };
+enum class SetpointMode : std::uint8_t { kTracking = 0, kHolding = 1, kIdle = 2, kRejoining = 3 };
 enum class AutopilotLinkKind : std::uint8_t { kNone = 0, kCyphal = 1, kPx4 = 2 };
 enum class AutopilotLinkState : std::uint8_t { kWaiting = 0, kConnected = 1, kStale = 2, kLost = 3 };
 }  // namespace msg

@@ -85,7 +85,9 @@ struct SetpointSettings {
   double rate_hz = 100.0;
   double max_trajectory_age_s = 1.0;
   double max_odometry_age_s = 0.2;
-  double max_jump_m = 0.5;
+  double max_jump_m = 0.5;             // largest discontinuity stepped over
+  double rejoin_speed_mps = 1.0;       // closing speed towards a trajectory further than max_jump_m
+  double max_rejoin_distance_m = 1.5;  // a trajectory further than this from the setpoints: hold
   LinkSettings link;
 };
 

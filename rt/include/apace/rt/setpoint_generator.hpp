@@ -1,9 +1,18 @@
 #pragma once
 // What apace-setpoint does each period, without DDS: keeps the latest valid trajectory and
-// odometry (copied into fixed-size members), samples the trajectory at `now`, and holds
-// the last emitted position with zero velocity when the trajectory or the odometry is older
-// than its limit, when a sample is non-finite, or when it would jump further than
-// max_jump_m from the last emitted position. Never emits NaN; never allocates.
+// odometry (copied into fixed-size members) and samples the trajectory at `now`.
+// - Tracking: the sample, when it is within max_jump_m of where the last setpoint stream is
+//   now (the last setpoint moved on by its velocity over the elapsed time).
+// - Rejoining: a sample further away than that, but within max_rejoin_distance_m, is joined
+//   along the straight line: the emitted position is the sample plus an offset that keeps its
+//   direction and shrinks by rejoin_speed_mps (velocity feed-forward: the sample's plus the
+//   closing velocity, which is the exact rate of change of the emitted position); once the
+//   offset is within one closing step it tracks the sample exactly again. A step between
+//   consecutive setpoints is then at most (|v_sample| + rejoin_speed_mps)·dt.
+// - Holding (the last emitted position, zero velocity): the trajectory or the odometry is
+//   older than its limit, a sample is non-finite, or a trajectory starts further than
+//   max_rejoin_distance_m away (a straight line that long is not collision-checked).
+// Never emits NaN; never allocates.
 #include <cstdint>
 
 #include "apace/rt/messages.hpp"
@@ -13,13 +22,17 @@ namespace apace::rt {
 struct SetpointLimits {
   std::int64_t max_trajectory_age_ns = 1'000'000'000;  // since the trajectory's header stamp
   std::int64_t max_odometry_age_ns = 200'000'000;
-  double max_jump_m = 0.5;  // between consecutive setpoints
+  double max_jump_m = 0.5;              // largest discontinuity stepped over between setpoints
+  double rejoin_speed_mps = 1.0;        // closing speed towards a farther trajectory
+  double max_rejoin_distance_m = 1.5;   // farther than this: hold
 };
 
 struct SetpointCounters {
   std::uint64_t tracking = 0;
+  std::uint64_t rejoining = 0;      // closing in on a trajectory further than max_jump_m
+  std::uint64_t rejoins = 0;        // rejoins started
   std::uint64_t held_stale = 0;     // trajectory or odometry too old (or missing)
-  std::uint64_t held_jump = 0;      // sample further than max_jump_m from the last setpoint
+  std::uint64_t held_jump = 0;      // trajectory further than max_rejoin_distance_m
   std::uint64_t held_nonfinite = 0;
   std::uint64_t idle = 0;           // no trajectory yet: the odometry position
 };
@@ -42,6 +55,7 @@ class SetpointGenerator {
   HoldReason last_reason() const noexcept { return reason_; }
   const SetpointCounters& counters() const noexcept { return counters_; }
   bool has_trajectory() const noexcept { return has_traj_; }
+  bool rejoining() const noexcept { return rejoining_; }
 
  private:
   void hold(msg::Setpoint& out, msg::SetpointMode mode) noexcept;
@@ -53,9 +67,14 @@ class SetpointGenerator {
   bool has_odom_ = false;
   bool has_last_ = false;  // a setpoint was emitted
   double last_pos_[3] = {0, 0, 0};
+  double last_vel_[3] = {0, 0, 0};  // of the sample the last setpoint followed (0 when holding)
   double last_yaw_ = 0.0;
+  std::uint64_t last_ns_ = 0;
   bool holding_ = false;
   double hold_pos_[3] = {0, 0, 0};
+  bool rejoining_ = false;
+  double offset_[3] = {0, 0, 0};  // emitted position minus the sample, while rejoining
+  std::uint32_t rejoin_plan_id_ = 0;
   std::uint64_t seq_ = 0;
   HoldReason reason_ = HoldReason::kNoTrajectory;
   SetpointCounters counters_;
