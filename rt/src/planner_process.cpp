@@ -102,6 +102,7 @@ int run_planner(const CommonOptions& options) {
   const std::uint64_t end_ns = stop_time_ns(options.duration_s);
   std::atomic<bool> done{false};
   std::string last_logged_error;
+  bool restart_logged = false;  // "start from the odometry" logged for the current stretch
 
   FlightLimits limits;
   limits.link_timeout_ns = to_ns(cfg->flight.link_timeout_s);
@@ -259,6 +260,7 @@ int run_planner(const CommonOptions& options) {
         req.start_yaw_rad = s.has_yaw ? s.yaw_rad : yaw_of(odom);
         req.start_yaw_rate_radps = s.has_yaw ? s.yaw_rate_radps : 0.0;
         from_trajectory = true;
+        restart_logged = false;
       }
     }
     if (!from_trajectory) {
@@ -270,9 +272,10 @@ int run_planner(const CommonOptions& options) {
       req.start.acceleration_mps2.setZero();
       req.start_yaw_rad = yaw_of(odom);
       req.start_yaw_rate_radps = 0.0;
-      if (have_current)
+      if (have_current && !restart_logged)  // once per stretch of restarts
         log_line(kName, "warn", "start from the odometry: " + std::to_string(deviation_m) +
                                     " m from the current trajectory (planner.max_start_deviation_m)");
+      restart_logged = have_current;
     }
 
     ++pstatus.plans;
