@@ -9,7 +9,6 @@
 // none = connected); it gates planning: fly-to goals are planned in offboard / tracking (and
 // in hold for a new goal with a tracking estimator), hold and land publish a hold trajectory.
 // Every transition is logged and published on rt/apace/flight_state (also once a second).
-#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -234,48 +233,40 @@ int run_planner(const CommonOptions& options) {
     command_seen = goal.command;
     next_plan_ns = now_ns + replan_ns;
 
-    // Start state: the current trajectory at t0 (consecutive plans join), else the odometry.
-    // The deviation compares the odometry with the trajectory at the odometry's own stamp
-    // (its latency is no deviation); beyond max_start_deviation_m the plan starts from the
-    // odometry moved on to t0 with its velocity, and apace-setpoint rejoins it (at most
-    // setpoint.max_rejoin_distance_m away, which the config check keeps above this bound).
+    // Start state: the current trajectory at t0 (consecutive plans join). The odometry is
+    // compared with the trajectory at the odometry's own stamp (its latency is no deviation).
+    // Beyond max_start_deviation_m the start is that trajectory state shifted by the deviation:
+    // the measured position, with the trajectory's velocity, acceleration and yaw (feasible,
+    // and what the vehicle is commanded; the VO's velocity is noisy). apace-setpoint then
+    // rejoins the new trajectory, about the deviation away (within setpoint.max_rejoin_distance_m
+    // by the config check). Without a trajectory: the odometry.
     const std::uint64_t t0 = now_ns + latency_ns;
     PlanRequest req;
     req.goal_m = Eigen::Vector3d(goal.position_m[0], goal.position_m[1], goal.position_m[2]);
     const Eigen::Vector3d odom_p(odom.position_m[0], odom.position_m[1], odom.position_m[2]);
-    const Eigen::Vector3d odom_v(odom.velocity_mps[0], odom.velocity_mps[1], odom.velocity_mps[2]);
-    bool from_trajectory = false;
-    double deviation_m = 0.0;
     if (have_current) {
       const TrajectorySample at_odom = sample_trajectory(current, odom.header.stamp_ns);
-      const Eigen::Vector3d p_odom(at_odom.position_m[0], at_odom.position_m[1], at_odom.position_m[2]);
+      const Eigen::Vector3d offset =
+          odom_p - Eigen::Vector3d(at_odom.position_m[0], at_odom.position_m[1], at_odom.position_m[2]);
+      const bool restart = offset.norm() > cfg->planner.max_start_deviation_m;
       const TrajectorySample s = sample_trajectory(current, t0);
-      const Eigen::Vector3d p(s.position_m[0], s.position_m[1], s.position_m[2]);
-      deviation_m = (p_odom - odom_p).norm();
-      if (deviation_m <= cfg->planner.max_start_deviation_m) {
-        req.start.position_m = p;
-        req.start.velocity_mps = Eigen::Vector3d(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]);
-        req.start.acceleration_mps2 =
-            Eigen::Vector3d(s.acceleration_mps2[0], s.acceleration_mps2[1], s.acceleration_mps2[2]);
-        req.start_yaw_rad = s.has_yaw ? s.yaw_rad : yaw_of(odom);
-        req.start_yaw_rate_radps = s.has_yaw ? s.yaw_rate_radps : 0.0;
-        from_trajectory = true;
-        restart_logged = false;
-      }
-    }
-    if (!from_trajectory) {
-      constexpr double kMaxPropagationS = 0.5;  // older odometry is not moved on further
-      const double age_s =
-          t0 > odom.header.stamp_ns ? std::min(static_cast<double>(t0 - odom.header.stamp_ns) * 1e-9, kMaxPropagationS) : 0.0;
-      req.start.position_m = odom_p + odom_v * age_s;
-      req.start.velocity_mps = odom_v;
+      req.start.position_m = Eigen::Vector3d(s.position_m[0], s.position_m[1], s.position_m[2]);
+      if (restart) req.start.position_m += offset;
+      req.start.velocity_mps = Eigen::Vector3d(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]);
+      req.start.acceleration_mps2 =
+          Eigen::Vector3d(s.acceleration_mps2[0], s.acceleration_mps2[1], s.acceleration_mps2[2]);
+      req.start_yaw_rad = s.has_yaw ? s.yaw_rad : yaw_of(odom);
+      req.start_yaw_rate_radps = s.has_yaw ? s.yaw_rate_radps : 0.0;
+      if (restart && !restart_logged)  // once per stretch of restarts
+        log_line(kName, "warn", "start from the odometry: " + std::to_string(offset.norm()) +
+                                    " m from the current trajectory (planner.max_start_deviation_m)");
+      restart_logged = restart;
+    } else {
+      req.start.position_m = odom_p;
+      req.start.velocity_mps = Eigen::Vector3d(odom.velocity_mps[0], odom.velocity_mps[1], odom.velocity_mps[2]);
       req.start.acceleration_mps2.setZero();
       req.start_yaw_rad = yaw_of(odom);
       req.start_yaw_rate_radps = 0.0;
-      if (have_current && !restart_logged)  // once per stretch of restarts
-        log_line(kName, "warn", "start from the odometry: " + std::to_string(deviation_m) +
-                                    " m from the current trajectory (planner.max_start_deviation_m)");
-      restart_logged = have_current;
     }
 
     ++pstatus.plans;
