@@ -46,8 +46,8 @@ planner:
   expected_latency_s: 0.1                 # a plan starts this far ahead on the current trajectory [0, 1]
   goal_tolerance_m: 0.2                   # at rest this close to the goal: no new plan [0.01, 5]
   max_start_deviation_m: 0.5              # [0.01, 10] odometry further than this from the current trajectory (at the
-                                          # odometry's stamp): plan from the odometry (moved on to the plan's start),
-                                          # else from the trajectory; must be below setpoint.max_rejoin_distance_m
+                                          # odometry's stamp): restart from the trajectory's state shifted by that
+                                          # deviation (apace-setpoint rejoins it); must be below setpoint.max_rejoin_distance_m
 
 flight:                                   # flight state machine (apace-planner): idle -> ready -> offboard -> tracking -> hold -> land
   autopilot_link: none                    # none: no link input, the autopilot counts as connected, armed, offboard, airborne;

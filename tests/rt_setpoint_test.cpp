@@ -2,7 +2,8 @@
 // stale trajectory or odometry, non-finite samples and trajectories beyond
 // max_rejoin_distance_m hold the last position with zero velocity; a trajectory further than
 // max_jump_m is rejoined at rejoin_speed_mps with bounded steps, then tracked exactly;
-// tracking resumes with a fresh trajectory; no NaN ever leaves.
+// tracking resumes with a fresh trajectory; no NaN ever leaves. The planner's start state
+// (plan_start): latency is no deviation; a restart is the trajectory state shifted.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,7 @@
 
 #include "apace/bspline/uniform_bspline.hpp"
 #include "apace/planner/trajectory.hpp"
+#include "apace/rt/plan_start.hpp"
 #include "apace/rt/setpoint_generator.hpp"
 #include "apace/rt/trajectory_message.hpp"
 #include "apace/rt/trajectory_sampler.hpp"
@@ -294,8 +296,9 @@ TEST(RtSetpointGenerator, RejoinsAMovingTrajectoryWithBoundedSteps) {
     EXPECT_LT(step, l.max_jump_m);
     if (s.mode == static_cast<std::uint8_t>(msg::SetpointMode::kRejoining)) {
       EXPECT_EQ(tracking_after, 0) << "no rejoin after tracking again";
-      if (rejoining > 0)  // the emitted positions move at the previous feed-forward velocity
+      if (rejoining > 0) {  // the emitted positions move at the previous feed-forward velocity
         for (int d = 0; d < 3; ++d) EXPECT_NEAR((s.position_m[d] - last[d]) / 0.01, last_v[d], 0.05) << d;
+      }
       ++rejoining;
     } else {
       ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking));
@@ -385,6 +388,53 @@ TEST(RtSetpointGenerator, HoldsBeyondTheRejoinDistanceAndRejoinsAfterAStaleHold)
   EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kRejoining));
   EXPECT_LT(std::fabs(s.position_m[0] - held), 0.02);
   expect_finite(s);
+}
+
+// The planner's start state: without a trajectory the odometry; odometry that is only late
+// (on the trajectory at its own stamp) is no deviation; 1 m off it is a restart at the
+// trajectory's state shifted by that 1 m.
+TEST(RtPlanStart, LatencyIsNoDeviationAndARestartIsTheShiftedTrajectoryState) {
+  const Trajectory tr = line_trajectory();
+  const std::uint64_t t0 = 10 * kSec;
+  const msg::Trajectory m = message_of(tr, t0, t0);
+  PlanRequest req;
+  msg::Odometry o = odometry_at(0.3, t0);
+  o.velocity_mps[0] = 0.5;
+  PlanStart ps = plan_start(nullptr, o, t0, 0.3, req);
+  EXPECT_FALSE(ps.restart);
+  EXPECT_DOUBLE_EQ(req.start.position_m.x(), 0.3);
+  EXPECT_DOUBLE_EQ(req.start.velocity_mps.x(), 0.5);
+  EXPECT_EQ(req.start.acceleration_mps2.norm(), 0.0);
+
+  // The odometry (stamp t0 + 0.3 s) is where the trajectory was then; the plan starts at
+  // t0 + 0.7 s, about 0.3 m further on (a comparison at t0 + 0.7 s would exceed 0.3 m).
+  const std::uint64_t odom_ns = t0 + 3 * kSec / 10, start_ns = t0 + 7 * kSec / 10;
+  const TrajectorySample then = sample_trajectory(m, odom_ns), at = sample_trajectory(m, start_ns);
+  ASSERT_GT(std::hypot(at.position_m[0] - then.position_m[0], at.position_m[1] - then.position_m[1]), 0.3);
+  msg::Odometry late = odometry_at(then.position_m[0], odom_ns);
+  late.position_m[1] = then.position_m[1];
+  late.position_m[2] = then.position_m[2];
+  ps = plan_start(&m, late, start_ns, 0.3, req);
+  EXPECT_FALSE(ps.restart);
+  EXPECT_NEAR(ps.deviation_m, 0.0, 1e-12);
+  for (int d = 0; d < 3; ++d) {
+    EXPECT_DOUBLE_EQ(req.start.position_m[d], at.position_m[d]);
+    EXPECT_DOUBLE_EQ(req.start.velocity_mps[d], at.velocity_mps[d]);
+    EXPECT_DOUBLE_EQ(req.start.acceleration_mps2[d], at.acceleration_mps2[d]);
+  }
+  EXPECT_DOUBLE_EQ(req.start_yaw_rad, at.yaw_rad);
+
+  // 1 m to the side of the trajectory (and a velocity of its own, which is not taken).
+  msg::Odometry off = late;
+  off.position_m[1] += 1.0;
+  off.velocity_mps[1] = 3.0;
+  ps = plan_start(&m, off, start_ns, 0.3, req);
+  EXPECT_TRUE(ps.restart);
+  EXPECT_NEAR(ps.deviation_m, 1.0, 1e-12);
+  EXPECT_NEAR(req.start.position_m.x(), at.position_m[0], 1e-12);
+  EXPECT_NEAR(req.start.position_m.y(), at.position_m[1] + 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(req.start.velocity_mps.y(), at.velocity_mps[1]);
+  EXPECT_DOUBLE_EQ(req.start_yaw_rate_radps, at.yaw_rate_radps);
 }
 
 }  // namespace

@@ -1,8 +1,8 @@
 // apace-planner: loads the scenario (map + feature cloud) once, keeps the latest odometry
 // and goal, and replans every planner.replan_period_s and whenever the goal changes. A plan
 // starts from the current trajectory's state at now + expected_latency_s (so consecutive
-// trajectories join), or from the odometry when there is no current trajectory or it has
-// drifted from the odometry. Every plan runs under the planner's deadline (0.25 s); a
+// trajectories join), shifted by the deviation when the odometry is too far from it
+// (plan_start.hpp), or from the odometry when there is no current trajectory. Every plan runs under the planner's deadline (0.25 s); a
 // failed plan keeps the last valid trajectory (re-sent with a fresh stamp).
 // The flight state machine (flight_state.hpp) runs here on the goal commands, the estimator
 // state (odometry), the planner's own results and the autopilot inputs (flight.autopilot_link:
@@ -15,6 +15,7 @@
 #include "apace/planner/planner_config.hpp"
 #include "apace/rt/autopilot_inputs.hpp"
 #include "apace/rt/flight_state.hpp"
+#include "apace/rt/plan_start.hpp"
 #include "apace/rt/processes.hpp"
 #include "apace/rt/tracing.hpp"
 #include "apace/rt/trajectory_message.hpp"
@@ -24,11 +25,6 @@
 namespace apace::rt {
 
 namespace {
-double yaw_of(const msg::Odometry& o) {
-  const double x = o.orientation_xyzw[0], y = o.orientation_xyzw[1], z = o.orientation_xyzw[2],
-               w = o.orientation_xyzw[3];
-  return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
-}
 GoalCommandInput command_input(std::uint8_t c) {
   switch (static_cast<msg::GoalCommand>(c)) {
     case msg::GoalCommand::kFlyTo: return GoalCommandInput::kFlyTo;
@@ -233,41 +229,16 @@ int run_planner(const CommonOptions& options) {
     command_seen = goal.command;
     next_plan_ns = now_ns + replan_ns;
 
-    // Start state: the current trajectory at t0 (consecutive plans join). The odometry is
-    // compared with the trajectory at the odometry's own stamp (its latency is no deviation).
-    // Beyond max_start_deviation_m the start is that trajectory state shifted by the deviation:
-    // the measured position, with the trajectory's velocity, acceleration and yaw (feasible,
-    // and what the vehicle is commanded; the VO's velocity is noisy). apace-setpoint then
-    // rejoins the new trajectory, about the deviation away (within setpoint.max_rejoin_distance_m
-    // by the config check). Without a trajectory: the odometry.
+    // Start state (plan_start.hpp): the current trajectory at t0, or shifted by the measured
+    // deviation beyond max_start_deviation_m (a restart, which apace-setpoint rejoins).
     const std::uint64_t t0 = now_ns + latency_ns;
     PlanRequest req;
     req.goal_m = Eigen::Vector3d(goal.position_m[0], goal.position_m[1], goal.position_m[2]);
-    const Eigen::Vector3d odom_p(odom.position_m[0], odom.position_m[1], odom.position_m[2]);
-    if (have_current) {
-      const TrajectorySample at_odom = sample_trajectory(current, odom.header.stamp_ns);
-      const Eigen::Vector3d offset =
-          odom_p - Eigen::Vector3d(at_odom.position_m[0], at_odom.position_m[1], at_odom.position_m[2]);
-      const bool restart = offset.norm() > cfg->planner.max_start_deviation_m;
-      const TrajectorySample s = sample_trajectory(current, t0);
-      req.start.position_m = Eigen::Vector3d(s.position_m[0], s.position_m[1], s.position_m[2]);
-      if (restart) req.start.position_m += offset;
-      req.start.velocity_mps = Eigen::Vector3d(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]);
-      req.start.acceleration_mps2 =
-          Eigen::Vector3d(s.acceleration_mps2[0], s.acceleration_mps2[1], s.acceleration_mps2[2]);
-      req.start_yaw_rad = s.has_yaw ? s.yaw_rad : yaw_of(odom);
-      req.start_yaw_rate_radps = s.has_yaw ? s.yaw_rate_radps : 0.0;
-      if (restart && !restart_logged)  // once per stretch of restarts
-        log_line(kName, "warn", "start from the odometry: " + std::to_string(offset.norm()) +
-                                    " m from the current trajectory (planner.max_start_deviation_m)");
-      restart_logged = restart;
-    } else {
-      req.start.position_m = odom_p;
-      req.start.velocity_mps = Eigen::Vector3d(odom.velocity_mps[0], odom.velocity_mps[1], odom.velocity_mps[2]);
-      req.start.acceleration_mps2.setZero();
-      req.start_yaw_rad = yaw_of(odom);
-      req.start_yaw_rate_radps = 0.0;
-    }
+    const PlanStart start = plan_start(have_current ? &current : nullptr, odom, t0, cfg->planner.max_start_deviation_m, req);
+    if (start.restart && !restart_logged)  // once per stretch of restarts
+      log_line(kName, "warn", "start from the odometry: " + std::to_string(start.deviation_m) +
+                                  " m from the current trajectory (planner.max_start_deviation_m)");
+    restart_logged = start.restart;
 
     ++pstatus.plans;
     pstatus.goal_id = goal.goal_id;
