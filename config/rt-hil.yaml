@@ -29,10 +29,10 @@ planner:
   planner_config: planner.yaml
   # apace-sim flies from its own true state (like motion capture), not from the VO: a VO error
   # never shows as the vehicle being off its trajectory, only as odometry off the trajectory.
-  # Here the deviation measures the VO error (1.0-2.6 m in the paper room at 2 m/s, hil/README.md),
+  # Here the deviation measures the VO error (0.5-4.3 m in the paper room at 2 m/s, hil/README.md),
   # and a restart from the odometry moves the vehicle by that error at every replan (the
   # rejoin flies it) without ever reducing it. Above the VO errors seen.
-  max_start_deviation_m: 3.0
+  max_start_deviation_m: 4.5
 
 setpoint:
-  max_rejoin_distance_m: 3.5              # above planner.max_start_deviation_m (checked at load)
+  max_rejoin_distance_m: 5.0              # above planner.max_start_deviation_m (checked at load)
