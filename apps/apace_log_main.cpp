@@ -5,6 +5,7 @@
 
 #include "apace/app/cli.hpp"
 #include "apace/hil/log_tools.hpp"
+#include "apace/hil/synthetic_log.hpp"
 
 namespace {
 constexpr const char* kUsage =
@@ -12,10 +13,13 @@ constexpr const char* kUsage =
     "       apace-log cat FILE [--topic T] [--limit N]\n"
     "       apace-log export-csv FILE [--topic T] [--out FILE.csv]\n"
     "       apace-log recover FILE --out FILE.mcap [--compression zstd|lz4|none]\n"
+    "       apace-log synth OUT.mcap --scenario FILE [--duration S] [--rate HZ] [--speed MPS] [--compression C]\n"
     "  info        topics, schemas, message counts, rates and the time range\n"
     "  cat         one line per message, decoded (header and main fields)\n"
     "  export-csv  Odometry (default: every Odometry topic) or Setpoint (--topic) as CSV\n"
     "  recover     copies the complete chunks of a file cut off by a crash into a new file with summary\n"
+    "  synth       writes a synthetic flight log: odometry (default 4 s at 50 Hz, moving along the start\n"
+    "              heading at up to 0.5 m/s) and the scenario's goal, for deterministic replay tests\n"
     "Errors name the byte offset of the bad record. Exit 0 on success, 1 on a bad file, 2 for bad usage.\n";
 int usage_error(const std::string& m) {
   std::cerr << "apace-log: " << m << "\n";
@@ -29,7 +33,8 @@ int fail(const std::string& m) {
 
 int main(int argc, char** argv) {
   using namespace apace;
-  const CliSpec spec{"apace-log", kUsage, {"--topic", "--limit", "--out", "--compression"}, {}};
+  const CliSpec spec{"apace-log", kUsage, {"--topic", "--limit", "--out", "--compression", "--scenario", "--duration", "--rate",
+                                  "--speed"}, {}};
   int code = 0;
   const auto args = parse_cli(argc, argv, spec, &code);
   if (!args) return code;
@@ -94,5 +99,31 @@ int main(int argc, char** argv) {
     if (!r->stopped_at.empty()) std::cout << "the valid part ends at: " << r->stopped_at << "\n";
     return 0;
   }
-  return usage_error("unknown command '" + cmd + "' (info, cat, export-csv, recover)");
+  if (cmd == "synth") {
+    if (auto e = only({"--scenario", "--duration", "--rate", "--speed", "--compression"}); !e.empty()) return usage_error(e);
+    hil::SyntheticLogOptions o;
+    o.out_path = file;
+    const auto scenario = args->get("--scenario");
+    if (!scenario) return usage_error("synth needs --scenario FILE");
+    o.scenario_path = *scenario;
+    auto number = [&](const char* key, double* v) {
+      const auto t = args->get(key);
+      if (!t) return true;
+      char* end = nullptr;
+      *v = std::strtod(t->c_str(), &end);
+      return end != t->c_str() && *end == '\0';
+    };
+    if (!number("--duration", &o.duration_s) || !number("--rate", &o.odometry_rate_hz) || !number("--speed", &o.speed_mps))
+      return usage_error("--duration, --rate, --speed: numbers");
+    if (const auto c = args->get("--compression")) {
+      const auto k = hil::mcap::parse_compression(*c == "none" ? "" : *c);
+      if (!k || c->empty()) return usage_error("--compression: zstd, lz4 or none, got '" + *c + "'");
+      o.compression = *k;
+    }
+    auto r = hil::write_synthetic_log(o);
+    if (!r) return fail(r.error().message);
+    std::cout << "wrote " << r->messages << " messages to " << file << "\n";
+    return 0;
+  }
+  return usage_error("unknown command '" + cmd + "' (info, cat, export-csv, recover, synth)");
 }

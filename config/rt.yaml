@@ -7,6 +7,12 @@ schedule: schedule.yaml                   # optional; no real-time settings with
 log_dir: out/rt                           # histograms at shutdown (relative to the working directory)
 status_period_s: 1.0                      # rt/apace/loop_status [0.05, 60]
 
+clock:                                    # where the processes' loops take their time from
+  source: monotonic                       # monotonic (flight) | lockstep: stepped by apace-replay --deterministic on
+                                          # rt/apace/clock (simulated time, every topic reliable, planner on
+                                          # iteration budgets only: bit-identical replays; rt/README.md)
+  timeout_s: 30.0                         # [0.1, 3600] lockstep: no clock step or required input this long: exit 1
+
 launch:                                   # apace-launch
   sim: false                              # also start apace-sim (HIL: set vio.source camera_topic)
 

@@ -119,6 +119,11 @@ if(TARGET apace_hil_log)
   # Runs node on tests/mcap_js/read_mcap.mjs (packages: scripts/install-deps).
   apace_test(mcap_conformance_test SOURCES mcap_conformance_test.cpp DEPS apace::hil_log LABELS integration TIMEOUT 120)
 endif()
+# Deterministic replay: tests/data/lockstep_flight.mcap through apace-planner + apace-setpoint.
+if(TARGET apace-replay AND TARGET apace-planner AND TARGET apace-setpoint)
+  apace_test(lockstep_replay_test SOURCES lockstep_replay_test.cpp DEPS apace::rt LABELS integration TIMEOUT 300)
+  add_dependencies(lockstep_replay_test apace-replay apace-planner apace-setpoint apace-log)
+endif()
 if(TARGET apace-record AND TARGET apace-log AND TARGET apace-replay)
   apace_test(mcap_record_test SOURCES mcap_record_test.cpp DEPS apace::hil_log LABELS integration TIMEOUT 120)
   add_dependencies(mcap_record_test apace-record apace-log apace-replay)

@@ -3,6 +3,7 @@
 // samples, transient-local late joiners, waitset wake-ups, errors carrying DDS text.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -68,6 +69,21 @@ TEST(RtQos, OneTablePerProfile) {
     EXPECT_EQ(hist, DDS_HISTORY_KEEP_LAST);
     EXPECT_EQ(depth, s.depth);
   }
+}
+
+// Lock-step runs: every profile reliable and transient local, deep enough; frames keep depth 1.
+TEST(RtQos, LockstepOverride) {
+  for (QosProfile p : {QosProfile::kSensorData, QosProfile::kSharedMemoryStream, QosProfile::kLatchedState,
+                       QosProfile::kStatus, QosProfile::kSensorDataLatched, QosProfile::kClock}) {
+    const QosSpec s = lockstep_spec(p);
+    EXPECT_TRUE(s.reliable) << qos_name(p);
+    EXPECT_TRUE(s.transient_local) << qos_name(p);
+    EXPECT_GT(s.max_blocking_ns, 0) << qos_name(p);
+    EXPECT_EQ(s.depth, p == QosProfile::kSharedMemoryStream ? 1 : std::max(kLockstepDepth, qos_spec(p).depth)) << qos_name(p);
+  }
+  EXPECT_FALSE(lockstep_qos());  // off unless a lock-step process turns it on
+  EXPECT_EQ(MessageTraits<msg::Clock>::kQos, QosProfile::kClock);
+  EXPECT_TRUE(qos_spec(QosProfile::kClock).reliable);
 }
 
 TEST(RtDds, ErrorsCarryTheDdsText) {

@@ -37,6 +37,8 @@ TEST(RtMessages, FixedSizeRos2Names) {
   expect_named<msg::LoopStatus>("apace_msgs::msg::dds_::LoopStatus_");
   expect_named<msg::AutopilotStatus>("apace_msgs::msg::dds_::AutopilotStatus_");
   expect_named<msg::FlightState>("apace_msgs::msg::dds_::FlightState_");
+  expect_named<msg::Clock>("apace_msgs::msg::dds_::Clock_");
+  expect_named<msg::ClockAck>("apace_msgs::msg::dds_::ClockAck_");
   EXPECT_EQ(std::string(kGroundTruthTopic).rfind("rt/apace/", 0), 0u);
 }
 
@@ -151,7 +153,8 @@ TEST(RtMessages, RoudiMempoolsHoldEveryMessage) {
   for (std::size_t p : pools) EXPECT_EQ(p % 64, 0u) << p;
   for (std::size_t size : {sizeof(msg::CameraFrames), sizeof(msg::Features), sizeof(msg::Odometry), sizeof(msg::Goal),
                            sizeof(msg::Trajectory), sizeof(msg::PlannerStatus), sizeof(msg::Setpoint),
-                           sizeof(msg::LoopStatus), sizeof(msg::AutopilotStatus), sizeof(msg::FlightState)}) {
+                           sizeof(msg::LoopStatus), sizeof(msg::AutopilotStatus), sizeof(msg::FlightState),
+                           sizeof(msg::Clock), sizeof(msg::ClockAck)}) {
     bool fits = false;
     for (std::size_t p : pools) fits = fits || p >= size + kHeaderAllowance;
     EXPECT_TRUE(fits) << "no mempool holds a " << size << "-byte message";
@@ -199,7 +202,8 @@ TEST(RtMessages, Ros2MsgFilesMatchIdl) {
   const std::filesystem::path src(APACE_SOURCE_DIR);
   const std::string idl = read_text(src / "rt/msg/apace_msgs.idl");
   for (const char* name : {"Header", "CameraFrames", "Feature", "Features", "Odometry", "Goal", "Trajectory",
-                           "PlannerStatus", "Setpoint", "LoopStatus", "AutopilotStatus", "FlightState"}) {
+                           "PlannerStatus", "Setpoint", "LoopStatus", "AutopilotStatus", "FlightState", "Clock",
+                           "ClockAck"}) {
     const auto path = src / "rt/msg/ros2" / (std::string(name) + ".msg");
     ASSERT_TRUE(std::filesystem::exists(path)) << path;
     const auto want = idl_fields(idl, name);

@@ -238,6 +238,27 @@ TEST(RtProcessConfig, StrictErrorsNameTheKey) {
   EXPECT_NE(ages.error().message.find("setpoint.max_trajectory_age_s"), std::string::npos) << ages.error().message;
 }
 
+// clock: monotonic by default; lockstep parses; a wrong source or timeout names the key.
+TEST(RtProcessConfig, ClockSection) {
+  const std::string base = "version: 1\nscenario: s.yaml\ndds: {udp_config: u.xml, shm_config: s.xml}\n";
+  auto d = parse_process_config(base, "rt.yaml", "");
+  ASSERT_TRUE(d) << d.error().message;
+  EXPECT_EQ(d->clock.source, "monotonic");
+  auto l = parse_process_config(base + "clock: {source: lockstep, timeout_s: 5}\n", "rt.yaml", "");
+  ASSERT_TRUE(l) << l.error().message;
+  EXPECT_EQ(l->clock.source, "lockstep");
+  EXPECT_DOUBLE_EQ(l->clock.timeout_s, 5.0);
+  auto bad = parse_process_config(base + "clock: {source: realtime}\n", "rt.yaml", "");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("clock.source"), std::string::npos) << bad.error().message;
+  auto range = parse_process_config(base + "clock: {timeout_s: 0}\n", "rt.yaml", "");
+  ASSERT_FALSE(range);
+  EXPECT_NE(range.error().message.find("clock.timeout_s"), std::string::npos) << range.error().message;
+  auto shipped = load_process_config(std::string(APACE_SOURCE_DIR) + "/config/rt.yaml");
+  ASSERT_TRUE(shipped) << shipped.error().message;
+  EXPECT_EQ(shipped->clock.source, "monotonic");
+}
+
 // setpoint.link: the shipped default is none; each backend's keys parse and are checked.
 TEST(RtProcessConfig, SetpointLinkSection) {
   const std::string base = "version: 1\nscenario: s.yaml\ndds: {udp_config: u.xml, shm_config: s.xml}\n";

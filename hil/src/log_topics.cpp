@@ -21,6 +21,7 @@ const std::vector<LogTopic>& table() {
       entry<rt::msg::Odometry>("Odometry"),         entry<rt::msg::Goal>("Goal"),
       entry<rt::msg::Trajectory>("Trajectory"),     entry<rt::msg::PlannerStatus>("PlannerStatus"),
       entry<rt::msg::Setpoint>("Setpoint"),         entry<rt::msg::LoopStatus>("LoopStatus"),
+      entry<rt::msg::Clock>("Clock"),               entry<rt::msg::ClockAck>("ClockAck"),
   };
   return t;
 }

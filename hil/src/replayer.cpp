@@ -8,6 +8,7 @@
 
 #include "apace/hil/log_topics.hpp"
 #include "apace/hil/mcap_reader.hpp"
+#include "replayer_impl.hpp"
 #include "apace/rt/messages.hpp"
 
 namespace apace::hil {
@@ -27,20 +28,16 @@ std::vector<std::string> default_replay_topics(const std::vector<std::string>& i
   return out;
 }
 
-struct Replayer::Impl {
-  struct Output {
-    const LogTopic* topic = nullptr;
-    rt::Entity dds_topic, writer;
-  };
-  ReplayOptions options;
-  mcap::McapReader reader;
-  std::map<std::uint16_t, Output> outputs;  // by channel id; channels not replayed are absent
-  std::vector<std::string> names;
-  ReplayStats stats;
-  std::vector<std::uint8_t> scratch;
-  std::unique_ptr<std::max_align_t[]> sample;
-  std::size_t sample_size = 0;
-};
+std::vector<std::string> default_lockstep_topics(const std::vector<std::string>& in_file,
+                                                 const std::vector<std::string>& processes) {
+  const bool with_vio = std::find(processes.begin(), processes.end(), "apace-vio") != processes.end();
+  std::vector<std::string> out;
+  for (const auto& t : in_file)
+    if (t == rt::MessageTraits<rt::msg::CameraFrames>::kTopic || t == rt::MessageTraits<rt::msg::Goal>::kTopic ||
+        (!with_vio && t == rt::MessageTraits<rt::msg::Odometry>::kTopic))
+      out.push_back(t);
+  return out;
+}
 
 Replayer::Replayer() = default;
 Replayer::Replayer(Replayer&&) noexcept = default;
@@ -50,6 +47,15 @@ Replayer::~Replayer() = default;
 Result<Replayer> Replayer::create(const rt::Participant& participant, const ReplayOptions& options) {
   if (!(options.rate > 0.0) || options.rate > 1000.0)
     return make_error(ErrorCode::kInvalidArgument, "--rate must be in (0, 1000]");
+  if (options.deterministic) {
+    if (options.loop) return make_error(ErrorCode::kInvalidArgument, "--deterministic and --loop exclude each other");
+    if (options.processes.empty()) return make_error(ErrorCode::kInvalidArgument, "--processes: empty list");
+    for (const auto& p : options.processes)
+      if (p.empty() || p.size() > 15) return make_error(ErrorCode::kInvalidArgument, "--processes: '" + p + "' is not a process name");
+    if (!(options.step_s >= 1e-4 && options.step_s <= 1.0))
+      return make_error(ErrorCode::kInvalidArgument, "--step-ms must be in [0.1, 1000]");
+    rt::set_lockstep_qos(true);  // before the writers: the processes' lock-step QoS
+  }
   auto reader = mcap::McapReader::open_file(options.path);
   if (!reader) return Unexpected<Error>{reader.error()};
   Replayer r;
@@ -69,13 +75,18 @@ Result<Replayer> Replayer::create(const rt::Participant& participant, const Repl
   std::vector<std::string> in_file;
   for (const auto& c : channels) in_file.push_back(c.topic);
   std::vector<std::string> wanted = options.topics;
-  if (wanted.empty()) wanted = default_replay_topics(in_file);
+  if (wanted.empty()) wanted = options.deterministic ? default_lockstep_topics(in_file, options.processes)
+                                                    : default_replay_topics(in_file);
   const bool all = wanted.size() == 1 && wanted[0] == "all";
   for (const auto& w : wanted)
     if (!all && std::find(in_file.begin(), in_file.end(), w) == in_file.end())
       return make_error(ErrorCode::kInvalidArgument, options.path + " has no topic " + w);
   for (const auto& c : channels) {
     if (!all && std::find(wanted.begin(), wanted.end(), c.topic) == wanted.end()) continue;
+    if (options.deterministic && c.topic.rfind(rt::MessageTraits<rt::msg::Clock>::kTopic, 0) == 0) {
+      if (all) continue;  // a recorded lock-step run's own clock: never replayed into a new one
+      return make_error(ErrorCode::kInvalidArgument, c.topic + ": the conductor makes its own clock");
+    }
     const LogTopic* t = find_log_topic(c.topic);
     const auto schema = std::find_if(schemas.begin(), schemas.end(), [&](const auto& s) { return s.id == c.schema_id; });
     if (!t || schema == schemas.end() || schema->name != t->schema_name() || c.message_encoding != "cdr") {
@@ -103,6 +114,7 @@ Result<Replayer> Replayer::create(const rt::Participant& participant, const Repl
 
 Status Replayer::run(const std::atomic<bool>& stop) {
   auto& m = *impl_;
+  if (m.options.deterministic) return run_lockstep(m, stop);
   // Discovery: give every writer a chance to match before the first sample goes out.
   const std::uint64_t wait_end = mono_ns() + static_cast<std::uint64_t>(m.options.wait_for_readers_s * 1e9);
   while (mono_ns() < wait_end && !stop.load()) {

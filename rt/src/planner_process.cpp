@@ -52,6 +52,8 @@ int run_planner(const CommonOptions& options) {
     if (log_failure(kName, pc)) return 2;
     planner_config = *pc;
   }
+  // Lock-step replay is bit-identical only without wall-time limits: iterations bound the plan.
+  if (cfg->clock.source == "lockstep") planner_config = iteration_budgets_only(planner_config);
   auto world = build_world(*scenario);
   if (log_failure(kName, world)) return 2;
   auto planner = make_planner(cfg->planner.method, *world, planner_config);
@@ -81,6 +83,13 @@ int run_planner(const CommonOptions& options) {
   if (log_failure(kName, first_error(goal_reader, odom_reader, traj_writer, pstatus_writer, lstatus_writer,
                                      flight_writer, autopilot_reader)))
     return 1;
+  // Polls inputs at 50 Hz; planning runs inside the iteration.
+  auto loop_r = ClockedLoop::create(pp, kName, 20'000'000, cfg->clock, stop);
+  if (log_failure(kName, loop_r)) return 1;
+  ClockedLoop& loop = *loop_r;
+  if (log_failure(kName, first_error(loop.gate_input(msg::ClockTopic::kGoal, *goal_reader),
+                                     loop.gate_input(msg::ClockTopic::kOdometry, *odom_reader))))
+    return 1;
   log_line(kName, "info", "planner=" + cfg->planner.method + " scenario=" + cfg->scenario + " deadline_s=" +
                               std::to_string(planner_config.deadline_s));
 
@@ -97,8 +106,8 @@ int run_planner(const CommonOptions& options) {
   const auto replan_ns = static_cast<std::uint64_t>(cfg->planner.replan_period_s * 1e9);
   const auto latency_ns = static_cast<std::uint64_t>(cfg->planner.expected_latency_s * 1e9);
   const auto status_period_ns = static_cast<std::uint64_t>(cfg->status_period_s * 1e9);
-  std::uint64_t next_plan_ns = 0, next_status_ns = monotonic_ns() + status_period_ns;
-  const std::uint64_t end_ns = stop_time_ns(options.duration_s);
+  std::uint64_t next_plan_ns = 0, next_status_ns = loop.now_ns() + status_period_ns;
+  const std::uint64_t end_ns = loop.stop_time_ns(options.duration_s);
   std::atomic<bool> done{false};
   std::string last_logged_error;
 
@@ -120,6 +129,8 @@ int run_planner(const CommonOptions& options) {
   // link). Its last_heard_ns stops moving when the link or apace-setpoint goes away, so the
   // link timeout applies either way.
   const bool link_configured = cfg->flight.autopilot_link != "none";
+  if (link_configured)
+    if (auto g = loop.gate_input(msg::ClockTopic::kAutopilotStatus, *autopilot_reader); log_failure(kName, g)) return 1;
   msg::AutopilotStatus autopilot{};
   ReceiveCounters autopilot_rx;
   log_line(kName, "info", "flight state machine: autopilot_link=" + cfg->flight.autopilot_link +
@@ -136,12 +147,12 @@ int run_planner(const CommonOptions& options) {
 
   // Stamped when published (after planning), so its age at the setpoint is the transport's.
   auto publish_current = [&](std::uint64_t) {
-    stamp(current.header, msg::kFrameMapEnu, ++traj_seq, monotonic_ns());
+    stamp(current.header, msg::kFrameMapEnu, ++traj_seq, loop.now_ns());
     if (!traj_writer->write(current)) ++dds_errors;
   };
 
+  loop.report_output(msg::ClockTopic::kTrajectory, [&] { return traj_seq; });
   apply_schedule_entry(kName, "plan", *cfg);
-  PeriodicLoop loop(20'000'000);  // polls inputs at 50 Hz; planning runs inside the iteration
   auto body = [&](std::uint64_t now_ns) {
     if (stop.load(std::memory_order_relaxed) || (end_ns != 0 && now_ns >= end_ns)) {
       done.store(true, std::memory_order_relaxed);
@@ -222,7 +233,7 @@ int run_planner(const CommonOptions& options) {
         goal_id_seen = goal.goal_id;
         command_seen = goal.command;
         pstatus.goal_id = goal.goal_id;
-        stamp(pstatus.header, msg::kFrameMapEnu, ++pstatus_seq, monotonic_ns());
+        stamp(pstatus.header, msg::kFrameMapEnu, ++pstatus_seq, loop.now_ns());
         if (!pstatus_writer->write(pstatus)) ++dds_errors;
       }
       return;
@@ -327,11 +338,12 @@ int run_planner(const CommonOptions& options) {
       }
     }
     pstatus.plan_id = plan_id;
-    stamp(pstatus.header, msg::kFrameMapEnu, ++pstatus_seq, monotonic_ns());
+    stamp(pstatus.header, msg::kFrameMapEnu, ++pstatus_seq, loop.now_ns());
     if (!pstatus_writer->write(pstatus)) ++dds_errors;
   };
   auto r = loop.run(body, done);
   if (!r) log_line(kName, "error", r.error().text());
+  if (!loop.failure().empty()) log_line(kName, "error", loop.failure());
   std::ostringstream extra;
   extra << "\"plans\":" << pstatus.plans << ",\"failures\":" << pstatus.failures
         << ",\"deadline_misses\":" << pstatus.deadline_misses << ",\"dropped\":{\"goal\":" << goal_rx.rejected()
@@ -340,7 +352,7 @@ int run_planner(const CommonOptions& options) {
   if (path) log_line(kName, "info", "histograms: " + *path);
   else log_line(kName, "warn", path.error().message);
   log_line(kName, "info", "stopped: " + extra.str());
-  return r ? 0 : 1;
+  return r && loop.failure().empty() ? 0 : 1;
 }
 
 }  // namespace apace::rt

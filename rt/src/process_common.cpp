@@ -40,6 +40,12 @@ Result<ProcessConfig> load_with_overrides(const CommonOptions& options) {
 }
 
 Result<Transport> open_transport(std::string_view process, const ProcessConfig& config) {
+  if (config.clock.source == "lockstep") {
+    // Before any writer or reader exists: every profile reliable + transient local (qos.hpp).
+    set_lockstep_qos(true);
+    log_line(process, "info", "clock=lockstep: stepped on rt/apace/clock, every topic reliable, timeout " +
+                                  std::to_string(config.clock.timeout_s) + " s");
+  }
   const RoudiProbe probe = config.dds.shared_memory ? probe_roudi() : RoudiProbe{};
   const TransportChoice choice =
       choose_transport(config.dds.shared_memory, config.dds.udp_config, config.dds.shm_config, probe);
@@ -74,13 +80,18 @@ void apply_schedule_entry(std::string_view process, std::string_view thread, con
 void fill_loop_status(msg::LoopStatus& out, std::string_view process, std::string_view loop, std::uint64_t seq,
                       std::uint64_t now_ns, const PeriodicLoop& l, std::uint64_t dropped,
                       const WriteCounters& writes) noexcept {
+  fill_loop_status(out, process, loop, seq, now_ns, l.period_ns(), l.stats(), dropped, writes);
+}
+
+void fill_loop_status(msg::LoopStatus& out, std::string_view process, std::string_view loop, std::uint64_t seq,
+                      std::uint64_t now_ns, std::int64_t period_ns, const LoopStats& s, std::uint64_t dropped,
+                      const WriteCounters& writes) noexcept {
   stamp(out.header, msg::kFrameMapEnu, seq, now_ns);
   std::memset(out.process, 0, sizeof out.process);
   std::memset(out.loop, 0, sizeof out.loop);
   std::memcpy(out.process, process.data(), std::min(process.size(), sizeof out.process - 1));
   std::memcpy(out.loop, loop.data(), std::min(loop.size(), sizeof out.loop - 1));
-  const LoopStats& s = l.stats();
-  out.period_ns = static_cast<std::uint64_t>(l.period_ns());
+  out.period_ns = static_cast<std::uint64_t>(period_ns);
   out.iterations = s.iterations;
   out.overruns = s.overruns;
   out.dropped_messages = dropped;

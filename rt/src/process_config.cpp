@@ -131,6 +131,12 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     if (auto link = sp->optional("link")) read_link(*link, c.setpoint.link);
     sp->finish();
   }
+  if (auto cl = root.optional("clock")) {
+    if (auto n = cl->optional("source"))
+      c.clock.source = n->choice<std::string>({{"monotonic", "monotonic"}, {"lockstep", "lockstep"}});
+    c.clock.timeout_s = cl->number_or("timeout_s", c.clock.timeout_s, 0.1, 3600.0);
+    cl->finish();
+  }
   root.finish();
   if (!doc.ok()) return Unexpected<Error>{doc.error()};
   if (c.vio.source == "directory" && c.vio.directory.empty())

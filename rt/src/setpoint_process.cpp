@@ -72,13 +72,20 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   std::uint64_t ap_seq = 0, link_refused = 0;
   char change_line[256];
 
+  auto loop_r = ClockedLoop::create(pp, kName, static_cast<std::int64_t>(1e9 / cfg->setpoint.rate_hz), cfg->clock, stop);
+  if (log_failure(kName, loop_r)) return 1;
+  ClockedLoop& loop = *loop_r;
+  if (log_failure(kName, first_error(loop.gate_input(msg::ClockTopic::kTrajectory, *traj_reader),
+                                     loop.gate_input(msg::ClockTopic::kOdometry, *odom_reader))))
+    return 1;
+  loop.report_output(msg::ClockTopic::kSetpoint, [&] { return sp.header.seq; });
+  loop.report_output(msg::ClockTopic::kAutopilotStatus, [&] { return ap_seq; });
   apply_schedule_entry(kName, "loop", *cfg);
-  PeriodicLoop loop(static_cast<std::int64_t>(1e9 / cfg->setpoint.rate_hz));
   const std::uint64_t status_period_ns = static_cast<std::uint64_t>(cfg->status_period_s * 1e9);
-  const std::uint64_t end_ns = stop_time_ns(options.duration_s);
-  std::uint64_t next_status_ns = monotonic_ns() + status_period_ns;
+  const std::uint64_t end_ns = loop.stop_time_ns(options.duration_s);
+  std::uint64_t next_status_ns = loop.now_ns() + status_period_ns;
   const std::uint64_t ap_period_ns = static_cast<std::uint64_t>(1e9 / link_cfg.status_rate_hz);
-  std::uint64_t next_ap_ns = monotonic_ns();
+  std::uint64_t next_ap_ns = loop.now_ns();
   std::atomic<bool> done{false};
   log_line(kName, "info", "running at " + std::to_string(cfg->setpoint.rate_hz) + " Hz");
 
@@ -128,6 +135,7 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   // The loop checks `done` (set inside the body) as its stop flag.
   auto r = loop.run(body, done);
   if (!r) log_line(kName, "error", r.error().text());
+  if (!loop.failure().empty()) log_line(kName, "error", loop.failure());
 
   const SetpointCounters& c = generator.counters();
   std::ostringstream extra;
@@ -139,7 +147,7 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
         << sp_writer->counters().loaned << ",\"copied\":" << sp_writer->counters().copied
         << "},\"dds_errors\":" << dds_errors;
   if (sink) {
-    sink->status(monotonic_ns(), ap);
+    sink->status(loop.now_ns(), ap);
     extra << ",\"link\":{\"kind\":\"" << link_cfg.kind << "\",\"state\":" << static_cast<int>(ap.link_state)
           << ",\"setpoints_sent\":" << ap.setpoints_sent << ",\"send_failures\":" << ap.send_failures
           << ",\"refused\":" << link_refused << ",\"malformed\":" << ap.malformed << "}";
@@ -150,7 +158,7 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   else
     log_line(kName, "warn", path.error().message);
   log_line(kName, "info", "stopped: " + extra.str());
-  return r ? 0 : 1;
+  return r && loop.failure().empty() ? 0 : 1;
 }
 
 }  // namespace apace::rt

@@ -80,11 +80,20 @@ int run_vio(const CommonOptions& options) {
   std::uint64_t dds_errors = 0, status_seq = 0, feat_seq = 0, tick = 0;
   int exit_code = 0;
 
+  // Lockstep: the simulated source only (a frame source has its own camera reader and clock).
+  if (cfg->clock.source == "lockstep" && !simulated) {
+    log_line(kName, "error", "clock.source lockstep: only vio.source simulated is supported so far");
+    return 2;
+  }
+  auto loop_r = ClockedLoop::create(pp, kName, static_cast<std::int64_t>(1e9 / cfg->vio.rate_hz), cfg->clock, stop);
+  if (log_failure(kName, loop_r)) return 1;
+  ClockedLoop& loop = *loop_r;
+  if (auto g = loop.gate_input(msg::ClockTopic::kSetpoint, *sp_reader); log_failure(kName, g)) return 1;
+  loop.report_output(msg::ClockTopic::kOdometry, [&] { return odom.header.seq; });
   apply_schedule_entry(kName, "loop", *cfg);
-  PeriodicLoop loop(static_cast<std::int64_t>(1e9 / cfg->vio.rate_hz));
   const auto status_period_ns = static_cast<std::uint64_t>(cfg->status_period_s * 1e9);
-  const std::uint64_t end_ns = stop_time_ns(options.duration_s);
-  std::uint64_t next_status_ns = monotonic_ns() + status_period_ns;
+  const std::uint64_t end_ns = loop.stop_time_ns(options.duration_s);
+  std::uint64_t next_status_ns = loop.now_ns() + status_period_ns;
   std::atomic<bool> done{false};
 
   auto body = [&](std::uint64_t now_ns) noexcept {
@@ -125,6 +134,10 @@ int run_vio(const CommonOptions& options) {
   };
   auto r = loop.run(body, done);
   if (!r) log_line(kName, "error", r.error().text());
+  if (!loop.failure().empty()) {
+    log_line(kName, "error", loop.failure());
+    exit_code = 1;
+  }
   if (visual && visual->error()) {
     log_line(kName, "error", visual->error()->message);
     exit_code = 1;

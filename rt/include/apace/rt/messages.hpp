@@ -23,6 +23,8 @@ using FlightState = apace_msgs_msg_dds__FlightState_;
 using Setpoint = apace_msgs_msg_dds__Setpoint_;
 using LoopStatus = apace_msgs_msg_dds__LoopStatus_;
 using AutopilotStatus = apace_msgs_msg_dds__AutopilotStatus_;
+using Clock = apace_msgs_msg_dds__Clock_;
+using ClockAck = apace_msgs_msg_dds__ClockAck_;
 
 inline constexpr std::uint16_t kVersion = apace_msgs_msg_MSG_VERSION;
 inline constexpr std::uint32_t kImageWidthPx = apace_msgs_msg_IMAGE_WIDTH_PX;
@@ -33,6 +35,16 @@ inline constexpr std::uint32_t kHistogramBuckets = apace_msgs_msg_HISTOGRAM_BUCK
 inline constexpr std::uint8_t kFrameMapEnu = apace_msgs_msg_FRAME_MAP_ENU;
 inline constexpr std::uint8_t kFrameBodyFlu = apace_msgs_msg_FRAME_BODY_FLU;
 inline constexpr std::uint8_t kFrameCameraLeft = apace_msgs_msg_FRAME_CAMERA_LEFT;
+inline constexpr std::uint32_t kClockTopics = apace_msgs_msg_CLOCK_TOPICS;
+enum class ClockTopic : std::uint8_t {
+  kCameraFrames = apace_msgs_msg_CLOCK_TOPIC_CAMERA_FRAMES,
+  kOdometry = apace_msgs_msg_CLOCK_TOPIC_ODOMETRY,
+  kGoal = apace_msgs_msg_CLOCK_TOPIC_GOAL,
+  kTrajectory = apace_msgs_msg_CLOCK_TOPIC_TRAJECTORY,
+  kSetpoint = apace_msgs_msg_CLOCK_TOPIC_SETPOINT,
+  kAutopilotStatus = apace_msgs_msg_CLOCK_TOPIC_AUTOPILOT_STATUS,
+};
+enum class ClockCommand : std::uint8_t { kStep = apace_msgs_msg_CLOCK_COMMAND_STEP, kEnd = apace_msgs_msg_CLOCK_COMMAND_END };
 
 enum class EstimatorState : std::uint8_t { kInitializing = 0, kTracking = 1, kDegraded = 2, kLost = 3 };
 enum class OdometrySource : std::uint8_t { kSimulated = 0, kVisualOdometry = 1, kGroundTruth = 2 };
@@ -53,6 +65,8 @@ APACE_RT_MESSAGE(msg::FlightState, apace_msgs_msg_dds__FlightState_, "rt/apace/f
 APACE_RT_MESSAGE(msg::Setpoint, apace_msgs_msg_dds__Setpoint_, "rt/apace/setpoint", QosProfile::kSensorData)
 APACE_RT_MESSAGE(msg::LoopStatus, apace_msgs_msg_dds__LoopStatus_, "rt/apace/loop_status", QosProfile::kStatus)
 APACE_RT_MESSAGE(msg::AutopilotStatus, apace_msgs_msg_dds__AutopilotStatus_, "rt/apace/autopilot/status", QosProfile::kStatus)
+APACE_RT_MESSAGE(msg::Clock, apace_msgs_msg_dds__Clock_, "rt/apace/clock", QosProfile::kClock)
+APACE_RT_MESSAGE(msg::ClockAck, apace_msgs_msg_dds__ClockAck_, "rt/apace/clock/ack", QosProfile::kClock)
 #undef APACE_RT_MESSAGE
 
 // Why a received sample was rejected.

@@ -57,6 +57,9 @@ void apply_schedule_entry(std::string_view process, std::string_view thread, con
 void fill_loop_status(msg::LoopStatus& out, std::string_view process, std::string_view loop, std::uint64_t seq,
                       std::uint64_t now_ns, const PeriodicLoop& l, std::uint64_t dropped,
                       const WriteCounters& writes) noexcept;
+void fill_loop_status(msg::LoopStatus& out, std::string_view process, std::string_view loop, std::uint64_t seq,
+                      std::uint64_t now_ns, std::int64_t period_ns, const LoopStats& stats, std::uint64_t dropped,
+                      const WriteCounters& writes) noexcept;
 
 // Writes DIR/<process>-<loop>-histograms.json; returns the path written (or an error).
 Result<std::string> write_histograms(const std::string& dir, std::string_view process, std::string_view loop,

@@ -89,6 +89,15 @@ struct SetpointSettings {
   LinkSettings link;
 };
 
+// Where the processes' loops take their time from (clocked_loop.hpp).
+struct ClockSettings {
+  // monotonic: CLOCK_MONOTONIC periodic loops (flight); lockstep: the simulated clock of a
+  // conductor (apace-replay --deterministic) on rt/apace/clock, with reliable QoS on every
+  // topic and the planner on iteration budgets only (deterministic replay).
+  std::string source = "monotonic";
+  double timeout_s = 30.0;  // lockstep: no Clock_ or a required input this long: exit 1
+};
+
 // apace-launch: optional processes.
 struct LaunchSettings {
   bool sim = false;                  // also start apace-sim (hardware-in-the-loop runs; vio.source camera_topic)
@@ -107,6 +116,7 @@ struct ProcessConfig {
   FlightSettings flight;
   LaunchSettings launch;
   SetpointSettings setpoint;
+  ClockSettings clock;
 };
 
 Result<ProcessConfig> load_process_config(const std::string& path);

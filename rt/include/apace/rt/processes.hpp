@@ -1,6 +1,7 @@
 #pragma once
 // The bodies of the real-time processes; apps/ mains parse the command line and call these.
 // Each returns the process exit status (0 clean stop, 1 runtime failure, 2 bad config).
+#include "apace/rt/clocked_loop.hpp"
 #include "apace/rt/process_common.hpp"
 #include "apace/rt/setpoint_sink.hpp"
 

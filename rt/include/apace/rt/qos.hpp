@@ -15,6 +15,7 @@ enum class QosProfile {
   kStatus,          // reliable, volatile, keep last 4 (planner and loop status)
   kSensorDataLatched,  // best effort, transient local, keep last 1: what PX4's uXRCE-DDS client
                        // writes on fmu/out (our readers of vehicle_status / vehicle_odometry)
+  kClock,           // reliable, transient local, keep last 16: lock-step Clock_ / ClockAck_
 };
 
 struct QosSpec {
@@ -25,6 +26,14 @@ struct QosSpec {
 };
 
 QosSpec qos_spec(QosProfile profile) noexcept;
+// Lock-step runs (clock.source: lockstep, apace-replay --deterministic) lose nothing and
+// survive late matching: every profile becomes reliable and transient local with a history
+// of at least kLockstepDepth (camera frames keep theirs: a frame is 600 kB). Set once at
+// start-up, before any writer or reader is created; make_qos applies it.
+inline constexpr std::int32_t kLockstepDepth = 16;
+void set_lockstep_qos(bool on) noexcept;
+bool lockstep_qos() noexcept;
+QosSpec lockstep_spec(QosProfile profile) noexcept;  // what make_qos uses when lockstep_qos()
 std::string_view qos_name(QosProfile profile) noexcept;
 
 // dds_qos_t owned for one create call.

@@ -1,0 +1,35 @@
+#pragma once
+// Replayer's state, shared by the timed replay (replayer.cpp) and the lock-step conductor
+// (lockstep_conductor.cpp).
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "apace/hil/log_topics.hpp"
+#include "apace/hil/mcap_reader.hpp"
+#include "apace/hil/replayer.hpp"
+
+namespace apace::hil {
+
+struct Replayer::Impl {
+  struct Output {
+    const LogTopic* topic = nullptr;
+    rt::Entity dds_topic, writer;
+  };
+  ReplayOptions options;
+  mcap::McapReader reader;
+  std::map<std::uint16_t, Output> outputs;  // by channel id; channels not replayed are absent
+  std::vector<std::string> names;
+  ReplayStats stats;
+  std::vector<std::uint8_t> scratch;
+  std::unique_ptr<std::max_align_t[]> sample;
+  std::size_t sample_size = 0;
+};
+
+
+// apace-replay --deterministic: the messages on the simulated clock, the processes stepped in
+// lock-step (lockstep_conductor.cpp).
+Status run_lockstep(Replayer::Impl& m, const std::atomic<bool>& stop);
+
+}  // namespace apace::hil

@@ -1,0 +1,226 @@
+// Deterministic (lock-step) replay through the real processes: tests/data/lockstep_flight.mcap
+// (synthetic odometry + a goal on the paper room, `apace-log synth`) replayed by
+// `apace-replay --deterministic` into apace-planner (PAG) and apace-setpoint with
+// clock.source: lockstep. Two runs with fresh processes give bit-identical trajectories and
+// setpoints, and (host builds) they match the digests in tests/data/lockstep_golden.txt.
+//
+// When the planner or the setpoint generation changes on purpose, regenerate the digests:
+//   APACE_UPDATE_GOLDEN=1 ctest --test-dir build -R lockstep_replay_test
+// and the log itself (only when its generator changes):
+//   build/bin/apace-log synth tests/data/lockstep_flight.mcap --scenario scenarios/paper_room.yaml
+#include <gtest/gtest.h>
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "apace/rt/messages.hpp"
+#include "rt_process_harness.hpp"
+#include "rt_test_support.hpp"
+
+namespace {
+using namespace apace::rt;
+using apace::rt::testing::ProcessHarness;
+using apace::rt::testing::test_domain;
+using apace::rt::testing::udp_config;
+namespace fs = std::filesystem;
+
+const std::string kLog = std::string(APACE_SOURCE_DIR) + "/tests/data/lockstep_flight.mcap";
+const std::string kGolden = std::string(APACE_SOURCE_DIR) + "/tests/data/lockstep_golden.txt";
+
+// The fields of a message as bytes, in declaration order (no padding: what must be identical).
+class Bytes {
+ public:
+  template <class T>
+  Bytes& add(const T& v) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
+    b_.insert(b_.end(), p, p + sizeof v);
+    return *this;
+  }
+  template <class T>
+  Bytes& add_n(const T* v, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) add(v[i]);
+    return *this;
+  }
+  const std::vector<std::uint8_t>& bytes() const { return b_; }
+
+ private:
+  std::vector<std::uint8_t> b_;
+};
+
+std::vector<std::uint8_t> canonical(const msg::Trajectory& t) {
+  Bytes b;
+  b.add(t.header.seq).add(t.header.stamp_ns).add(t.plan_id).add(t.goal_id).add(t.start_time_ns).add(t.knot_span_s);
+  b.add(t.num_position_points).add_n(t.position_m, 3u * std::min<std::uint32_t>(t.num_position_points, msg::kMaxControlPoints));
+  b.add(t.num_yaw_points).add_n(t.yaw_rad, std::min<std::uint32_t>(t.num_yaw_points, msg::kMaxControlPoints));
+  return b.bytes();
+}
+std::vector<std::uint8_t> canonical(const msg::Setpoint& s) {
+  Bytes b;
+  b.add(s.header.seq).add(s.header.stamp_ns).add(s.plan_id).add(s.mode).add_n(s.position_m, 3).add_n(s.velocity_mps, 3);
+  b.add_n(s.acceleration_mps2, 3).add(s.yaw_rad).add(s.yaw_rate_radps);
+  return b.bytes();
+}
+
+std::uint64_t fnv1a(const std::vector<std::uint8_t>& bytes, std::uint64_t h = 1469598103934665603ull) {
+  for (std::uint8_t c : bytes) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+std::string hex(std::uint64_t v) {
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+struct RunOutput {
+  std::vector<std::vector<std::uint8_t>> trajectories, setpoints;
+  std::string summary;  // apace-replay's JSON line
+  double real_time_factor = 0;
+};
+
+// The digest file's text: one hash per trajectory, one over all setpoints, and the counts.
+std::string digest(const RunOutput& r) {
+  std::ostringstream o;
+  o << "trajectories " << r.trajectories.size() << "\n";
+  for (std::size_t i = 0; i < r.trajectories.size(); ++i) o << "trajectory " << i + 1 << " " << hex(fnv1a(r.trajectories[i])) << "\n";
+  std::uint64_t h = 1469598103934665603ull;
+  for (const auto& s : r.setpoints) h = fnv1a(s, h);
+  o << "setpoints " << r.setpoints.size() << " " << hex(h) << "\n";
+  return o.str();
+}
+
+// A reader that keeps every sample (reliable, transient local, keep all).
+template <class T>
+dds_entity_t keep_all_reader(dds_entity_t pp) {
+  const dds_entity_t topic = dds_create_topic(pp, MessageTraits<T>::descriptor(), MessageTraits<T>::kTopic, nullptr, nullptr);
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+  const dds_entity_t r = dds_create_reader(pp, topic, q, nullptr);
+  dds_delete_qos(q);
+  return r;
+}
+template <class T>
+void drain(dds_entity_t reader, std::vector<std::vector<std::uint8_t>>& out) {
+  while (true) {
+    void* buf[1] = {nullptr};
+    dds_sample_info_t info[1];
+    const dds_return_t n = dds_take(reader, buf, info, 1, 1);
+    if (n <= 0) return;
+    if (info[0].valid_data) out.push_back(canonical(*static_cast<const T*>(buf[0])));
+    dds_return_loan(reader, buf, n);
+  }
+}
+std::uint32_t matched(dds_entity_t reader) {
+  dds_subscription_matched_status_t st{};
+  dds_get_subscription_matched_status(reader, &st);
+  return st.current_count;
+}
+
+bool wait_exit(ProcessHarness& h, pid_t pid, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (h.running(pid))
+    if (std::chrono::steady_clock::now() > end) return false;
+    else std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  return true;
+}
+
+// One deterministic run with fresh processes; fails the test (and returns what it has) on error.
+RunOutput run_once(ProcessHarness& h, const std::string& cfg, std::uint32_t domain) {
+  RunOutput out;
+  const std::string dom = std::to_string(domain);
+  auto participant = Participant::create({domain, udp_config()});
+  EXPECT_TRUE(participant) << participant.error().message;
+  if (!participant) return out;
+  const dds_entity_t pp = participant->get();
+  const dds_entity_t traj_r = keep_all_reader<msg::Trajectory>(pp);
+  const dds_entity_t sp_r = keep_all_reader<msg::Setpoint>(pp);
+  const pid_t planner = h.start("apace-planner", {"--config", cfg, "--domain", dom});
+  const pid_t setpoint = h.start("apace-setpoint", {"--config", cfg, "--domain", dom});
+  // Our readers see both writers before anything is written (the processes wait for steps).
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while ((matched(traj_r) == 0 || matched(sp_r) == 0) && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_GT(matched(traj_r), 0u) << h.all_logs();
+  EXPECT_GT(matched(sp_r), 0u) << h.all_logs();
+  const pid_t replay = h.start("apace-replay", {kLog, "--config", cfg, "--domain", dom, "--deterministic",
+                                                "--processes", "apace-planner,apace-setpoint", "--step-timeout", "60"});
+  EXPECT_TRUE(wait_exit(h, replay, 300)) << h.all_logs();
+  const std::string replay_log = h.log_of(replay);
+  EXPECT_EQ(h.stop(replay), 0) << replay_log;
+  // The end command stops both processes with status 0.
+  EXPECT_TRUE(wait_exit(h, planner, 20)) << h.all_logs();
+  EXPECT_TRUE(wait_exit(h, setpoint, 20)) << h.all_logs();
+  EXPECT_EQ(h.stop(planner), 0) << h.all_logs();
+  EXPECT_EQ(h.stop(setpoint), 0) << h.all_logs();
+  std::smatch m;
+  if (std::regex_search(replay_log, m, std::regex(R"(\{"steps".*\})"))) out.summary = m[0].str();
+  if (std::regex_search(out.summary, m, std::regex(R"("real_time_factor":([0-9.eE+-]+))"))) out.real_time_factor = std::stod(m[1]);
+  // Every sample the processes wrote is here (reliable, keep all); give the last ones a moment.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  drain<msg::Trajectory>(traj_r, out.trajectories);
+  drain<msg::Setpoint>(sp_r, out.setpoints);
+  return out;
+}
+
+std::uint64_t last_seq(const std::string& summary, const std::string& topic) {
+  std::smatch m;
+  if (!std::regex_search(summary, m, std::regex("\"" + topic + "\":([0-9]+)"))) return 0;
+  return std::stoull(m[1]);
+}
+
+TEST(LockstepReplay, TwoRunsAreBitIdenticalAndMatchTheGolden) {
+  ASSERT_TRUE(fs::exists(kLog)) << kLog;
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(21);
+  const std::string cfg = h.write_config(domain, "clock:\n  source: lockstep\n  timeout_s: 120\n");
+
+  const RunOutput a = run_once(h, cfg, domain);
+  const RunOutput b = run_once(h, cfg, domain);
+  ASSERT_FALSE(a.summary.empty()) << h.all_logs();
+  ASSERT_GT(a.trajectories.size(), 2u) << a.summary;
+  ASSERT_GT(a.setpoints.size(), 100u) << a.summary;
+  // Nothing lost: the recorded counts are the last sequence numbers the processes reported.
+  EXPECT_EQ(a.trajectories.size(), last_seq(a.summary, "trajectory")) << a.summary;
+  EXPECT_EQ(a.setpoints.size(), last_seq(a.summary, "setpoint")) << a.summary;
+  EXPECT_EQ(a.summary.substr(0, a.summary.find("\"wall_s\"")), b.summary.substr(0, b.summary.find("\"wall_s\"")));
+
+  ASSERT_EQ(a.trajectories.size(), b.trajectories.size());
+  for (std::size_t i = 0; i < a.trajectories.size(); ++i) EXPECT_EQ(a.trajectories[i], b.trajectories[i]) << "trajectory " << i + 1;
+  ASSERT_EQ(a.setpoints.size(), b.setpoints.size());
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < a.setpoints.size(); ++i) differing += a.setpoints[i] != b.setpoints[i];
+  EXPECT_EQ(differing, 0u) << "setpoints differing between two runs";
+  std::printf("[ lockstep ] %zu trajectories, %zu setpoints, %s\n", a.trajectories.size(), a.setpoints.size(), a.summary.c_str());
+
+  const std::string got = digest(a);
+  if (std::getenv("APACE_UPDATE_GOLDEN")) {
+    std::ofstream(kGolden) << "# Digests of lockstep_replay_test (tests/lockstep_replay_test.cpp says how to regenerate).\n"
+                           << "# x86-64 host build; FNV-1a 64 over each message's fields.\n"
+                           << got;
+    GTEST_SKIP() << "wrote " << kGolden;
+  }
+  // The golden digests hold for the x86-64 host build; another compiler or architecture (the
+  // aarch64 build contracts to FMA) may round differently: there only the run-twice check.
+#if defined(__x86_64__)
+  if (std::string(APACE_TEST_EMULATOR).empty()) {
+    std::ifstream f(kGolden);
+    ASSERT_TRUE(f) << kGolden;
+    std::string want, line;
+    while (std::getline(f, line))
+      if (!line.empty() && line[0] != '#') want += line + "\n";
+    EXPECT_EQ(got, want) << "lockstep replay differs from " << kGolden
+                         << " (after an intended algorithm change: APACE_UPDATE_GOLDEN=1, see the test's header)";
+  }
+#endif
+}
+
+}  // namespace
