@@ -159,11 +159,14 @@ class Conductor {
     }
   }
 
+  // A process whose next body is due after `now` is not stepped (it would run nothing).
   Status step(std::uint64_t now) {
     ++step_;
-    for (const auto& p : m_.options.processes) {
-      if (auto s = send(p, now, rt::msg::ClockCommand::kStep); !s) return s;
-      if (auto s = wait_ack(p); !s) return s;
+    next_due_.resize(m_.options.processes.size(), 0);
+    for (std::size_t i = 0; i < m_.options.processes.size(); ++i) {
+      if (now < next_due_[i]) continue;
+      if (auto s = send(m_.options.processes[i], now, rt::msg::ClockCommand::kStep); !s) return s;
+      if (auto s = wait_ack(m_.options.processes[i], &next_due_[i]); !s) return s;
     }
     return {};
   }
@@ -181,7 +184,7 @@ class Conductor {
     return {};
   }
 
-  Status wait_ack(const std::string& process) {
+  Status wait_ack(const std::string& process, std::uint64_t* next_due) {
     const std::uint64_t end = wall_ns() + static_cast<std::uint64_t>(m_.options.step_timeout_s * 1e9);
     while (true) {
       void* buf[1] = {nullptr};
@@ -195,6 +198,7 @@ class Conductor {
           const std::string_view name(a->process, strnlen(a->process, sizeof a->process));
           if (a->header.version == rt::msg::kVersion && name == process && a->step == step_) {
             mine = true;
+            *next_due = a->next_due_ns;
             for (std::uint32_t i = 0; i < rt::msg::kClockTopics; ++i)
               required_[i] = std::max<std::uint64_t>(required_[i], a->published_seq[i]);
           }
@@ -233,6 +237,7 @@ class Conductor {
   rt::Entity clock_topic_, ack_topic_, clock_writer_, ack_reader_, waitset_;
   std::uint64_t required_[rt::msg::kClockTopics] = {};
   std::uint64_t step_ = 0, clock_seq_ = 0;
+  std::vector<std::uint64_t> next_due_;  // per process, from its last ack
 };
 
 }  // namespace

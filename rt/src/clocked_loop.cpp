@@ -169,6 +169,7 @@ void ClockedLoop::ack(std::uint64_t iterations) noexcept {
   stamp(ack_.header, msg::kFrameMapEnu, ++ack_.header.seq, step_now_ns_);
   ack_.step = clock_.step;
   ack_.iterations = iterations;
+  ack_.next_due_ns = next_due_ns_;
   for (const auto& [topic, last] : outputs_) ack_.published_seq[static_cast<std::size_t>(topic)] = last();
   if (auto w = ack_writer_->write(ack_); !w) failure_ = std::string("lockstep: ") + w.error().what + ": " + w.error().text;
 }
