@@ -223,4 +223,31 @@ TEST(LockstepReplay, TwoRunsAreBitIdenticalAndMatchTheGolden) {
 #endif
 }
 
+// Every lock-step wait is bounded: a process without a conductor and a conductor without its
+// processes both exit 1 naming what they waited for, and a process exits 0 on SIGTERM.
+TEST(LockstepReplay, WaitsAreBoundedAndNamed) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(22);
+  const std::string dom = std::to_string(domain);
+  const std::string cfg = h.write_config(domain, "clock:\n  source: lockstep\n  timeout_s: 0.5\n");
+  const pid_t setpoint = h.start("apace-setpoint", {"--config", cfg, "--domain", dom});
+  ASSERT_TRUE(wait_exit(h, setpoint, 20)) << h.all_logs();
+  const std::string sp_log = h.log_of(setpoint);
+  EXPECT_EQ(h.stop(setpoint), 1) << sp_log;
+  EXPECT_NE(sp_log.find("lockstep: no first clock step"), std::string::npos) << sp_log;
+
+  const pid_t replay = h.start("apace-replay", {kLog, "--config", cfg, "--domain", dom, "--deterministic",
+                                                "--step-timeout", "0.5"});
+  ASSERT_TRUE(wait_exit(h, replay, 20)) << h.all_logs();
+  const std::string replay_log = h.log_of(replay);
+  EXPECT_EQ(h.stop(replay), 1) << replay_log;
+  EXPECT_NE(replay_log.find("0 of 2 processes (apace-planner,apace-setpoint)"), std::string::npos) << replay_log;
+
+  const std::string slow = h.write_config(domain, "clock:\n  source: lockstep\n  timeout_s: 60\n");
+  const pid_t planner = h.start("apace-planner", {"--config", slow, "--domain", dom});
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(h.running(planner)) << h.all_logs();
+  EXPECT_EQ(h.stop(planner, SIGTERM, 10.0), 0) << h.all_logs();  // seen within a 50 ms wait slice
+}
+
 }  // namespace

@@ -37,6 +37,10 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   if (log_failure(kName, first_error(traj_reader, odom_reader, sp_writer, status_writer))) return 1;
 
   const LinkSettings& link_cfg = cfg->setpoint.link;
+  if (cfg->clock.source == "lockstep" && link_cfg.kind != "none") {
+    log_line(kName, "error", "clock.source lockstep needs setpoint.link.kind none (an autopilot runs on its own clock)");
+    return 2;
+  }
   std::unique_ptr<SetpointSink> sink;
   if (link_cfg.kind != "none") {
     if (!make_sink) {
