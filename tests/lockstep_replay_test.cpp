@@ -133,8 +133,10 @@ bool wait_exit(ProcessHarness& h, pid_t pid, double timeout_s) {
   return true;
 }
 
-// One deterministic run with fresh processes; fails the test (and returns what it has) on error.
-RunOutput run_once(ProcessHarness& h, const std::string& cfg, std::uint32_t domain) {
+// One deterministic run with fresh processes (apace-planner + apace-setpoint, and apace-vio
+// with its simulated source first when `with_vio`); fails the test on error.
+RunOutput run_once(ProcessHarness& h, const std::string& cfg, std::uint32_t domain, bool with_vio = false,
+                   const std::vector<std::string>& extra_args = {}) {
   RunOutput out;
   const std::string dom = std::to_string(domain);
   auto participant = Participant::create({domain, udp_config()});
@@ -143,6 +145,7 @@ RunOutput run_once(ProcessHarness& h, const std::string& cfg, std::uint32_t doma
   const dds_entity_t pp = participant->get();
   const dds_entity_t traj_r = keep_all_reader<msg::Trajectory>(pp);
   const dds_entity_t sp_r = keep_all_reader<msg::Setpoint>(pp);
+  const pid_t vio = with_vio ? h.start("apace-vio", {"--config", cfg, "--domain", dom}) : -1;
   const pid_t planner = h.start("apace-planner", {"--config", cfg, "--domain", dom});
   const pid_t setpoint = h.start("apace-setpoint", {"--config", cfg, "--domain", dom});
   // Our readers see both writers before anything is written (the processes wait for steps).
@@ -151,8 +154,11 @@ RunOutput run_once(ProcessHarness& h, const std::string& cfg, std::uint32_t doma
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_GT(matched(traj_r), 0u) << h.all_logs();
   EXPECT_GT(matched(sp_r), 0u) << h.all_logs();
-  const pid_t replay = h.start("apace-replay", {kLog, "--config", cfg, "--domain", dom, "--deterministic",
-                                                "--processes", "apace-planner,apace-setpoint", "--step-timeout", "60"});
+  std::vector<std::string> args{kLog, "--config", cfg, "--domain", dom, "--deterministic", "--processes",
+                                std::string(with_vio ? "apace-vio," : "") + "apace-planner,apace-setpoint",
+                                "--step-timeout", "60"};
+  args.insert(args.end(), extra_args.begin(), extra_args.end());
+  const pid_t replay = h.start("apace-replay", args);
   EXPECT_TRUE(wait_exit(h, replay, 300)) << h.all_logs();
   const std::string replay_log = h.log_of(replay);
   EXPECT_EQ(h.stop(replay), 0) << replay_log;
@@ -161,6 +167,10 @@ RunOutput run_once(ProcessHarness& h, const std::string& cfg, std::uint32_t doma
   EXPECT_TRUE(wait_exit(h, setpoint, 20)) << h.all_logs();
   EXPECT_EQ(h.stop(planner), 0) << h.all_logs();
   EXPECT_EQ(h.stop(setpoint), 0) << h.all_logs();
+  if (with_vio) {
+    EXPECT_TRUE(wait_exit(h, vio, 20)) << h.all_logs();
+    EXPECT_EQ(h.stop(vio), 0) << h.all_logs();
+  }
   std::smatch m;
   if (std::regex_search(replay_log, m, std::regex(R"(\{"steps".*\})"))) out.summary = m[0].str();
   if (std::regex_search(out.summary, m, std::regex(R"("real_time_factor":([0-9.eE+-]+))"))) out.real_time_factor = std::stod(m[1]);
@@ -248,6 +258,28 @@ TEST(LockstepReplay, WaitsAreBoundedAndNamed) {
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   ASSERT_TRUE(h.running(planner)) << h.all_logs();
   EXPECT_EQ(h.stop(planner, SIGTERM, 10.0), 0) << h.all_logs();  // seen within a 50 ms wait slice
+}
+
+// The closed loop in lock-step: apace-vio's simulated source tracks the setpoints (step k-1's)
+// and makes the odometry; only the goal is replayed, then 3 s more are stepped. Two runs are
+// bit-identical (no golden file for this path: the estimator-free one above carries it).
+TEST(LockstepReplay, ClosedLoopWithSimulatedVioIsBitIdentical) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(23);
+  const std::string cfg = h.write_config(domain, "clock:\n  source: lockstep\n  timeout_s: 120\n");
+  const std::vector<std::string> extra{"--topics", "rt/apace/goal", "--tail", "3"};
+  const RunOutput a = run_once(h, cfg, domain, true, extra);
+  const RunOutput b = run_once(h, cfg, domain, true, extra);
+  ASSERT_FALSE(a.summary.empty()) << h.all_logs();
+  ASSERT_GT(a.trajectories.size(), 2u) << a.summary;
+  ASSERT_GT(a.setpoints.size(), 200u) << a.summary;
+  EXPECT_GT(last_seq(a.summary, "odometry"), 200u) << a.summary;  // apace-vio's, one per step
+  EXPECT_EQ(a.setpoints.size(), last_seq(a.summary, "setpoint")) << a.summary;
+  EXPECT_EQ(digest(a), digest(b)) << a.summary << "\n" << b.summary;
+  EXPECT_EQ(a.trajectories, b.trajectories);
+  EXPECT_EQ(a.setpoints, b.setpoints);
+  std::printf("[ lockstep ] closed loop: %zu trajectories, %zu setpoints, %s\n", a.trajectories.size(),
+              a.setpoints.size(), a.summary.c_str());
 }
 
 }  // namespace
