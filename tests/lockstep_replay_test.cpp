@@ -234,7 +234,8 @@ TEST(LockstepReplay, TwoRunsAreBitIdenticalAndMatchTheGolden) {
 }
 
 // Every lock-step wait is bounded: a process without a conductor and a conductor without its
-// processes both exit 1 naming what they waited for, and a process exits 0 on SIGTERM.
+// processes both exit 1 naming what they waited for; a process exits 0 on SIGTERM and after
+// --duration.
 TEST(LockstepReplay, WaitsAreBoundedAndNamed) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(22);
@@ -258,6 +259,10 @@ TEST(LockstepReplay, WaitsAreBoundedAndNamed) {
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   ASSERT_TRUE(h.running(planner)) << h.all_logs();
   EXPECT_EQ(h.stop(planner, SIGTERM, 10.0), 0) << h.all_logs();  // seen within a 50 ms wait slice
+  // --duration counts wall time in lock-step (the simulated clock may never come).
+  const pid_t timed = h.start("apace-setpoint", {"--config", slow, "--domain", dom, "--duration", "0.5"});
+  ASSERT_TRUE(wait_exit(h, timed, 20)) << h.all_logs();
+  EXPECT_EQ(h.stop(timed), 0) << h.all_logs();
 }
 
 // The closed loop in lock-step: apace-vio's simulated source tracks the setpoints (step k-1's)

@@ -113,7 +113,9 @@ bool ClockedLoop::take_clock() noexcept {
 }
 
 bool ClockedLoop::wait_step() noexcept {
-  const std::uint64_t deadline = monotonic_ns() + static_cast<std::uint64_t>(timeout_ns_);
+  const std::uint64_t start = monotonic_ns();
+  if (wall_end_ns_ != 0 && start >= wall_end_ns_) return false;  // --duration (wall time)
+  const std::uint64_t deadline = start + static_cast<std::uint64_t>(timeout_ns_);
   auto expired = [&](const char* what) {
     failure_ = std::string("lockstep: ") + what + " for " + std::to_string(static_cast<double>(timeout_ns_) * 1e-9) +
                " s (clock.timeout_s): the conductor (apace-replay --deterministic) stopped or an input was lost";
