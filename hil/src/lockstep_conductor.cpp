@@ -37,6 +37,20 @@ int clock_index(std::string_view topic) {
   return -1;
 }
 
+const char* topic_of(int clock_index) {
+  using rt::MessageTraits;
+  namespace m = rt::msg;
+  switch (static_cast<m::ClockTopic>(clock_index)) {
+    case m::ClockTopic::kCameraFrames: return MessageTraits<m::CameraFrames>::kTopic;
+    case m::ClockTopic::kOdometry: return MessageTraits<m::Odometry>::kTopic;
+    case m::ClockTopic::kGoal: return MessageTraits<m::Goal>::kTopic;
+    case m::ClockTopic::kTrajectory: return MessageTraits<m::Trajectory>::kTopic;
+    case m::ClockTopic::kSetpoint: return MessageTraits<m::Setpoint>::kTopic;
+    case m::ClockTopic::kAutopilotStatus: return MessageTraits<m::AutopilotStatus>::kTopic;
+  }
+  return "?";
+}
+
 class Conductor {
  public:
   Conductor(Replayer::Impl& m, const std::atomic<bool>& stop) : m_(m), stop_(stop) {}
@@ -84,7 +98,10 @@ class Conductor {
         failure = make_error(ErrorCode::kIoError, "dds_write " + std::string(out.topic->topic) + ": " + dds_strretcode(rc));
         return false;
       }
-      if (const int i = clock_index(out.topic->topic); i >= 0) required_[i] = header->seq;
+      if (const int i = clock_index(out.topic->topic); i >= 0) {
+        required_[i] = header->seq;
+        replayed_[i] = true;
+      }
       ++m_.stats.published;
       return true;
     };
@@ -199,11 +216,17 @@ class Conductor {
           if (a->header.version == rt::msg::kVersion && name == process && a->step == step_) {
             mine = true;
             *next_due = a->next_due_ns;
-            for (std::uint32_t i = 0; i < rt::msg::kClockTopics; ++i)
+            for (std::uint32_t i = 0; i < rt::msg::kClockTopics; ++i) {
+              if (a->published_seq[i] != 0 && replayed_[i]) clash_ = static_cast<int>(i);
               required_[i] = std::max<std::uint64_t>(required_[i], a->published_seq[i]);
+            }
           }
         }
         dds_return_loan(ack_reader_.get(), buf, n);
+        if (clash_ >= 0)  // two writers' sequence numbers on one topic: the gates would mean nothing
+          return make_error(ErrorCode::kInvalidArgument,
+                            "lockstep: " + process + " writes " + topic_of(clash_) +
+                                ", which the log replays too: leave it out of --topics");
         if (mine) return {};
         continue;
       }
@@ -236,6 +259,8 @@ class Conductor {
   const std::atomic<bool>& stop_;
   rt::Entity clock_topic_, ack_topic_, clock_writer_, ack_reader_, waitset_;
   std::uint64_t required_[rt::msg::kClockTopics] = {};
+  bool replayed_[rt::msg::kClockTopics] = {};
+  int clash_ = -1;
   std::uint64_t step_ = 0, clock_seq_ = 0;
   std::vector<std::uint64_t> next_due_;  // per process, from its last ack
 };
