@@ -9,6 +9,7 @@ status_period_s: 1.0                      # rt/apace/loop_status [0.05, 60]
 
 launch:                                   # apace-launch
   sim: false                              # also start apace-sim (HIL: set vio.source camera_topic)
+  # cyphal_bus: unix:/tmp/apace-can       # start `apace-can bus unix:PATH` first (the Unix virtual CAN bus); default none
 
 dds:
   domain_id: 0                            # [0, 230]
@@ -38,6 +39,8 @@ sim:                                      # apace-sim (simulated vehicle + rende
   disturbance_sigma_mps2: 0.3             # [0, 5] random force on the vehicle
   seed: 1                                 # disturbance and image noise
   texture_seed: 1                         # scene texture
+  setpoint_input: dds                     # dds: rt/apace/setpoint; cyphal: as the autopilot on setpoint.link.cyphal.interface
+                                          # (apace.SetpointNed in, Heartbeat of autopilot_node_id out; needs link.kind cyphal)
 
 planner:
   method: apace                           # apace | paw | pag

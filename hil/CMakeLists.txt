@@ -42,5 +42,13 @@ if(TARGET apace_hil)
 endif()
 # apace-sim's body: the simulator as a real-time process (DDS through rt/).
 if(TARGET apace_hil AND TARGET apace_rt_processes)
-  apace_library(hil_sim SOURCES src/sim_process.cpp DEPS apace::hil apace::rt_processes)
+  apace_library(hil_sim SOURCES src/sim_process.cpp DEPS apace::hil apace::rt_processes apace::autopilot_link)
+endif()
+# apace-hil: the HIL run report (MCAP log -> metrics, JSON/Markdown, OpenCV plots) and the runs.
+if(TARGET apace_hil_log AND OpenCV_FOUND)
+  apace_library(hil_report SOURCES src/hil_report.cpp src/hil_report_write.cpp src/hil_plots.cpp
+    DEPS apace::hil_log ${OpenCV_LIBS})
+  if(TARGET apace_scenario AND TARGET apace_planner)
+    apace_library(hil_run SOURCES src/hil_run.cpp DEPS apace::hil_report apace::rt_processes apace::scenario apace::planner)
+  endif()
 endif()

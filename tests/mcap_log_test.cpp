@@ -29,7 +29,7 @@ using namespace apace::hil;
 using namespace apace::testing;
 
 TEST(McapLog, EveryTopicHasAGeneratedRos2Schema) {
-  ASSERT_EQ(log_topics().size(), 8u);
+  ASSERT_EQ(log_topics().size(), 9u);
   for (const auto& t : log_topics()) {
     const std::string text(ros2_schema_text(t));
     const std::string msg = read_text(std::string(APACE_SOURCE_DIR) + "/rt/msg/ros2/" + std::string(t.type) + ".msg");
@@ -167,7 +167,7 @@ TEST(McapLog, RecoverAnUnclosedAndCutFile) {
     EXPECT_FALSE(rep->stopped_at.empty());
     EXPECT_EQ(rep->stopped_at.rfind("offset ", 0), 0u) << rep->stopped_at;
     if (fraction == 1.0) {
-      EXPECT_EQ(rep->messages, 12u * 8u);
+      EXPECT_EQ(rep->messages, 12u * 9u);
     } else {
       EXPECT_LT(rep->messages, previous);
     }
@@ -177,7 +177,7 @@ TEST(McapLog, RecoverAnUnclosedAndCutFile) {
     auto summary = rr->read_summary();
     ASSERT_TRUE(summary) << summary.error().message;
     EXPECT_EQ(summary->statistics->message_count, rep->messages);
-    EXPECT_EQ(summary->channels.size(), 8u);
+    EXPECT_EQ(summary->channels.size(), 9u);
     std::uint64_t n = 0;
     ASSERT_TRUE(rr->scan({nullptr, nullptr, [&](const mcap::MessageView&) { return ++n, true; }}));
     EXPECT_EQ(n, rep->messages);

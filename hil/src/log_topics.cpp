@@ -21,6 +21,9 @@ const std::vector<LogTopic>& table() {
       entry<rt::msg::Odometry>("Odometry"),         entry<rt::msg::Goal>("Goal"),
       entry<rt::msg::Trajectory>("Trajectory"),     entry<rt::msg::PlannerStatus>("PlannerStatus"),
       entry<rt::msg::Setpoint>("Setpoint"),         entry<rt::msg::LoopStatus>("LoopStatus"),
+      // apace-sim's true state: what estimates are scored against, and replayed with the frames.
+      LogTopic{rt::kGroundTruthTopic, "Odometry", rt::MessageTraits<rt::msg::Odometry>::descriptor(),
+               rt::MessageTraits<rt::msg::Odometry>::kQos},
   };
   return t;
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "apace/drivers/cyphal_autopilot.hpp"
 #include "apace/hil/renderer.hpp"
 #include "apace/hil/vehicle.hpp"
 #include "apace/rt/messages.hpp"
@@ -23,6 +24,16 @@ FlatReference reference_of(const rt::msg::Setpoint& sp) noexcept {
   r.a = Eigen::Vector3d(sp.acceleration_mps2[0], sp.acceleration_mps2[1], sp.acceleration_mps2[2]);
   r.yaw_rad = sp.yaw_rad;
   r.yaw_rate_radps = sp.yaw_rate_radps;
+  return r;
+}
+
+FlatReference reference_of(const drivers::SetpointEnu& sp) noexcept {
+  FlatReference r;
+  r.p = Eigen::Vector3d(sp.position_enu_m[0], sp.position_enu_m[1], sp.position_enu_m[2]);
+  r.v = Eigen::Vector3d(sp.velocity_enu_mps[0], sp.velocity_enu_mps[1], sp.velocity_enu_mps[2]);
+  r.a = Eigen::Vector3d(sp.acceleration_enu_mps2[0], sp.acceleration_enu_mps2[1], sp.acceleration_enu_mps2[2]);
+  r.yaw_rad = sp.yaw_enu_rad;
+  r.yaw_rate_radps = sp.yaw_rate_enu_radps;
   return r;
 }
 
@@ -74,7 +85,25 @@ int run_sim(const rt::CommonOptions& options) {
   auto gt_writer = Writer<msg::Odometry>::create(pp, *gt_topic);
   auto status_writer = Writer<msg::LoopStatus>::create(pp, *status_topic);
   if (log_failure(kName, first_error(sp_reader, frames_writer, gt_writer, status_writer))) return 1;
+  // sim.setpoint_input: cyphal: the simulated autopilot on the CAN bus apace-setpoint's link uses.
+  const bool cyphal_input = cfg->sim.setpoint_input == "cyphal";
+  drivers::CyphalAutopilot autopilot;
+  if (cyphal_input) {
+    drivers::CyphalAutopilotConfig ac;
+    ac.iface = cfg->setpoint.link.cyphal.interface;
+    ac.node_id = cfg->setpoint.link.cyphal.autopilot_node_id;
+    ac.setpoint_subject_id = cfg->setpoint.link.cyphal.subject_id;
+    ac.mtu = cfg->setpoint.link.cyphal.mtu;
+    if (auto st = autopilot.configure(ac, static_cast<std::int64_t>(monotonic_ns() / 1000)); !st) {
+      log_line(kName, "error", "sim.setpoint_input cyphal: " + ac.iface + ": " + st.error().message);
+      return 1;
+    }
+  }
   log_line(kName, "info", "scenario=" + cfg->scenario + " camera_rate_hz=" + std::to_string(camera_rate_hz) +
+                              " setpoint_input=" + cfg->sim.setpoint_input +
+                              (cyphal_input ? " interface=" + cfg->setpoint.link.cyphal.interface + " node_id=" +
+                                                  std::to_string(cfg->setpoint.link.cyphal.autopilot_node_id)
+                                            : std::string()) +
                               " (simulated vehicle and rendered stereo camera)");
 
   VehicleParams vp;
@@ -106,8 +135,13 @@ int run_sim(const rt::CommonOptions& options) {
   std::atomic<bool> done{false};
 
   auto step = [&](std::uint64_t now_ns) {
-    if (auto r = take_latest_valid(*sp_reader, sp, sp_rx); !r) ++dds_errors;
-    else if (*r) ref = reference_of(sp);
+    if (cyphal_input) {
+      if (autopilot.poll(static_cast<std::int64_t>(now_ns / 1000))) ref = reference_of(autopilot.latest());
+    } else if (auto r = take_latest_valid(*sp_reader, sp, sp_rx); !r) {
+      ++dds_errors;
+    } else if (*r) {
+      ref = reference_of(sp);
+    }
     if (sim_ns == 0) sim_ns = now_ns;
     sim_ns = std::max(sim_ns, now_ns - std::min(now_ns - sim_ns, kMaxCatchUpNs));
     while (sim_ns + static_cast<std::uint64_t>(kSimDtS * 1e9) <= now_ns) {
@@ -168,7 +202,8 @@ int run_sim(const rt::CommonOptions& options) {
   if (!r) log_line(kName, "error", r.error().text());
   if (failed) log_line(kName, "error", "simulation stopped: " + failure);
   std::ostringstream extra;
-  extra << "\"frames\":" << frames_seq << ",\"setpoints_received\":" << sp_rx.accepted << ",\"dropped\":" << sp_rx.rejected()
+  extra << "\"frames\":" << frames_seq << ",\"setpoints_received\":" << (cyphal_input ? autopilot.counters().setpoints : sp_rx.accepted)
+        << ",\"dropped\":" << (cyphal_input ? autopilot.counters().malformed : sp_rx.rejected())
         << ",\"writes\":{\"loaned\":" << frames_writer->counters().loaned << ",\"copied\":" << frames_writer->counters().copied
         << "},\"dds_errors\":" << dds_errors;
   auto path = write_histograms(cfg->log_dir, kName, "loop", loop.stats(), extra.str());

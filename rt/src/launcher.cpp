@@ -120,6 +120,32 @@ int run_launcher(const LaunchOptions& options) {
     }
   }
 
+  // launch.cyphal_bus: the Unix virtual CAN bus (apace-can bus) the autopilot link runs over;
+  // up before any process opens it, stopped after them.
+  Child bus{"apace-can bus"};
+  if (!cfg->launch.cyphal_bus.empty()) {
+    const std::string path = cfg->launch.cyphal_bus.substr(5);
+    std::error_code ec;
+    std::filesystem::remove(path, ec);  // a stale socket would look ready
+    bus.pid = spawn(options.exec_prefix, (std::filesystem::path(options.bin_dir) / "apace-can").string(),
+                    {"bus", cfg->launch.cyphal_bus});
+    if (bus.pid <= 0) {
+      log_line(kName, "error", "cannot start apace-can from " + options.bin_dir);
+      if (started_roudi) stop(roudi, options.stop_timeout_s);
+      return 1;
+    }
+    const std::uint64_t end = monotonic_ns() + 5'000'000'000ull;
+    while (!std::filesystem::exists(path, ec) && alive(bus) && monotonic_ns() < end)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (!std::filesystem::exists(path, ec)) {
+      log_line(kName, "error", "apace-can bus did not come up on " + cfg->launch.cyphal_bus);
+      stop(bus, options.stop_timeout_s);
+      if (started_roudi) stop(roudi, options.stop_timeout_s);
+      return 1;
+    }
+    log_line(kName, "info", "started apace-can bus pid " + std::to_string(bus.pid) + " on " + cfg->launch.cyphal_bus);
+  }
+
   std::vector<std::string> args{"--config", options.common.config_path, "--domain", std::to_string(cfg->dds.domain_id),
                                 "--log-dir", cfg->log_dir};
   if (cfg->dds.shared_memory) args.push_back("--shm");
@@ -151,6 +177,10 @@ int run_launcher(const LaunchOptions& options) {
         rc = 1;
       }
     }
+    if (bus.pid > 0 && !alive(bus)) {
+      log_line(kName, "error", "apace-can bus exited: stopping everything");
+      rc = 1;
+    }
     if (started_roudi && !alive(roudi)) {
       log_line(kName, "error", "iox-roudi exited: stopping everything");
       rc = 1;
@@ -167,6 +197,10 @@ int run_launcher(const LaunchOptions& options) {
       log_line(kName, "warn", it->name + " did not stop cleanly");
       rc = rc == 0 ? 1 : rc;
     }
+  }
+  if (bus.pid > 0) {
+    stop(bus, options.stop_timeout_s);
+    log_line(kName, "info", "stopped apace-can bus pid " + std::to_string(bus.pid));
   }
   if (started_roudi) {
     stop(roudi, options.stop_timeout_s);

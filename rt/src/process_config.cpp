@@ -97,6 +97,8 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     c.sim.disturbance_sigma_mps2 = sim->number_or("disturbance_sigma_mps2", c.sim.disturbance_sigma_mps2, 0.0, 5.0);
     if (auto n = sim->optional("seed")) c.sim.seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
     if (auto n = sim->optional("texture_seed")) c.sim.texture_seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
+    if (auto n = sim->optional("setpoint_input"))
+      c.sim.setpoint_input = n->choice<std::string>({{"dds", "dds"}, {"cyphal", "cyphal"}});
     sim->finish();
   }
   if (auto pl = root.optional("planner")) {
@@ -112,6 +114,10 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
   }
   if (auto la = root.optional("launch")) {
     if (auto n = la->optional("sim")) c.launch.sim = n->boolean();
+    if (auto n = la->optional("cyphal_bus")) {
+      c.launch.cyphal_bus = n->string();
+      if (c.launch.cyphal_bus.rfind("unix:", 0) != 0 || c.launch.cyphal_bus.size() == 5) n->fail("must be unix:PATH");
+    }
     la->finish();
   }
   if (auto fl = root.optional("flight")) {
@@ -135,6 +141,9 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
   if (!doc.ok()) return Unexpected<Error>{doc.error()};
   if (c.vio.source == "directory" && c.vio.directory.empty())
     return make_error(ErrorCode::kInvalidArgument, c.source_path + ": vio.directory: required when vio.source is directory");
+  if (c.sim.setpoint_input == "cyphal" && c.setpoint.link.kind != "cyphal")
+    return make_error(ErrorCode::kInvalidArgument,
+                      c.source_path + ": sim.setpoint_input: cyphal needs setpoint.link.kind: cyphal (the interface it joins)");
   if (c.setpoint.max_trajectory_age_s <= c.planner.replan_period_s)
     return make_error(ErrorCode::kInvalidArgument,
                       c.source_path + ": setpoint.max_trajectory_age_s: must exceed planner.replan_period_s (" +

@@ -37,6 +37,9 @@ struct SimSettings {
   double disturbance_sigma_mps2 = 0.3;  // the vehicle's random force disturbance
   std::uint64_t seed = 1;            // disturbance and image noise
   std::uint64_t texture_seed = 1;    // scene texture
+  // Where the setpoints come from: dds (rt/apace/setpoint) or cyphal (the simulated
+  // autopilot on setpoint.link.cyphal's interface: apace.SetpointNed in, heartbeats out).
+  std::string setpoint_input = "dds";
 };
 
 struct PlannerSettings {
@@ -92,6 +95,7 @@ struct SetpointSettings {
 // apace-launch: optional processes.
 struct LaunchSettings {
   bool sim = false;                  // also start apace-sim (hardware-in-the-loop runs; vio.source camera_topic)
+  std::string cyphal_bus;            // unix:PATH: start `apace-can bus unix:PATH` before the processes; empty: none
 };
 
 struct ProcessConfig {

@@ -1,0 +1,85 @@
+// HIL (label hil): the acceptance run of the closed loop. `apace-hil sim` on the paper room,
+// APACE at 2 m/s: apace-sim (world + simulated autopilot on the Cyphal Unix virtual bus) ->
+// camera frames -> apace-vio -> apace-planner -> apace-setpoint -> Cyphal -> apace-sim,
+// recorded to MCAP, reported. Checked: exit 0 (the true vehicle reached the goal, nothing
+// crashed), the estimator passes the evaluation's fail rule, its RMSE is within the spread the
+// evaluation measured for APACE at 2 m/s in this room (docs/EVALUATION.md: 1.16 +- 0.13 m over
+// 10 runs of texture seed 1; 0.99-1.16 m over texture seeds), the report files exist and
+// report the deadline misses, and the setpoints reached the simulated autopilot over Cyphal.
+// One flight of ~10-15 s plus start-up and the report: about 1 min on an idle 2-core machine.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "rt_process_harness.hpp"
+#include "rt_test_support.hpp"
+
+namespace apace::rt::testing {
+namespace {
+
+// Upper bound on the RMSE: the evaluation's mean plus three of its run-to-run standard
+// deviations (1.16 + 3 x 0.13 m). One HIL flight is one draw, and its VO sees the frames in
+// real time (a slow step skips pairs), so it may sit anywhere in the evaluation's spread; a
+// smaller error than the evaluation's is no failure.
+constexpr double kMaxRmseM = 1.16 + 3 * 0.13;
+
+double json_number(const std::string& text, const std::string& key) {
+  const std::regex re("\"" + key + "\":(-?[0-9.eE+-]+)");
+  std::smatch m;
+  return std::regex_search(text, m, re) ? std::stod(m[1]) : std::nan("");
+}
+
+TEST(HilSim, PaperRoomApaceAt2mpsReachesTheGoalWithEvaluationAccuracy) {
+  ProcessHarness h;
+  const std::string out = (h.dir() / "run").string();
+  const std::string src = APACE_SOURCE_DIR;
+  const pid_t hil = h.start("apace-hil", {"sim", "--scenario", src + "/scenarios/paper_room.yaml", "--planner", "apace",
+                                          "--vmax", "2", "--out", out, "--timeout", "120", "--domain",
+                                          std::to_string(test_domain(41))});
+  ASSERT_GT(hil, 0);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(300);
+  while (h.running(hil) && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const int rc = h.stop(hil, SIGINT, 60.0);
+  const std::string log = h.all_logs();
+  EXPECT_EQ(rc, 0) << log;
+
+  std::ifstream f(out + "/report.json");
+  ASSERT_TRUE(f) << "no report.json\n" << log;
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string json = ss.str();
+  EXPECT_NE(json.find("\"reached\":true"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"fail\":false"), std::string::npos) << json;
+  const double rmse = json_number(json, "rmse_m");
+  EXPECT_LE(rmse, kMaxRmseM) << json;
+  EXPECT_GT(json_number(json, "matched"), 100) << json;
+  // Deadline misses are reported (a count, whatever it is on this machine) with the plan times.
+  EXPECT_GE(json_number(json, "deadline_misses"), 0) << json;
+  EXPECT_GE(json_number(json, "attempts"), 3) << json;
+  EXPECT_GT(json_number(json, "rate_hz"), 50) << json;
+  for (const char* file : {"report.md", "run.mcap", "run.yaml", "trajectory_top.png", "estimator_error.png",
+                           "plan_times.png", "setpoint_intervals.png"})
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + file)) << file;
+  std::ifstream md(out + "/report.md");
+  std::stringstream mds;
+  mds << md.rdbuf();
+  EXPECT_NE(mds.str().find("Deadline misses: "), std::string::npos);
+  // The setpoints went over Cyphal: apace-sim's stop line counts what its autopilot decoded.
+  std::ifstream launch(out + "/logs/apace-launch.log");
+  std::stringstream ls;
+  ls << launch.rdbuf();
+  std::smatch m;
+  const std::string launch_log = ls.str();
+  ASSERT_TRUE(std::regex_search(launch_log, m, std::regex("setpoint_input=cyphal"))) << launch_log;
+  ASSERT_TRUE(std::regex_search(launch_log, m, std::regex("\"setpoints_received\":([0-9]+)"))) << launch_log;
+  EXPECT_GT(std::stoll(m[1]), 100) << launch_log;
+  if (!::testing::Test::HasFailure()) std::cout << json;
+}
+
+}  // namespace
+}  // namespace apace::rt::testing
