@@ -16,7 +16,8 @@
 namespace {
 constexpr const char* kUsage =
     "usage: apace-hil sim --scenario FILE [--planner apace|paw|pag] [--vmax V] [--out DIR] [--timeout S]\n"
-    "                     [--seed N] [--goal-tolerance M] [--shm] [--domain N] [--config FILE] [--schedule]\n"
+    "                     [--seed N] [--goal-tolerance M] [--no-resume] [--shm] [--domain N] [--config FILE]\n"
+    "                     [--schedule]\n"
     "       apace-hil replay FILE --report DIR [--rate R | --as-fast-as-possible] [--deterministic]\n"
     "                     [--timeout S] [--shm] [--domain N] [--config FILE] [--schedule]\n"
     "  sim     closed loop: apace-sim (world + simulated autopilot on the Cyphal virtual bus), apace-vio,\n"
@@ -29,6 +30,8 @@ constexpr const char* kUsage =
     "  --timeout S         sim: seconds from the goal to giving up (default 120); replay: for the whole replay\n"
     "  --seed N            sim.seed: vehicle disturbance and image noise (default 1)\n"
     "  --goal-tolerance M  at the goal: true position this close, slower than 0.2 m/s for 0.5 s (default 0.5)\n"
+    "  --no-resume         sim: do not send the goal again after a failsafe hold (estimator lost, planner\n"
+    "                      failure) once the estimator tracks again (default: up to 5 times, reported)\n"
     "  --config FILE       base process config (default: config/rt-hil.yaml of the source tree)\n"
     "  --domain N          DDS domain (default 1 + pid % 200)\n"
     "  --shm               flight processes over shared memory (apace-launch starts RouDi)\n"
@@ -52,7 +55,7 @@ int main(int argc, char** argv) {
   const CliSpec spec{"apace-hil", kUsage,
                      {"--scenario", "--planner", "--vmax", "--out", "--timeout", "--seed", "--goal-tolerance", "--config",
                       "--domain", "--report", "--rate"},
-                     {"--shm", "--schedule", "--as-fast-as-possible", "--deterministic"}};
+                     {"--shm", "--schedule", "--as-fast-as-possible", "--deterministic", "--no-resume"}};
   int code = 0;
   const auto args = parse_cli(argc, argv, spec, &code);
   if (!args) return code;
@@ -100,12 +103,14 @@ int main(int argc, char** argv) {
       if (!number(*s, &v) || !(v > 0) || v > 10) return usage_error("--goal-tolerance: metres in (0, 10]");
       o.goal_tolerance_m = v;
     }
+    o.resume_after_failsafe = !args->has("--no-resume");
     common.out_dir = args->get("--out").value_or("out/hil/" + std::filesystem::path(o.scenario).stem().string());
     o.common = common;
     return hil::run_hil_sim(o);
   }
   if (cmd == "replay") {
     if (args->positional.size() != 2) return usage_error("replay: expected one log FILE");
+    if (args->has("--no-resume")) return usage_error("--no-resume is for sim");
     for (const char* k : {"--scenario", "--planner", "--vmax", "--seed", "--goal-tolerance", "--out"})
       if (args->get(k)) return usage_error(std::string(k) + " is for sim");
     hil::HilReplayOptions o;

@@ -214,6 +214,24 @@ TEST(RtProcessConfig, VioSimFlightAndLaunchSections) {
   EXPECT_TRUE(hil->launch.sim);
   EXPECT_EQ(hil->vio.source, "camera_topic");
   EXPECT_TRUE(std::filesystem::exists(hil->vio.calibration)) << hil->vio.calibration;
+  // The simulated autopilot on Cyphal needs the link it joins; the bus is a unix: path.
+  EXPECT_EQ(d->sim.setpoint_input, "dds");
+  EXPECT_TRUE(d->launch.cyphal_bus.empty());
+  auto cy = parse_process_config(base + "sim: {setpoint_input: cyphal}\nlaunch: {cyphal_bus: unix:/tmp/b}\n"
+                                        "setpoint: {link: {kind: cyphal, cyphal: {interface: unix:/tmp/b}}}\n",
+                                 "rt.yaml", "");
+  ASSERT_TRUE(cy) << cy.error().message;
+  EXPECT_EQ(cy->sim.setpoint_input, "cyphal");
+  EXPECT_EQ(cy->launch.cyphal_bus, "unix:/tmp/b");
+  auto no_link = parse_process_config(base + "sim: {setpoint_input: cyphal}\n", "rt.yaml", "");
+  ASSERT_FALSE(no_link);
+  EXPECT_NE(no_link.error().message.find("sim.setpoint_input"), std::string::npos) << no_link.error().message;
+  auto bad_input = parse_process_config(base + "sim: {setpoint_input: can}\n", "rt.yaml", "");
+  ASSERT_FALSE(bad_input);
+  EXPECT_NE(bad_input.error().message.find("sim.setpoint_input"), std::string::npos) << bad_input.error().message;
+  auto bad_bus = parse_process_config(base + "launch: {cyphal_bus: can0}\n", "rt.yaml", "");
+  ASSERT_FALSE(bad_bus);
+  EXPECT_NE(bad_bus.error().message.find("launch.cyphal_bus"), std::string::npos) << bad_bus.error().message;
   auto link = parse_process_config(base + "flight: {autopilot_link: mavlink}\n", "rt.yaml", "");
   ASSERT_FALSE(link);
   EXPECT_NE(link.error().message.find("flight.autopilot_link"), std::string::npos) << link.error().message;

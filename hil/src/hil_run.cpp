@@ -22,6 +22,7 @@
 #include "apace/hil/mcap_reader.hpp"
 #include "apace/planner/planner_config.hpp"
 #include "apace/rt/dds.hpp"
+#include "apace/rt/flight_state.hpp"
 #include "apace/rt/messages.hpp"
 #include "apace/rt/process_common.hpp"
 #include "apace/scenario/scenario.hpp"
@@ -234,17 +235,38 @@ class Watcher {
     w->pp_ = std::move(*p);
     auto gt = rt::Topic<rt::msg::Odometry>::create(w->pp_, rt::kGroundTruthTopic);
     auto od = rt::Topic<rt::msg::Odometry>::create(w->pp_);
-    if (!gt || !od) return make_error(ErrorCode::kIoError, "cannot create the observer's topics");
-    w->gt_topic_ = std::move(*gt), w->od_topic_ = std::move(*od);
+    auto fs = rt::Topic<rt::msg::FlightState>::create(w->pp_);
+    if (!gt || !od || !fs) return make_error(ErrorCode::kIoError, "cannot create the observer's topics");
+    w->gt_topic_ = std::move(*gt), w->od_topic_ = std::move(*od), w->fs_topic_ = std::move(*fs);
     auto gr = rt::Reader<rt::msg::Odometry>::create(w->pp_, w->gt_topic_);
     auto orr = rt::Reader<rt::msg::Odometry>::create(w->pp_, w->od_topic_);
-    if (!gr || !orr) return make_error(ErrorCode::kIoError, "cannot create the observer's readers");
-    w->gt_ = std::move(*gr), w->od_ = std::move(*orr);
+    auto fr = rt::Reader<rt::msg::FlightState>::create(w->pp_, w->fs_topic_);
+    if (!gr || !orr || !fr) return make_error(ErrorCode::kIoError, "cannot create the observer's readers");
+    w->gt_ = std::move(*gr), w->od_ = std::move(*orr), w->fs_ = std::move(*fr);
     return w;
   }
   void poll() {
     if (auto r = rt::take_latest_valid(gt_, truth_, rx_); r && *r) have_truth_ = true;
-    if (auto r = rt::take_latest_valid(od_, odom_, rx_); r && *r) have_odom_ = true;
+    if (auto r = rt::take_latest_valid(od_, odom_, rx_); r && *r) {
+      have_odom_ = true;
+      const bool tracking = odom_.estimator_state == static_cast<std::uint8_t>(rt::msg::EstimatorState::kTracking);
+      if (!tracking) tracking_since_ns_ = 0;
+      else if (tracking_since_ns_ == 0) tracking_since_ns_ = monotonic_ns();
+      odom_rx_ns_ = monotonic_ns();
+    }
+    if (auto r = rt::take_latest_valid(fs_, flight_, rx_); r && *r) have_flight_ = true;
+  }
+  // In a failsafe hold (estimator lost, planner failure) that waits for a new goal command.
+  bool failsafe_hold() const {
+    return have_flight_ && flight_.state == static_cast<std::uint8_t>(rt::FlightState::kHold) &&
+           (flight_.reason == static_cast<std::uint8_t>(rt::TransitionReason::kEstimatorLost) ||
+            flight_.reason == static_cast<std::uint8_t>(rt::TransitionReason::kPlannerFailure));
+  }
+  // The estimator has tracked, with fresh estimates, for at least s seconds.
+  bool tracking_for(double s) const {
+    const std::uint64_t now = monotonic_ns();
+    return tracking_since_ns_ != 0 && now - odom_rx_ns_ < 300'000'000ull &&
+           now - tracking_since_ns_ >= static_cast<std::uint64_t>(s * 1e9);
   }
   bool have_truth() const { return have_truth_; }
   bool have_odometry() const { return have_odom_; }
@@ -253,10 +275,14 @@ class Watcher {
  private:
   rt::Participant pp_;
   rt::Topic<rt::msg::Odometry> gt_topic_, od_topic_;
+  rt::Topic<rt::msg::FlightState> fs_topic_;
   rt::Reader<rt::msg::Odometry> gt_, od_;
+  rt::Reader<rt::msg::FlightState> fs_;
   rt::msg::Odometry truth_{}, odom_{};
+  rt::msg::FlightState flight_{};
   rt::ReceiveCounters rx_;
-  bool have_truth_ = false, have_odom_ = false;
+  std::uint64_t tracking_since_ns_ = 0, odom_rx_ns_ = 0;
+  bool have_truth_ = false, have_odom_ = false, have_flight_ = false;
 };
 
 // Writes the report of `mcap`, prints the summary; false when the log cannot be read.
@@ -369,16 +395,24 @@ int run_hil_sim(const HilSimOptions& o) {
     failure = died() ? "a process exited during start-up (apace-launch " + launch.how() + ")"
                      : "no ground truth and odometry within 60 s of start";
   std::uint64_t goal_sent_ns = 0;
-  if (failure.empty()) {
+  int goal_sends = 0;
+  // apace-goal with the scenario's goal (a new goal id each time); "" when acknowledged.
+  const auto send_goal = [&]() -> std::string {
     char g[96];
     std::snprintf(g, sizeof g, "%.17g,%.17g,%.17g", goal.x(), goal.y(), goal.z());
     std::vector<std::string> ga = common;
-    ga.insert(ga.end(), {"--goal", g, "--wait", "20", "--linger", "1"});
-    Proc goal_proc("apace-goal", exe(o.common, "apace-goal"), ga, logs + "/apace-goal.log");
+    ga.insert(ga.end(), {"--goal", g, "--wait", "20", "--linger", "1", "--id", std::to_string(++goal_sends)});
+    Proc goal_proc("apace-goal", exe(o.common, "apace-goal"), ga, logs + "/apace-goal-" + std::to_string(goal_sends) + ".log");
     wait_until([&] { return !goal_proc.alive(); }, 40.0);
-    if (!goal_proc.stop(SIGINT, 2.0)) failure = "apace-goal failed (" + goal_proc.how() + "): " + goal_proc.log();
+    if (!goal_proc.stop(SIGINT, 2.0)) return "apace-goal failed (" + goal_proc.how() + "): " + goal_proc.log_text();
+    return "";
+  };
+  if (failure.empty()) {
+    failure = send_goal();
     goal_sent_ns = monotonic_ns();
   }
+  int resumes = 0;
+  std::uint64_t last_resume_ns = 0;
   // Fly: at the goal (true position within tolerance, slow) for settle_s, or timeout / death.
   bool reached = false;
   double flight_s = 0;
@@ -408,6 +442,19 @@ int run_hil_sim(const HilSimOptions& o) {
       } else {
         at_goal_since = 0;
       }
+      // The operator's part: a failsafe hold waits for a new command; once the estimator has
+      // tracked again for a second, the goal is sent again (counted in the report).
+      if (o.resume_after_failsafe && watcher.value()->failsafe_hold() && watcher.value()->tracking_for(1.0) &&
+          resumes < o.max_resumes && now - last_resume_ns > 3'000'000'000ull) {
+        ++resumes;
+        last_resume_ns = now;
+        say("failsafe hold with the estimator tracking again: goal sent again (" + std::to_string(resumes) + " of at most " +
+            std::to_string(o.max_resumes) + ")");
+        if (auto why = send_goal(); !why.empty()) {
+          failure = why;
+          break;
+        }
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     if (!reached && failure.empty()) {
@@ -418,7 +465,7 @@ int run_hil_sim(const HilSimOptions& o) {
   }
   const std::string stop_failure = stop_all(launch, &recorder);
   if (failure.empty() && !stop_failure.empty()) failure = stop_failure;
-  if (reached) say("at the goal after " + n(flight_s) + " s");
+  if (reached) say("at the goal after " + n(flight_s) + " s" + (resumes ? " (goal sent again after " + std::to_string(resumes) + " failsafe hold(s))" : ""));
 
   HilReportOptions ro;
   ro.goal_m = goal;
@@ -428,7 +475,8 @@ int run_hil_sim(const HilSimOptions& o) {
   std::ostringstream run;
   run << "\"mode\":\"sim\",\"scenario\":" << jq(scenario->name) << ",\"planner\":" << jq(o.planner)
       << ",\"vmax_mps\":" << n(vmax) << ",\"seed\":" << o.seed << ",\"reached_goal\":" << b(reached)
-      << ",\"time_to_goal_s\":" << (reached ? n(flight_s) : "null") << ",\"failure\":" << jq(failure)
+      << ",\"time_to_goal_s\":" << (reached ? n(flight_s) : "null") << ",\"goal_resends_after_failsafe\":" << resumes
+      << ",\"failure\":" << jq(failure)
       << ",\"mcap\":" << jq(mcap) << ",\"config\":" << jq(prep->config_path) << ",\"logs\":" << jq(logs);
   HilReport rep;
   const bool reported = report(mcap, dir.string(), ro, run.str(),

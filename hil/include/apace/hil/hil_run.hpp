@@ -37,6 +37,12 @@ struct HilSimOptions {
   std::uint64_t seed = 1;       // sim.seed (disturbance, image noise)
   double goal_tolerance_m = 0.5;
   double settle_s = 0.5;
+  // The operator model: the flight state machine ends a failsafe hold (estimator lost,
+  // planner failure) only on a new command, so the goal is sent again once the estimator has
+  // tracked for 1 s (at most max_resumes times; the count is in the report). Off: the first
+  // failsafe hold ends the flight (timeout).
+  bool resume_after_failsafe = true;
+  int max_resumes = 5;
 };
 
 struct HilReplayOptions {
