@@ -119,13 +119,13 @@ TEST(McapLog, InfoAndCsv) {
   std::stringstream info;
   ASSERT_TRUE(log_info(path, info));
   EXPECT_NE(info.str().find("read from: summary"), std::string::npos) << info.str();
-  EXPECT_NE(info.str().find("messages:  32 in "), std::string::npos) << info.str();
+  EXPECT_NE(info.str().find("messages:  36 in "), std::string::npos) << info.str();
   EXPECT_NE(info.str().find("rt/apace/vio/odometry"), std::string::npos);
   std::stringstream csv;
   ASSERT_TRUE(log_export_csv(path, "", csv));
   std::vector<std::string> rows;
   for (std::string l; std::getline(csv, l);) rows.push_back(l);
-  ASSERT_EQ(rows.size(), 5u);  // header + 4 odometry messages
+  ASSERT_EQ(rows.size(), 9u);  // header + 4 odometry + 4 ground truth messages (every Odometry topic)
   EXPECT_EQ(rows[0].rfind("topic,log_time_ns,publish_time_ns,stamp_ns,seq,x_m,", 0), 0u);
   EXPECT_EQ(rows[1].rfind("rt/apace/vio/odometry,", 0), 0u);
   std::stringstream sp;

@@ -7,11 +7,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <regex>
 #include <sstream>
@@ -104,11 +106,15 @@ class Proc {
   bool exited_ = false, killed_ = false;
 };
 
+// SIGINT / SIGTERM to apace-hil: every wait ends, the run stops its processes and reports.
+const std::atomic<bool>* g_stop = nullptr;
+bool interrupted() { return g_stop && g_stop->load(); }
+
 bool wait_until(const std::function<bool()>& done, double timeout_s, const std::function<bool()>& abort = {}) {
   const std::uint64_t end = monotonic_ns() + static_cast<std::uint64_t>(timeout_s * 1e9);
   while (monotonic_ns() < end) {
     if (done()) return true;
-    if (abort && abort()) return false;
+    if ((abort && abort()) || interrupted()) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return done();
@@ -319,6 +325,7 @@ std::string stop_all(Proc& launch, Proc* recorder) {
 }  // namespace
 
 int run_hil_sim(const HilSimOptions& o) {
+  g_stop = &rt::install_stop_signals();
   auto scenario = load_scenario(o.scenario);
   if (!scenario) {
     say(scenario.error().message);
@@ -392,7 +399,8 @@ int run_hil_sim(const HilSimOptions& o) {
         watcher.value()->poll();
         return watcher.value()->have_truth() && watcher.value()->have_odometry();
       }, 60.0, died))
-    failure = died() ? "a process exited during start-up (apace-launch " + launch.how() + ")"
+    failure = interrupted() ? "interrupted (signal)"
+              : died()      ? "a process exited during start-up (apace-launch " + launch.how() + ")"
                      : "no ground truth and odometry within 60 s of start";
   std::uint64_t goal_sent_ns = 0;
   int goal_sends = 0;
@@ -422,6 +430,10 @@ int run_hil_sim(const HilSimOptions& o) {
     std::uint64_t at_goal_since = 0;
     const std::uint64_t end = goal_sent_ns + static_cast<std::uint64_t>(o.common.timeout_s * 1e9);
     while (monotonic_ns() < end) {
+      if (interrupted()) {
+        failure = "interrupted (signal)";
+        break;
+      }
       if (died()) {
         failure = !launch.alive() ? "apace-launch exited during the flight (" + launch.how() + "; see " + launch.log() + ")"
                                   : "apace-record exited during the flight (" + recorder.how() + ")";
@@ -495,6 +507,7 @@ int run_hil_sim(const HilSimOptions& o) {
 }
 
 int run_hil_replay(const HilReplayOptions& o) {
+  g_stop = &rt::install_stop_signals();
   auto reader = mcap::McapReader::open_file(o.log_path);
   if (!reader) {
     say(o.log_path + ": " + reader.error().message);
@@ -563,7 +576,8 @@ int run_hil_replay(const HilReplayOptions& o) {
     Proc replay("apace-replay", exe(o.common, "apace-replay"), ra, logs + "/apace-replay.log");
     const double budget = o.common.timeout_s > 0 ? o.common.timeout_s : 60.0 + (o.as_fast_as_possible ? log_s : log_s / o.rate) * 2;
     wait_until([&] { return !replay.alive(); }, budget, [&] { return !launch.alive(); });
-    if (!launch.alive()) failure = "apace-launch exited during the replay (" + launch.how() + "; see " + launch.log() + ")";
+    if (interrupted()) failure = "interrupted (signal)";
+    else if (!launch.alive()) failure = "apace-launch exited during the replay (" + launch.how() + "; see " + launch.log() + ")";
     else if (replay.alive()) failure = "replay not done within " + n(budget) + " s";
     if (!replay.stop(SIGINT, 5.0) && failure.empty()) failure = "apace-replay failed (" + replay.how() + "; see " + replay.log() + ")";
     std::this_thread::sleep_for(std::chrono::seconds(1));  // the last pairs through the VO and the planner
