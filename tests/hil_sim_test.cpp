@@ -7,6 +7,7 @@
 // 10 runs of texture seed 1; 0.99-1.16 m over texture seeds), the report files exist and
 // report the deadline misses, and the setpoints reached the simulated autopilot over Cyphal.
 // One flight of ~10-15 s plus start-up and the report: about 1 min on an idle 2-core machine.
+// Also: a short recorded run replayed with `apace-hil replay` (~1 min).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,6 +15,7 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <vector>
 
 #include "rt_process_harness.hpp"
 #include "rt_test_support.hpp"
@@ -79,6 +81,54 @@ TEST(HilSim, PaperRoomApaceAt2mpsReachesTheGoalWithEvaluationAccuracy) {
   ASSERT_TRUE(std::regex_search(launch_log, m, std::regex("\"setpoints_received\":([0-9]+)"))) << launch_log;
   EXPECT_GT(std::stoll(m[1]), 100) << launch_log;
   if (!::testing::Test::HasFailure()) std::cout << json;
+}
+
+std::string read_file(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// Runs build/bin/apace-hil with args to its end (bounded); returns the exit status.
+int run_hil(ProcessHarness& h, const std::vector<std::string>& args, int max_s) {
+  const pid_t pid = h.start("apace-hil", args);
+  if (pid <= 0) return -1;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(max_s);
+  while (h.running(pid) && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  return h.stop(pid, SIGINT, 60.0);
+}
+
+// A short flight (5 s after the goal, which it cannot reach: exit 1 at the timeout, with a
+// report and a complete log), then `apace-hil replay` of that log through apace-vio, the
+// planner and apace-setpoint without the simulator: exit 0, and the replayed estimates are
+// matched to the logged ground truth through the frames' sequence numbers.
+TEST(HilSim, ShortRunIsRecordedAndReplaysThroughTheFlightSoftware) {
+  ProcessHarness h;
+  const std::string out = (h.dir() / "short").string(), rep = (h.dir() / "replay").string();
+  const std::string src = APACE_SOURCE_DIR;
+  EXPECT_EQ(run_hil(h, {"sim", "--scenario", src + "/scenarios/paper_room.yaml", "--planner", "pag", "--out", out,
+                        "--timeout", "5", "--no-resume", "--domain", std::to_string(test_domain(43))},
+                    200),
+            1)
+      << h.all_logs();
+  const std::string sim_json = read_file(out + "/report.json");
+  ASSERT_FALSE(sim_json.empty()) << h.all_logs();
+  EXPECT_NE(sim_json.find("timeout"), std::string::npos) << sim_json;
+  EXPECT_EQ(run_hil(h, {"replay", out + "/run.mcap", "--report", rep, "--domain", std::to_string(test_domain(44))}, 200), 0)
+      << h.all_logs();
+  const std::string json = read_file(rep + "/report.json");
+  ASSERT_FALSE(json.empty()) << h.all_logs();
+  EXPECT_NE(json.find("\"mode\":\"replay\""), std::string::npos) << json;
+  EXPECT_GT(json_number(json, "matched"), 40) << json;
+  EXPECT_LT(json_number(json, "rmse_m"), 10.0) << json;
+  EXPECT_GT(json_number(json, "count"), 0) << json;
+  EXPECT_TRUE(std::filesystem::exists(rep + "/replay.mcap"));
+  EXPECT_TRUE(std::filesystem::exists(rep + "/trajectory_top.png"));
+  // Bad usage is exit 2 with a message.
+  EXPECT_EQ(run_hil(h, {"replay", out + "/run.mcap"}, 30), 2);
+  EXPECT_EQ(run_hil(h, {"sim", "--scenario", src + "/scenarios/paper_room.yaml", "--planner", "rrt"}, 30), 2);
 }
 
 }  // namespace
