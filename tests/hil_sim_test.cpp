@@ -78,9 +78,13 @@ TEST(HilSim, PaperRoomApaceAt2mpsReachesTheGoalWithEvaluationAccuracy) {
   std::smatch m;
   const std::string launch_log = ls.str();
   ASSERT_TRUE(std::regex_search(launch_log, m, std::regex("setpoint_input=cyphal"))) << launch_log;
-  ASSERT_TRUE(std::regex_search(launch_log, m, std::regex("\"setpoints_received\":([0-9]+)"))) << launch_log;
+  ASSERT_TRUE(std::regex_search(launch_log, m,
+                                std::regex("apace-sim level=info msg=\"stopped: \"frames\":[0-9]+,\"setpoints_received\":([0-9]+)")))
+      << launch_log;
   EXPECT_GT(std::stoll(m[1]), 100) << launch_log;
-  if (!::testing::Test::HasFailure()) std::cout << json;
+  std::cout << json;
+  // The log is ~1 GB for a 2-minute run: not kept in the folder a failed test leaves behind.
+  std::filesystem::remove(out + "/run.mcap");
 }
 
 std::string read_file(const std::string& p) {
@@ -126,6 +130,8 @@ TEST(HilSim, ShortRunIsRecordedAndReplaysThroughTheFlightSoftware) {
   EXPECT_GT(json_number(json, "count"), 0) << json;
   EXPECT_TRUE(std::filesystem::exists(rep + "/replay.mcap"));
   EXPECT_TRUE(std::filesystem::exists(rep + "/trajectory_top.png"));
+  std::filesystem::remove(out + "/run.mcap");
+  std::filesystem::remove(rep + "/replay.mcap");
   // Bad usage is exit 2 with a message.
   EXPECT_EQ(run_hil(h, {"replay", out + "/run.mcap"}, 30), 2);
   EXPECT_EQ(run_hil(h, {"sim", "--scenario", src + "/scenarios/paper_room.yaml", "--planner", "rrt"}, 30), 2);
