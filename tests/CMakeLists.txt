@@ -124,7 +124,7 @@ if(TARGET apace-record AND TARGET apace-log AND TARGET apace-replay)
   add_dependencies(mcap_record_test apace-record apace-log apace-replay)
 endif()
 # apace-hil: the report on synthetic logs (unit) and the closed-loop HIL acceptance run (hil).
-apace_test_if(apace_hil_report hil_report_test SOURCES hil_report_test.cpp DEPS apace::hil_report TIMEOUT 60)
+apace_test_if(apace_hil_run hil_report_test SOURCES hil_report_test.cpp DEPS apace::hil_run TIMEOUT 60)
 if(TARGET apace-hil)
   # One paper-room flight at 2 m/s with the whole stack: ~1-2 min on the shared 2-core machine.
   apace_test(hil_sim_test SOURCES hil_sim_test.cpp LABELS hil TIMEOUT 420)

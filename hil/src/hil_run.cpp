@@ -128,8 +128,9 @@ std::string n(double v) {
 }
 std::string b(bool v) { return v ? "true" : "false"; }
 
-// Every key of the process config (rt.yaml documents them), paths absolute.
-std::string config_yaml(const rt::ProcessConfig& c) {
+}  // namespace
+
+std::string process_config_yaml(const rt::ProcessConfig& c) {
   std::ostringstream y;
   y << "# Written by apace-hil: the run's complete process configuration (keys: config/rt.yaml).\n"
     << "version: 1\nscenario: " << q(c.scenario) << "\n";
@@ -168,6 +169,8 @@ std::string config_yaml(const rt::ProcessConfig& c) {
     << "\n      status_timeout_s: " << n(c.setpoint.link.px4.status_timeout_s) << "\n";
   return y.str();
 }
+
+namespace {
 
 Status write_text(const fs::path& p, const std::string& text) {
   std::ofstream f(p);
@@ -223,7 +226,7 @@ Result<Prepared> prepare(const HilCommonOptions& o, const std::function<void(rt:
     p.deadline_s = pc->deadline_s;
   }
   p.config_path = (dir / "run.yaml").string();
-  if (auto s = write_text(p.config_path, config_yaml(p.cfg)); !s) return Unexpected<Error>{s.error()};
+  if (auto s = write_text(p.config_path, process_config_yaml(p.cfg)); !s) return Unexpected<Error>{s.error()};
   // Read back: the written file must be a valid config (the processes read it).
   if (auto check = rt::load_process_config(p.config_path); !check) return Unexpected<Error>{check.error()};
   return p;
