@@ -270,6 +270,8 @@ setpoint:
   max_trajectory_age_s: 1.5
   max_odometry_age_s: 0.25
   max_jump_m: 0.4
+  rejoin_speed_mps: 2
+  max_rejoin_distance_m: 2.5
   link:
     kind: cyphal
     status_rate_hz: 5
@@ -321,6 +323,8 @@ setpoint:
   EXPECT_EQ(b->setpoint.max_trajectory_age_s, a->setpoint.max_trajectory_age_s);
   EXPECT_EQ(b->setpoint.max_odometry_age_s, a->setpoint.max_odometry_age_s);
   EXPECT_EQ(b->setpoint.max_jump_m, a->setpoint.max_jump_m);
+  EXPECT_EQ(b->setpoint.rejoin_speed_mps, a->setpoint.rejoin_speed_mps);
+  EXPECT_EQ(b->setpoint.max_rejoin_distance_m, a->setpoint.max_rejoin_distance_m);
   const auto &la = a->setpoint.link, &lb = b->setpoint.link;
   EXPECT_EQ(lb.kind, la.kind);
   EXPECT_EQ(lb.status_rate_hz, la.status_rate_hz);

@@ -159,6 +159,8 @@ std::string process_config_yaml(const rt::ProcessConfig& c) {
     << n(c.flight.planner_timeout_s) << "\n  estimator_land_after_s: " << n(c.flight.estimator_land_after_s) << "\n"
     << "setpoint:\n  rate_hz: " << n(c.setpoint.rate_hz) << "\n  max_trajectory_age_s: " << n(c.setpoint.max_trajectory_age_s)
     << "\n  max_odometry_age_s: " << n(c.setpoint.max_odometry_age_s) << "\n  max_jump_m: " << n(c.setpoint.max_jump_m)
+    << "\n  rejoin_speed_mps: " << n(c.setpoint.rejoin_speed_mps)
+    << "\n  max_rejoin_distance_m: " << n(c.setpoint.max_rejoin_distance_m)
     << "\n  link:\n    kind: " << c.setpoint.link.kind << "\n    status_rate_hz: " << n(c.setpoint.link.status_rate_hz)
     << "\n    cyphal:\n      interface: " << q(c.setpoint.link.cyphal.interface)
     << "\n      node_id: " << unsigned{c.setpoint.link.cyphal.node_id}

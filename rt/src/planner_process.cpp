@@ -1,8 +1,8 @@
 // apace-planner: loads the scenario (map + feature cloud) once, keeps the latest odometry
 // and goal, and replans every planner.replan_period_s and whenever the goal changes. A plan
 // starts from the current trajectory's state at now + expected_latency_s (so consecutive
-// trajectories join), or from the odometry when there is no current trajectory or it has
-// drifted from the odometry. Every plan runs under the planner's deadline (0.25 s); a
+// trajectories join), shifted by the deviation when the odometry is too far from it
+// (plan_start.hpp), or from the odometry when there is no current trajectory. Every plan runs under the planner's deadline (0.25 s); a
 // failed plan keeps the last valid trajectory (re-sent with a fresh stamp).
 // The flight state machine (flight_state.hpp) runs here on the goal commands, the estimator
 // state (odometry), the planner's own results and the autopilot inputs (flight.autopilot_link:
@@ -15,6 +15,7 @@
 #include "apace/planner/planner_config.hpp"
 #include "apace/rt/autopilot_inputs.hpp"
 #include "apace/rt/flight_state.hpp"
+#include "apace/rt/plan_start.hpp"
 #include "apace/rt/processes.hpp"
 #include "apace/rt/tracing.hpp"
 #include "apace/rt/trajectory_message.hpp"
@@ -24,11 +25,6 @@
 namespace apace::rt {
 
 namespace {
-double yaw_of(const msg::Odometry& o) {
-  const double x = o.orientation_xyzw[0], y = o.orientation_xyzw[1], z = o.orientation_xyzw[2],
-               w = o.orientation_xyzw[3];
-  return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
-}
 GoalCommandInput command_input(std::uint8_t c) {
   switch (static_cast<msg::GoalCommand>(c)) {
     case msg::GoalCommand::kFlyTo: return GoalCommandInput::kFlyTo;
@@ -101,6 +97,7 @@ int run_planner(const CommonOptions& options) {
   const std::uint64_t end_ns = stop_time_ns(options.duration_s);
   std::atomic<bool> done{false};
   std::string last_logged_error;
+  bool restart_logged = false;  // "start from the odometry" logged for the current stretch
 
   FlightLimits limits;
   limits.link_timeout_ns = to_ns(cfg->flight.link_timeout_s);
@@ -232,32 +229,16 @@ int run_planner(const CommonOptions& options) {
     command_seen = goal.command;
     next_plan_ns = now_ns + replan_ns;
 
-    // Start state: the current trajectory at t0 (consecutive plans join), else the odometry.
+    // Start state (plan_start.hpp): the current trajectory at t0, or shifted by the measured
+    // deviation beyond max_start_deviation_m (a restart, which apace-setpoint rejoins).
     const std::uint64_t t0 = now_ns + latency_ns;
     PlanRequest req;
     req.goal_m = Eigen::Vector3d(goal.position_m[0], goal.position_m[1], goal.position_m[2]);
-    const Eigen::Vector3d odom_p(odom.position_m[0], odom.position_m[1], odom.position_m[2]);
-    bool from_trajectory = false;
-    if (have_current) {
-      const TrajectorySample s = sample_trajectory(current, t0);
-      const Eigen::Vector3d p(s.position_m[0], s.position_m[1], s.position_m[2]);
-      if ((p - odom_p).norm() <= cfg->planner.max_start_deviation_m) {
-        req.start.position_m = p;
-        req.start.velocity_mps = Eigen::Vector3d(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]);
-        req.start.acceleration_mps2 =
-            Eigen::Vector3d(s.acceleration_mps2[0], s.acceleration_mps2[1], s.acceleration_mps2[2]);
-        req.start_yaw_rad = s.has_yaw ? s.yaw_rad : yaw_of(odom);
-        req.start_yaw_rate_radps = s.has_yaw ? s.yaw_rate_radps : 0.0;
-        from_trajectory = true;
-      }
-    }
-    if (!from_trajectory) {
-      req.start.position_m = odom_p;
-      req.start.velocity_mps = Eigen::Vector3d(odom.velocity_mps[0], odom.velocity_mps[1], odom.velocity_mps[2]);
-      req.start.acceleration_mps2.setZero();
-      req.start_yaw_rad = yaw_of(odom);
-      req.start_yaw_rate_radps = 0.0;
-    }
+    const PlanStart start = plan_start(have_current ? &current : nullptr, odom, t0, cfg->planner.max_start_deviation_m, req);
+    if (start.restart && !restart_logged)  // once per stretch of restarts
+      log_line(kName, "warn", "start from the odometry: " + std::to_string(start.deviation_m) +
+                                  " m from the current trajectory (planner.max_start_deviation_m)");
+    restart_logged = start.restart;
 
     ++pstatus.plans;
     pstatus.goal_id = goal.goal_id;
