@@ -29,7 +29,7 @@ using namespace apace::hil;
 using namespace apace::testing;
 
 TEST(McapLog, EveryTopicHasAGeneratedRos2Schema) {
-  ASSERT_EQ(log_topics().size(), 10u);
+  ASSERT_EQ(log_topics().size(), 11u);
   for (const auto& t : log_topics()) {
     const std::string text(ros2_schema_text(t));
     const std::string msg = read_text(std::string(APACE_SOURCE_DIR) + "/rt/msg/ros2/" + std::string(t.type) + ".msg");
@@ -119,13 +119,13 @@ TEST(McapLog, InfoAndCsv) {
   std::stringstream info;
   ASSERT_TRUE(log_info(path, info));
   EXPECT_NE(info.str().find("read from: summary"), std::string::npos) << info.str();
-  EXPECT_NE(info.str().find("messages:  40 in "), std::string::npos) << info.str();
+  EXPECT_NE(info.str().find("messages:  44 in "), std::string::npos) << info.str();
   EXPECT_NE(info.str().find("rt/apace/vio/odometry"), std::string::npos);
   std::stringstream csv;
   ASSERT_TRUE(log_export_csv(path, "", csv));
   std::vector<std::string> rows;
   for (std::string l; std::getline(csv, l);) rows.push_back(l);
-  ASSERT_EQ(rows.size(), 5u);  // header + 4 odometry messages
+  ASSERT_EQ(rows.size(), 9u);  // header + 4 odometry + 4 ground truth messages (every Odometry topic)
   EXPECT_EQ(rows[0].rfind("topic,log_time_ns,publish_time_ns,stamp_ns,seq,x_m,", 0), 0u);
   EXPECT_EQ(rows[1].rfind("rt/apace/vio/odometry,", 0), 0u);
   std::stringstream sp;
@@ -167,7 +167,7 @@ TEST(McapLog, RecoverAnUnclosedAndCutFile) {
     EXPECT_FALSE(rep->stopped_at.empty());
     EXPECT_EQ(rep->stopped_at.rfind("offset ", 0), 0u) << rep->stopped_at;
     if (fraction == 1.0) {
-      EXPECT_EQ(rep->messages, 12u * 10u);
+      EXPECT_EQ(rep->messages, 12u * 11u);
     } else {
       EXPECT_LT(rep->messages, previous);
     }
@@ -177,7 +177,7 @@ TEST(McapLog, RecoverAnUnclosedAndCutFile) {
     auto summary = rr->read_summary();
     ASSERT_TRUE(summary) << summary.error().message;
     EXPECT_EQ(summary->statistics->message_count, rep->messages);
-    EXPECT_EQ(summary->channels.size(), 10u);
+    EXPECT_EQ(summary->channels.size(), 11u);
     std::uint64_t n = 0;
     ASSERT_TRUE(rr->scan({nullptr, nullptr, [&](const mcap::MessageView&) { return ++n, true; }}));
     EXPECT_EQ(n, rep->messages);

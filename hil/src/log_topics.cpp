@@ -22,6 +22,9 @@ const std::vector<LogTopic>& table() {
       entry<rt::msg::Trajectory>("Trajectory"),     entry<rt::msg::PlannerStatus>("PlannerStatus"),
       entry<rt::msg::Setpoint>("Setpoint"),         entry<rt::msg::LoopStatus>("LoopStatus"),
       entry<rt::msg::Clock>("Clock"),               entry<rt::msg::ClockAck>("ClockAck"),
+      // apace-sim's true state: what estimates are scored against, and replayed with the frames.
+      LogTopic{rt::kGroundTruthTopic, "Odometry", rt::MessageTraits<rt::msg::Odometry>::descriptor(),
+               rt::MessageTraits<rt::msg::Odometry>::kQos},
   };
   return t;
 }

@@ -1,0 +1,141 @@
+// HIL (label hil): the acceptance run of the closed loop. `apace-hil sim` on the paper room,
+// APACE at 2 m/s: apace-sim (world + simulated autopilot on the Cyphal Unix virtual bus) ->
+// camera frames -> apace-vio -> apace-planner -> apace-setpoint -> Cyphal -> apace-sim,
+// recorded to MCAP, reported. Checked: exit 0 (the true vehicle reached the goal, nothing
+// crashed), the estimator passes the evaluation's fail rule, its RMSE is within the spread the
+// evaluation measured for APACE at 2 m/s in this room (docs/EVALUATION.md: 1.16 +- 0.13 m over
+// 10 runs of texture seed 1; 0.99-1.16 m over texture seeds), the report files exist and
+// report the deadline misses, and the setpoints reached the simulated autopilot over Cyphal.
+// One flight of ~10-15 s plus start-up and the report: about 1 min on an idle 2-core machine.
+// Also: a short recorded run replayed with `apace-hil replay` (~1 min).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <vector>
+
+#include "rt_process_harness.hpp"
+#include "rt_test_support.hpp"
+
+namespace apace::rt::testing {
+namespace {
+
+// Upper bound on the RMSE: the evaluation's mean plus three of its run-to-run standard
+// deviations (1.16 + 3 x 0.13 m). One HIL flight is one draw, and its VO sees the frames in
+// real time (a slow step skips pairs), so it may sit anywhere in the evaluation's spread; a
+// smaller error than the evaluation's is no failure.
+constexpr double kMaxRmseM = 1.16 + 3 * 0.13;
+
+double json_number(const std::string& text, const std::string& key) {
+  const std::regex re("\"" + key + "\":(-?[0-9.eE+-]+)");
+  std::smatch m;
+  return std::regex_search(text, m, re) ? std::stod(m[1]) : std::nan("");
+}
+
+TEST(HilSim, PaperRoomApaceAt2mpsReachesTheGoalWithEvaluationAccuracy) {
+  ProcessHarness h;
+  const std::string out = (h.dir() / "run").string();
+  const std::string src = APACE_SOURCE_DIR;
+  const pid_t hil = h.start("apace-hil", {"sim", "--scenario", src + "/scenarios/paper_room.yaml", "--planner", "apace",
+                                          "--vmax", "2", "--out", out, "--timeout", "120", "--domain",
+                                          std::to_string(test_domain(41))});
+  ASSERT_GT(hil, 0);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(300);
+  while (h.running(hil) && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const int rc = h.stop(hil, SIGINT, 60.0);
+  const std::string log = h.all_logs();
+  EXPECT_EQ(rc, 0) << log;
+
+  std::ifstream f(out + "/report.json");
+  ASSERT_TRUE(f) << "no report.json\n" << log;
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string json = ss.str();
+  EXPECT_NE(json.find("\"reached\":true"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"fail\":false"), std::string::npos) << json;
+  const double rmse = json_number(json, "rmse_m");
+  EXPECT_LE(rmse, kMaxRmseM) << json;
+  EXPECT_GT(json_number(json, "matched"), 100) << json;
+  // Deadline misses are reported (a count, whatever it is on this machine) with the plan times.
+  EXPECT_GE(json_number(json, "deadline_misses"), 0) << json;
+  EXPECT_GE(json_number(json, "attempts"), 3) << json;
+  EXPECT_GT(json_number(json, "rate_hz"), 50) << json;
+  for (const char* file : {"report.md", "run.mcap", "run.yaml", "trajectory_top.png", "estimator_error.png",
+                           "plan_times.png", "setpoint_intervals.png"})
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + file)) << file;
+  std::ifstream md(out + "/report.md");
+  std::stringstream mds;
+  mds << md.rdbuf();
+  EXPECT_NE(mds.str().find("Deadline misses: "), std::string::npos);
+  // The setpoints went over Cyphal: apace-sim's stop line counts what its autopilot decoded.
+  std::ifstream launch(out + "/logs/apace-launch.log");
+  std::stringstream ls;
+  ls << launch.rdbuf();
+  std::smatch m;
+  const std::string launch_log = ls.str();
+  ASSERT_TRUE(std::regex_search(launch_log, m, std::regex("setpoint_input=cyphal"))) << launch_log;
+  ASSERT_TRUE(std::regex_search(launch_log, m,
+                                std::regex("apace-sim level=info msg=\"stopped: \"frames\":[0-9]+,\"setpoints_received\":([0-9]+)")))
+      << launch_log;
+  EXPECT_GT(std::stoll(m[1]), 100) << launch_log;
+  std::cout << json;
+  // The log is ~1 GB for a 2-minute run: not kept in the folder a failed test leaves behind.
+  std::filesystem::remove(out + "/run.mcap");
+}
+
+std::string read_file(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// Runs build/bin/apace-hil with args to its end (bounded); returns the exit status.
+int run_hil(ProcessHarness& h, const std::vector<std::string>& args, int max_s) {
+  const pid_t pid = h.start("apace-hil", args);
+  if (pid <= 0) return -1;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(max_s);
+  while (h.running(pid) && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  return h.stop(pid, SIGINT, 60.0);
+}
+
+// A short flight (5 s after the goal, which it cannot reach: exit 1 at the timeout, with a
+// report and a complete log), then `apace-hil replay` of that log through apace-vio, the
+// planner and apace-setpoint without the simulator: exit 0, and the replayed estimates are
+// matched to the logged ground truth through the frames' sequence numbers.
+TEST(HilSim, ShortRunIsRecordedAndReplaysThroughTheFlightSoftware) {
+  ProcessHarness h;
+  const std::string out = (h.dir() / "short").string(), rep = (h.dir() / "replay").string();
+  const std::string src = APACE_SOURCE_DIR;
+  EXPECT_EQ(run_hil(h, {"sim", "--scenario", src + "/scenarios/paper_room.yaml", "--planner", "pag", "--out", out,
+                        "--timeout", "5", "--no-resume", "--domain", std::to_string(test_domain(43))},
+                    200),
+            1)
+      << h.all_logs();
+  const std::string sim_json = read_file(out + "/report.json");
+  ASSERT_FALSE(sim_json.empty()) << h.all_logs();
+  EXPECT_NE(sim_json.find("timeout"), std::string::npos) << sim_json;
+  EXPECT_EQ(run_hil(h, {"replay", out + "/run.mcap", "--report", rep, "--domain", std::to_string(test_domain(44))}, 200), 0)
+      << h.all_logs();
+  const std::string json = read_file(rep + "/report.json");
+  ASSERT_FALSE(json.empty()) << h.all_logs();
+  EXPECT_NE(json.find("\"mode\":\"replay\""), std::string::npos) << json;
+  EXPECT_GT(json_number(json, "matched"), 40) << json;
+  EXPECT_LT(json_number(json, "rmse_m"), 10.0) << json;
+  EXPECT_GT(json_number(json, "count"), 0) << json;
+  EXPECT_TRUE(std::filesystem::exists(rep + "/replay.mcap"));
+  EXPECT_TRUE(std::filesystem::exists(rep + "/trajectory_top.png"));
+  std::filesystem::remove(out + "/run.mcap");
+  std::filesystem::remove(rep + "/replay.mcap");
+  // Bad usage is exit 2 with a message.
+  EXPECT_EQ(run_hil(h, {"replay", out + "/run.mcap"}, 30), 2);
+  EXPECT_EQ(run_hil(h, {"sim", "--scenario", src + "/scenarios/paper_room.yaml", "--planner", "rrt"}, 30), 2);
+}
+
+}  // namespace
+}  // namespace apace::rt::testing
