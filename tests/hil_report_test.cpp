@@ -347,6 +347,7 @@ setpoint:
 }  // namespace
 }  // namespace apace::hil
 
+namespace apace::hil {
 namespace {
 void collect_keys(const YAML::Node& node, const std::string& prefix, std::set<std::string>& out) {
   if (!node.IsMap()) return;
@@ -364,10 +365,11 @@ TEST(HilRunConfig, RunYamlWritesEveryKeyOfRtYaml) {
   const std::string path = std::string(APACE_SOURCE_DIR) + "/config/rt.yaml";
   auto cfg = rt::load_process_config(path);
   ASSERT_TRUE(cfg) << cfg.error().message;
-  cfg->vio.directory = "/rec";  // optional keys rt.yaml lists: give them values
   std::set<std::string> documented, written;
   collect_keys(YAML::LoadFile(path), "", documented);
   collect_keys(YAML::Load(process_config_yaml(*cfg)), "", written);
   for (const auto& k : documented) EXPECT_TRUE(written.count(k)) << "run.yaml lacks " << k;
   for (const auto& k : written) EXPECT_TRUE(documented.count(k)) << "config/rt.yaml does not document " << k;
 }
+
+}  // namespace apace::hil
