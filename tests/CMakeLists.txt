@@ -136,6 +136,6 @@ endif()
 apace_test_if(apace_hil_run hil_report_test SOURCES hil_report_test.cpp DEPS apace::hil_run yaml-cpp TIMEOUT 60)
 if(TARGET apace-hil)
   # One paper-room flight at 2 m/s with the whole stack: ~1-2 min on the shared 2-core machine.
-  apace_test(hil_sim_test SOURCES hil_sim_test.cpp LABELS hil TIMEOUT 420)
+  apace_test(hil_sim_test SOURCES hil_sim_test.cpp LABELS hil TIMEOUT 480 RUN_SERIAL)
   add_dependencies(hil_sim_test apace-hil)
 endif()
