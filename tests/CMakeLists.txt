@@ -125,7 +125,7 @@ if(TARGET apace_hil_log)
 endif()
 # Deterministic replay: tests/data/lockstep_flight.mcap through apace-planner + apace-setpoint.
 if(TARGET apace-replay AND TARGET apace-planner AND TARGET apace-setpoint AND TARGET apace-vio)
-  apace_test(lockstep_replay_test SOURCES lockstep_replay_test.cpp DEPS apace::rt LABELS integration TIMEOUT 300)
+  apace_test(lockstep_replay_test SOURCES lockstep_replay_test.cpp DEPS apace::rt apace::hil apace::hil_log LABELS integration TIMEOUT 420)
   add_dependencies(lockstep_replay_test apace-replay apace-planner apace-setpoint apace-vio apace-log)
 endif()
 if(TARGET apace-record AND TARGET apace-log AND TARGET apace-replay)

@@ -21,7 +21,11 @@
 #include <sstream>
 #include <thread>
 
+#include "apace/hil/log_topics.hpp"
+#include "apace/hil/mcap_writer.hpp"
+#include "apace/hil/renderer.hpp"
 #include "apace/rt/messages.hpp"
+#include "apace/scenario/scenario.hpp"
 #include "rt_process_harness.hpp"
 #include "rt_test_support.hpp"
 
@@ -136,7 +140,7 @@ bool wait_exit(ProcessHarness& h, pid_t pid, double timeout_s) {
 // One deterministic run with fresh processes (apace-planner + apace-setpoint, and apace-vio
 // with its simulated source first when `with_vio`); fails the test on error.
 RunOutput run_once(ProcessHarness& h, const std::string& cfg, std::uint32_t domain, bool with_vio = false,
-                   const std::vector<std::string>& extra_args = {}) {
+                   const std::vector<std::string>& extra_args = {}, const std::string& log = kLog) {
   RunOutput out;
   const std::string dom = std::to_string(domain);
   auto participant = Participant::create({domain, udp_config()});
@@ -154,7 +158,7 @@ RunOutput run_once(ProcessHarness& h, const std::string& cfg, std::uint32_t doma
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_GT(matched(traj_r), 0u) << h.all_logs();
   EXPECT_GT(matched(sp_r), 0u) << h.all_logs();
-  std::vector<std::string> args{kLog, "--config", cfg, "--domain", dom, "--deterministic", "--processes",
+  std::vector<std::string> args{log, "--config", cfg, "--domain", dom, "--deterministic", "--processes",
                                 std::string(with_vio ? "apace-vio," : "") + "apace-planner,apace-setpoint",
                                 "--step-timeout", "60"};
   args.insert(args.end(), extra_args.begin(), extra_args.end());
@@ -284,6 +288,97 @@ TEST(LockstepReplay, ClosedLoopWithSimulatedVioIsBitIdentical) {
   EXPECT_EQ(a.trajectories, b.trajectories);
   EXPECT_EQ(a.setpoints, b.setpoints);
   std::printf("[ lockstep ] closed loop: %zu trajectories, %zu setpoints, %s\n", a.trajectories.size(),
+              a.setpoints.size(), a.summary.c_str());
+}
+
+// A small camera log: the paper room's stereo pairs rendered (seeded noise) along the start
+// heading at 0.5 m/s, 20 Hz for 2 s, and the scenario's fly-to goal; every byte derives
+// from constants, so the file is the same each time.
+void write_frames_log(const std::string& path) {
+  using namespace apace;
+  using namespace apace::hil;
+  auto scenario = load_scenario(std::string(APACE_SOURCE_DIR) + "/scenarios/paper_room.yaml");
+  ASSERT_TRUE(scenario) << scenario.error().message;
+  const PinholeCamera cam = PinholeCamera::from_spec(scenario->camera);
+  auto renderer = Renderer::create(*scenario, cam, RenderConfig{});
+  ASSERT_TRUE(renderer) << renderer.error().message;
+  auto writer = mcap::McapWriter::open(path, mcap::WriterOptions{});
+  ASSERT_TRUE(writer) << writer.error().message;
+  auto add = [&](const char* name) -> std::pair<const LogTopic*, std::uint16_t> {
+    const LogTopic* t = find_log_topic(name);
+    EXPECT_NE(t, nullptr) << name;
+    if (!t) return {nullptr, 0};
+    auto schema = writer->add_schema(t->schema_name(), "ros2msg", std::string(ros2_schema_text(*t)));
+    auto channel = writer->add_channel(*schema, std::string(t->topic), "cdr", {});
+    return {t, *channel};
+  };
+  const auto frames_ch = add(MessageTraits<msg::CameraFrames>::kTopic);
+  const auto goal_ch = add(MessageTraits<msg::Goal>::kTopic);
+  ASSERT_TRUE(frames_ch.first && goal_ch.first);
+  CdrWriter cdr;
+  std::uint32_t sequence = 0;
+  auto put = [&](const std::pair<const LogTopic*, std::uint16_t>& ch, const void* sample, std::uint64_t t_ns) {
+    const auto bytes = cdr.serialize(*ch.first, sample);
+    mcap::MessageView m;
+    m.channel_id = ch.second;
+    m.sequence = ++sequence;
+    m.log_time_ns = m.publish_time_ns = 1'800'000'000'000'000'000ull + t_ns;
+    m.data = bytes.data();
+    m.size = bytes.size();
+    ASSERT_TRUE(writer->write(m));
+  };
+  msg::Goal g{};
+  stamp(g.header, msg::kFrameMapEnu, 1, 1'200'000'000ull);
+  g.goal_id = 1;
+  g.command = static_cast<std::uint8_t>(msg::GoalCommand::kFlyTo);
+  for (int d = 0; d < 3; ++d) g.position_m[d] = scenario->goal_position_m[d];
+  put(goal_ch, &g, 200'000'000ull);
+  const StereoRig rig;
+  const Eigen::Vector3d dir(std::cos(scenario->start_yaw_rad), std::sin(scenario->start_yaw_rad), 0.0);
+  Rng noise(7);
+  auto f = std::make_unique<msg::CameraFrames>();
+  for (int i = 0; i < 40; ++i) {
+    const double t = 0.05 * i;
+    Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+    T_wb.linear() = Eigen::AngleAxisd(scenario->start_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T_wb.translation() = scenario->start_position_m + 0.5 * t * dir;
+    const std::uint64_t t_ns = static_cast<std::uint64_t>(i) * 50'000'000ull;
+    stamp(f->header, msg::kFrameCameraLeft, static_cast<std::uint64_t>(i + 1), 1'000'000'000ull + t_ns);
+    f->width_px = msg::kImageWidthPx;
+    f->height_px = msg::kImageHeightPx;
+    cv::Mat left(cam.height_px, cam.width_px, CV_8UC1, f->left), right(cam.height_px, cam.width_px, CV_8UC1, f->right);
+    ASSERT_TRUE(renderer->render(T_wb * rig.T_body_left(), &noise, &left, nullptr));
+    ASSERT_TRUE(renderer->render(T_wb * rig.T_body_right(), &noise, &right, nullptr));
+    put(frames_ch, f.get(), t_ns);
+  }
+  ASSERT_TRUE(writer->close());
+}
+
+// The frames path: camera pairs -> apace-vio (StereoVo on camera_topic, lock-stepped on the
+// camera reader) -> apace-planner -> apace-setpoint, twice with fresh processes: the same
+// odometry-driven trajectories and setpoints, bit for bit.
+TEST(LockstepReplay, CameraFramesThroughVisualOdometryAreBitIdentical) {
+  ProcessHarness h;
+  const std::uint32_t domain = test_domain(24);
+  const std::string log = (h.dir() / "frames.mcap").string();
+  write_frames_log(log);
+  if (HasFatalFailure()) return;
+  const std::string src = APACE_SOURCE_DIR;
+  const std::string cfg = h.write_config(domain, "clock:\n  source: lockstep\n  timeout_s: 120\n"
+                                                 "vio:\n  source: camera_topic\n  rate_hz: 200\n  calibration: " +
+                                                     src + "/config/camera_calibration.yaml\n");
+  const std::vector<std::string> extra{"--topics", "rt/apace/camera/frames,rt/apace/goal", "--tail", "1"};
+  const RunOutput a = run_once(h, cfg, domain, true, extra, log);
+  const RunOutput b = run_once(h, cfg, domain, true, extra, log);
+  ASSERT_FALSE(a.summary.empty()) << h.all_logs();
+  EXPECT_GE(last_seq(a.summary, "odometry"), 30u) << a.summary;  // one estimate per pair (a few may be lost)
+  ASSERT_GT(a.trajectories.size(), 1u) << a.summary << "\n" << h.all_logs();
+  ASSERT_GT(a.setpoints.size(), 100u) << a.summary;
+  EXPECT_EQ(a.setpoints.size(), last_seq(a.summary, "setpoint")) << a.summary;
+  EXPECT_EQ(digest(a), digest(b)) << a.summary << "\n" << b.summary;
+  EXPECT_EQ(a.trajectories, b.trajectories);
+  EXPECT_EQ(a.setpoints, b.setpoints);
+  std::printf("[ lockstep ] camera frames: %zu trajectories, %zu setpoints, %s\n", a.trajectories.size(),
               a.setpoints.size(), a.summary.c_str());
 }
 

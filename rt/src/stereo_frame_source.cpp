@@ -37,6 +37,7 @@ class CameraTopicSource final : public StereoFrameSource {
     return true;
   }
   std::uint64_t rejected() const noexcept override { return rx_.rejected() + invalid_; }
+  const Reader<msg::CameraFrames>* camera_reader() const noexcept override { return &reader_; }
 
  private:
   Topic<msg::CameraFrames> topic_;

@@ -80,15 +80,21 @@ int run_vio(const CommonOptions& options) {
   std::uint64_t dds_errors = 0, status_seq = 0, feat_seq = 0, tick = 0;
   int exit_code = 0;
 
-  // Lockstep: the simulated source only (a frame source has its own camera reader and clock).
-  if (cfg->clock.source == "lockstep" && !simulated) {
-    log_line(kName, "error", "clock.source lockstep: only vio.source simulated is supported so far");
+  // Lockstep: the simulated source, or camera_topic frames (the loop waits on the camera
+  // reader); a directory or a V4L2 camera keeps its own time.
+  const Reader<msg::CameraFrames>* camera_reader = visual ? visual->frame_source().camera_reader() : nullptr;
+  if (cfg->clock.source == "lockstep" && !simulated && camera_reader == nullptr) {
+    log_line(kName, "error", "clock.source lockstep: vio.source must be simulated or camera_topic (not " + cfg->vio.source + ")");
     return 2;
   }
   auto loop_r = ClockedLoop::create(pp, kName, static_cast<std::int64_t>(1e9 / cfg->vio.rate_hz), cfg->clock, stop);
   if (log_failure(kName, loop_r)) return 1;
   ClockedLoop& loop = *loop_r;
-  if (auto g = loop.gate_input(msg::ClockTopic::kSetpoint, *sp_reader); log_failure(kName, g)) return 1;
+  if (simulated) {
+    if (auto g = loop.gate_input(msg::ClockTopic::kSetpoint, *sp_reader); log_failure(kName, g)) return 1;
+  } else if (camera_reader != nullptr) {
+    if (auto g = loop.gate_input(msg::ClockTopic::kCameraFrames, *camera_reader); log_failure(kName, g)) return 1;
+  }
   loop.report_output(msg::ClockTopic::kOdometry, [&] { return odom.header.seq; });
   apply_schedule_entry(kName, "loop", *cfg);
   const auto status_period_ns = static_cast<std::uint64_t>(cfg->status_period_s * 1e9);

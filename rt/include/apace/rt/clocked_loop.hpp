@@ -56,7 +56,8 @@ class ClockedLoop {
       void* buf[kLockstepDepth];
       dds_sample_info_t info[kLockstepDepth];
       for (int i = 0; i < kLockstepDepth; ++i) buf[i] = &(*storage)[static_cast<std::size_t>(i)];
-      const dds_return_t n = dds_read(r, buf, info, kLockstepDepth, kLockstepDepth);
+      // Only samples not looked at yet: `seen` keeps the highest seq, and a camera pair is 600 KiB.
+      const dds_return_t n = dds_read_mask(r, buf, info, kLockstepDepth, kLockstepDepth, DDS_NOT_READ_SAMPLE_STATE);
       for (dds_return_t i = 0; i < n; ++i)
         if (info[i].valid_data) seen = std::max<std::uint64_t>(seen, (*storage)[static_cast<std::size_t>(i)].header.seq);
       return n;

@@ -23,6 +23,7 @@
 
 #include "apace/core/error.hpp"
 #include "apace/rt/dds.hpp"
+#include "apace/rt/messages.hpp"
 
 namespace apace::rt {
 
@@ -40,6 +41,8 @@ class StereoFrameSource {
   virtual bool finished() const noexcept { return false; }
   // Frames rejected by the receiver checks (wrong version, size) since start.
   virtual std::uint64_t rejected() const noexcept { return 0; }
+  // The DDS reader of the frames (camera_topic only): what a lock-step loop waits on.
+  virtual const Reader<msg::CameraFrames>* camera_reader() const noexcept { return nullptr; }
 };
 
 // Subscribes rt/apace/camera/frames on `participant` (which must outlive the source).

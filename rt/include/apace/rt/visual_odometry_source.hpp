@@ -46,6 +46,7 @@ class VisualOdometrySource final : public OdometrySource {
   // Set when the frame source or the estimator failed (the source produces nothing more).
   const Error* error() const noexcept { return failed_ ? &error_ : nullptr; }
   bool finished() const noexcept { return frames_->finished(); }
+  const StereoFrameSource& frame_source() const noexcept { return *frames_; }
   std::uint64_t frames() const noexcept { return frames_done_; }
   std::uint64_t lost_frames() const noexcept { return lost_frames_; }
   std::uint64_t rejected_frames() const noexcept { return frames_->rejected() + skipped_frames_; }
