@@ -36,7 +36,8 @@ constexpr const char* kUsage =
     "  --domain N          DDS domain (default 1 + pid % 200)\n"
     "  --shm               flight processes over shared memory (apace-launch starts RouDi)\n"
     "  --schedule          apply the base config's schedule (SCHED_FIFO, CPU pinning); default off\n"
-    "  --deterministic     refused for now: the frames path is not lock-stepped (see apace-replay --deterministic)\n"
+    "  --deterministic     replay: lock-step on a simulated clock (apace-replay --deterministic): apace-vio,\n"
+    "                      apace-planner and apace-setpoint stepped in turn, as fast as they compute\n"
     "Exit 0 when the run completed (sim: goal reached) and nothing crashed, 1 when it failed, 2 for bad usage.\n";
 
 int usage_error(const std::string& m) {
@@ -125,12 +126,9 @@ int main(int argc, char** argv) {
       o.rate = v;
     }
     o.as_fast_as_possible = args->has("--as-fast-as-possible");
-    // Lock-step covers apace-planner and apace-setpoint (and apace-vio's simulated source); the
-    // camera-frames path through the visual odometry is not stepped yet (hil/README.md).
-    if (args->has("--deterministic"))
-      return usage_error("replay --deterministic: the camera-frames path through apace-vio is not lock-stepped yet; "
-                         "for a deterministic replay of a log's odometry through the planner and the setpoints use "
-                         "apace-replay FILE --config F --deterministic (hil/README.md)");
+    o.deterministic = args->has("--deterministic");
+    if (o.deterministic && (args->get("--rate") || o.as_fast_as_possible))
+      return usage_error("--deterministic excludes --rate and --as-fast-as-possible");
     o.common = common;
     return hil::run_hil_replay(o);
   }

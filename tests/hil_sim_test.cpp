@@ -158,11 +158,24 @@ TEST(HilSim, ShortRunIsRecordedAndReplaysThroughTheFlightSoftware) {
   EXPECT_GT(json_number(json, "count"), 0) << json;
   EXPECT_TRUE(std::filesystem::exists(rep + "/replay.mcap"));
   EXPECT_TRUE(std::filesystem::exists(rep + "/trajectory_top.png"));
-  std::filesystem::remove(out + "/run.mcap");
   std::filesystem::remove(rep + "/replay.mcap");
+  // The same log in lock-step (apace-replay --deterministic conducting apace-vio, the planner
+  // and apace-setpoint on a simulated clock): exit 0 and estimates matched to the truth.
+  const std::string det = (h.dir() / "deterministic").string();
+  EXPECT_EQ(run_hil(h, {"replay", out + "/run.mcap", "--report", det, "--deterministic", "--domain",
+                        std::to_string(test_domain(45))},
+                    300),
+            0)
+      << h.all_logs();
+  const std::string det_json = read_file(det + "/report.json");
+  ASSERT_FALSE(det_json.empty()) << h.all_logs();
+  EXPECT_NE(det_json.find("\"deterministic\":true"), std::string::npos) << det_json;
+  EXPECT_GT(json_number(det_json, "matched"), 40) << det_json;
+  std::filesystem::remove(det + "/replay.mcap");
+  std::filesystem::remove(out + "/run.mcap");
   // Bad usage is exit 2 with a message.
   EXPECT_EQ(run_hil(h, {"replay", out + "/run.mcap"}, 30), 2);
-  EXPECT_EQ(run_hil(h, {"replay", out + "/run.mcap", "--report", rep, "--deterministic"}, 30), 2);
+  EXPECT_EQ(run_hil(h, {"replay", out + "/run.mcap", "--report", rep, "--deterministic", "--rate", "2"}, 30), 2);
   EXPECT_EQ(run_hil(h, {"sim", "--scenario", src + "/scenarios/paper_room.yaml", "--planner", "rrt"}, 30), 2);
 }
 

@@ -546,6 +546,8 @@ int run_hil_replay(const HilReplayOptions& o) {
     c.setpoint.link.kind = "none";
     c.flight.autopilot_link = "none";
     c.vio.source = "camera_topic";
+    // Deterministic: the three processes on the conductor's simulated clock (lock-step).
+    if (o.deterministic) c.clock.source = "lockstep";
   });
   if (!prep) {
     say(prep.error().message);
@@ -576,14 +578,17 @@ int run_hil_replay(const HilReplayOptions& o) {
     std::vector<std::string> ra{o.log_path};
     ra.insert(ra.end(), common.begin(), common.end());
     ra.insert(ra.end(), {"--topics", joined, "--wait", "20"});
-    if (o.as_fast_as_possible) ra.push_back("--as-fast-as-possible");
+    if (o.deterministic)  // apace-replay conducts the steps; the processes end on its end command
+      ra.insert(ra.end(), {"--deterministic", "--processes", "apace-vio,apace-planner,apace-setpoint", "--tail", "1"});
+    else if (o.as_fast_as_possible) ra.push_back("--as-fast-as-possible");
     else ra.insert(ra.end(), {"--rate", n(o.rate)});
-    if (o.deterministic) ra.push_back("--deterministic");  // lock-step mode of apace-replay and the processes
     Proc replay("apace-replay", exe(o.common, "apace-replay"), ra, logs + "/apace-replay.log");
     const double budget = o.common.timeout_s > 0 ? o.common.timeout_s : 60.0 + (o.as_fast_as_possible ? log_s : log_s / o.rate) * 2;
-    wait_until([&] { return !replay.alive(); }, budget, [&] { return !launch.alive(); });
+    wait_until([&] { return !replay.alive(); }, budget, [&] { return !launch.alive() && !o.deterministic; });
+    if (o.deterministic) wait_until([&] { return !launch.alive(); }, 30.0, [] { return false; });
     if (interrupted()) failure = "interrupted (signal)";
-    else if (!launch.alive()) failure = "apace-launch exited during the replay (" + launch.how() + "; see " + launch.log() + ")";
+    else if (!launch.alive() && !(o.deterministic && launch.clean()))
+      failure = "apace-launch exited during the replay (" + launch.how() + "; see " + launch.log() + ")";
     else if (replay.alive()) failure = "replay not done within " + n(budget) + " s";
     if (!replay.stop(SIGINT, 5.0) && failure.empty()) failure = "apace-replay failed (" + replay.how() + "; see " + replay.log() + ")";
     std::this_thread::sleep_for(std::chrono::seconds(1));  // the last pairs through the VO and the planner

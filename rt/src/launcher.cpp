@@ -166,16 +166,26 @@ int run_launcher(const LaunchOptions& options) {
   }
 
   const std::uint64_t end_ns = stop_time_ns(options.common.duration_s);
+  // Lock-step: the conductor's end command ends every process with status 0; that is the
+  // end of the run, not a failure.
+  const bool lockstep = cfg->clock.source == "lockstep";
   while (rc == 0 && !stop_flag.load()) {
     if (end_ns != 0 && monotonic_ns() >= end_ns) break;
+    bool all_ended_cleanly = !children.empty();
     for (auto& c : children) {
-      if (!alive(c)) {
+      const bool running = alive(c);
+      all_ended_cleanly = all_ended_cleanly && !running && clean_exit(c);
+      if (!running && !(lockstep && clean_exit(c))) {
         log_line(kName, "error", c.name + " (pid " + std::to_string(c.pid) + ") exited early (" +
                                      (WIFEXITED(c.status) ? "status " + std::to_string(WEXITSTATUS(c.status))
                                                           : "signal " + std::to_string(WTERMSIG(c.status))) +
                                      "): stopping everything");
         rc = 1;
       }
+    }
+    if (lockstep && all_ended_cleanly) {
+      log_line(kName, "info", "lock-step run ended: every process exited with status 0");
+      break;
     }
     if (bus.pid > 0 && !alive(bus)) {
       log_line(kName, "error", "apace-can bus exited: stopping everything");
