@@ -1,6 +1,9 @@
 // apace-profile: plan-time profile of the planners against the planning deadline.
-//   apace-profile --scenario FILE [--planners pag,apace,paw] [--plans N] [--paw-plans N]
+//   apace-profile --scenario FILE [--log FILE.mcap [--ground-truth] [--log-even N]]
+//                 [--planners pag,apace,paw] [--plans N] [--paw-plans N]
 //                 [--config FILE] [--out DIR] [--compare BASE.json] [--threshold R] [--no-plot]
+// With --log the plans cycle through the planning requests of the logged flight
+// (apps/common/include/apace/app/log_requests.hpp) instead of the scenario's start -> goal.
 // Prints one JSON object (per planner: plan-time and CPU-time p50/p90/p99/max, deadline
 // misses, per-stage time and iterations, peak RSS); with --out also writes DIR/profile.json,
 // DIR/plan_times.csv and DIR/profile.png (histograms with the deadline marked).
@@ -12,6 +15,9 @@
 #include <sstream>
 
 #include "apace/app/cli.hpp"
+#ifdef APACE_PROFILE_LOG
+#include "apace/app/log_requests.hpp"
+#endif
 #include "apace/app/plan_report.hpp"
 #include "apace/app/planning_inputs.hpp"
 #include "apace/app/profile.hpp"
@@ -22,9 +28,16 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: apace-profile --scenario FILE [--planners pag,apace,paw] [--plans N] [--paw-plans N]\n"
+    "usage: apace-profile --scenario FILE [--log FILE.mcap [--ground-truth] [--log-even N]]\n"
+    "                     [--planners pag,apace,paw] [--plans N] [--paw-plans N]\n"
     "                     [--config FILE] [--out DIR] [--compare BASE.json] [--threshold R] [--no-plot]\n"
     "  --scenario FILE     scenario YAML; plans its start -> goal request repeatedly\n"
+    "  --log FILE.mcap     replan the planning requests of a logged flight (apace-record) in the\n"
+    "                      scenario's world instead: start = latest rt/apace/vio/odometry at each\n"
+    "                      logged planner attempt (rt/apace/planner/status, else trajectory),\n"
+    "                      goal = latest rt/apace/goal (else the scenario's); plans cycle through them\n"
+    "  --ground-truth      --log: start states from rt/apace/sim/ground_truth\n"
+    "  --log-even N        --log: N requests evenly over the flight instead of the planner's times\n"
     "  --planners LIST     comma-separated planners (default pag,apace)\n"
     "  --plans N           plans per planner after one warm-up plan (default 1000)\n"
     "  --paw-plans N       plans for the slow PAW baseline (default 20)\n"
@@ -68,8 +81,9 @@ int main(int argc, char** argv) {
   using namespace apace;
   const CliSpec spec{"apace-profile",
                      kUsage,
-                     {"--scenario", "--planners", "--plans", "--paw-plans", "--config", "--out", "--compare", "--threshold"},
-                     {"--no-plot"}};
+                     {"--scenario", "--log", "--log-even", "--planners", "--plans", "--paw-plans", "--config", "--out",
+                      "--compare", "--threshold"},
+                     {"--no-plot", "--ground-truth"}};
   int code = 0;
   install_lttng_tracing();
   const auto args = parse_cli(argc, argv, spec, &code);
@@ -105,7 +119,38 @@ int main(int argc, char** argv) {
   auto inputs = load_planning_inputs(*scenario_path, args->get("--config"));
   if (!inputs) return fail(inputs.error().message);
   const PlannerConfig& config = inputs->config;
-  const PlanRequest request = scenario_request(inputs->scenario);
+  std::vector<PlanRequest> requests{scenario_request(inputs->scenario)};
+  ProfileSource source;
+  source.path = *scenario_path;
+  if (const auto log_path = args->get("--log")) {
+#ifdef APACE_PROFILE_LOG
+    LogRequestOptions options;
+    options.ground_truth = args->has("--ground-truth");
+    if (auto v = args->get("--log-even")) {
+      if (!parse_count(*v, 1, 1000000, &options.even_count)) return fail("--log-even must be 1..1000000");
+      options.times = LogRequestTimes::kEven;
+    }
+    auto log = log_plan_requests(*log_path, inputs->scenario.goal_position_m, options);
+    if (!log) return fail(log.error().message);
+    requests = log->plan_requests();
+    source.kind = "log";
+    source.path = *log_path;
+    source.requests = static_cast<int>(requests.size());
+    source.odometry_topic = log->odometry_topic;
+    source.times = log->times;
+    source.goal = log->goal;
+    source.flight_s = log->flight_s;
+    std::cerr << "apace-profile: " << *log_path << ": " << requests.size() << " planning requests from "
+              << log->planning_times << " " << log->times << " times over " << log->flight_s << " s ("
+              << log->odometry_topic << ", goal from the " << log->goal << "; skipped " << log->skipped_no_odometry
+              << " before odometry, " << log->skipped_no_goal << " without a fly-to goal, " << log->skipped_at_goal
+              << " at the goal)\n";
+#else
+    return fail("--log " + *log_path + ": this build has no MCAP log support (hil/ needs Cyclone DDS)");
+#endif
+  } else if (args->has("--ground-truth") || args->get("--log-even")) {
+    return fail("--ground-truth and --log-even need --log FILE.mcap");
+  }
 
   std::vector<PlannerProfile> profiles;
   for (const std::string& name : names) {
@@ -114,11 +159,11 @@ int main(int argc, char** argv) {
     const int n = name == "paw" ? paw_plans : plans;
     const double deadline = name == "paw" ? config.paw.deadline_s : config.deadline_s;
     std::cerr << "apace-profile: " << name << ": " << n << " plans\n";
-    profiles.push_back(profile_planner(**planner, request, n, deadline));
+    profiles.push_back(profile_planner(**planner, requests, n, deadline));
   }
 
   JsonWriter json;
-  write_profile_json(json, machine_info(), *scenario_path, profiles);
+  write_profile_json(json, machine_info(), *scenario_path, source, profiles);
   const std::string text = json.str() + "\n";
   if (const auto out = args->get("--out")) {
     std::error_code ec;

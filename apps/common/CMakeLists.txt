@@ -19,4 +19,13 @@ if(TARGET apace_planner)
   target_include_directories(apace_profile PUBLIC include)
   target_link_libraries(apace_profile PUBLIC apace_app apace::planner PRIVATE yaml-cpp)
   apace_warnings(apace_profile)
+
+  # apace-profile --log: the planning requests of an MCAP log (hil/ reader + CDR decoding).
+  if(TARGET apace_hil_log)
+    add_library(apace_profile_log STATIC src/log_requests.cpp)
+    add_library(apace::profile_log ALIAS apace_profile_log)
+    target_include_directories(apace_profile_log PUBLIC include)
+    target_link_libraries(apace_profile_log PUBLIC apace::planner PRIVATE apace::hil_log)
+    apace_warnings(apace_profile_log)
+  endif()
 endif()

@@ -71,13 +71,20 @@ void PlannerProfile::add(const PlanResult& result, double cpu_s) {
 }
 
 PlannerProfile profile_planner(Planner& planner, const PlanRequest& request, int plans, double deadline_s) {
+  return profile_planner(planner, std::vector<PlanRequest>{request}, plans, deadline_s);
+}
+
+PlannerProfile profile_planner(Planner& planner, const std::vector<PlanRequest>& requests, int plans,
+                               double deadline_s) {
   PlannerProfile profile;
   profile.planner = std::string(planner.name());
   profile.deadline_s = deadline_s;
+  if (requests.empty()) return profile;
   profile.plan_ms.reserve(static_cast<size_t>(plans));
   profile.cpu_ms.reserve(static_cast<size_t>(plans));
-  (void)planner.plan(request);  // warm-up: page faults and cold caches are start-up costs
+  (void)planner.plan(requests.front());  // warm-up: page faults and cold caches are start-up costs
   for (int i = 0; i < plans; ++i) {
+    const PlanRequest& request = requests[static_cast<size_t>(i) % requests.size()];
     const double cpu0 = thread_cpu_s();
     const PlanResult r = planner.plan(request);
     profile.add(r, thread_cpu_s() - cpu0);
@@ -106,11 +113,26 @@ MachineInfo machine_info() {
 
 void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std::string& scenario,
                         const std::vector<PlannerProfile>& profiles) {
+  ProfileSource source;
+  source.path = scenario;
+  write_profile_json(json, machine, scenario, source, profiles);
+}
+
+void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std::string& scenario,
+                        const ProfileSource& source, const std::vector<PlannerProfile>& profiles) {
   json.begin_object();
   json.key("machine").begin_object();
   json.field("arch", machine.arch).field("cpus", machine.cpus).field("cpu_model", machine.cpu_model);
   json.end_object();
   json.field("scenario", scenario);
+  json.key("source").begin_object();
+  json.field("kind", source.kind).field(source.kind == "log" ? "log" : "scenario", source.path);
+  json.field("requests", source.requests);
+  if (source.kind == "log") {
+    json.field("odometry_topic", source.odometry_topic).field("request_times", source.times);
+    json.field("goal", source.goal).field("flight_s", source.flight_s);
+  }
+  json.end_object();
   json.key("planners").begin_array();
   for (const PlannerProfile& p : profiles) {
     json.begin_object();

@@ -40,6 +40,10 @@ struct PlannerProfile {
 // Runs `plans` plans and returns their profile. One warm-up plan first (not counted), as a
 // planner process would do before it reports ready.
 PlannerProfile profile_planner(Planner& planner, const PlanRequest& request, int plans, double deadline_s);
+// The same over several requests (a logged flight's), cycling through them: plan i uses
+// requests[i % size]; the warm-up plan uses requests[0]. An empty list gives an empty profile.
+PlannerProfile profile_planner(Planner& planner, const std::vector<PlanRequest>& requests, int plans,
+                               double deadline_s);
 
 struct MachineInfo {
   std::string arch, cpu_model;
@@ -47,8 +51,19 @@ struct MachineInfo {
 };
 MachineInfo machine_info();
 
+// Where the requests came from: the scenario's start -> goal, or a log's planning requests.
+struct ProfileSource {
+  std::string kind = "scenario";  // "scenario" | "log"
+  std::string path;               // the scenario or the log file
+  int requests = 1;               // distinct requests the plans cycle through
+  std::string odometry_topic, times, goal;  // log only (LogRequests' fields)
+  double flight_s = 0.0;                    // log only
+};
+
 void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std::string& scenario,
                         const std::vector<PlannerProfile>& profiles);
+void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std::string& scenario,
+                        const ProfileSource& source, const std::vector<PlannerProfile>& profiles);
 
 // One line per planner and plan time per stage (for the histogram script): planner,stage,ms.
 std::string profile_samples_csv(const std::vector<PlannerProfile>& profiles);
