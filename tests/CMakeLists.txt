@@ -78,6 +78,8 @@ if(TARGET apace-setpoint AND TARGET apace-vio AND TARGET apace-planner)
   add_dependencies(rt_processes_test apace-setpoint apace-vio apace-planner apace-launch)
   apace_test(rt_shm_test SOURCES rt_shm_test.cpp DEPS apace::rt LABELS integration TIMEOUT 90 RESOURCE_LOCK roudi)
   add_dependencies(rt_shm_test apace-setpoint apace-vio apace-planner)
+  # Cross builds start the target's iox-roudi from the sysroot (rt_shm_test.cpp says why).
+  target_compile_definitions(rt_shm_test PRIVATE APACE_TEST_SYSROOT="${CMAKE_SYSROOT}")
 endif()
 apace_test_if(apace_rt rt_flight_state_test SOURCES rt_flight_state_test.cpp DEPS apace::rt)
 # apace-vio's visual odometry (calibration, frame sources, VO source) and the HIL loop.

@@ -73,7 +73,10 @@ class ProcessHarness {
     const std::string exe = std::string(APACE_BINARY_DIR) + "/bin/" + program;
     return start_path(exe, program, args);
   }
-  pid_t start_path(const std::string& exe, const std::string& log_name, const std::vector<std::string>& args) {
+  // `target_binary`: an executable of the target architecture outside the build (e.g. the
+  // sysroot's iox-roudi), run through the emulator like the project's own.
+  pid_t start_path(const std::string& exe, const std::string& log_name, const std::vector<std::string>& args,
+                   bool target_binary = false) {
     const std::string log = (dir_ / (log_name + "." + std::to_string(++starts_) + ".log")).string();
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
@@ -83,7 +86,7 @@ class ProcessHarness {
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     std::string path = exe;
     const std::string launcher = APACE_TEST_EMULATOR;
-    const bool project_binary = exe.rfind(APACE_BINARY_DIR, 0) == 0;  // not a host tool such as iox-roudi
+    const bool project_binary = target_binary || exe.rfind(APACE_BINARY_DIR, 0) == 0;  // not a host tool
     if (!launcher.empty() && project_binary) {
       // Cross builds: an aarch64 child cannot be exec'd without binfmt_misc, so it runs
       // through the emulator; `exec` keeps the PID (qemu-user delivers signals to its program).

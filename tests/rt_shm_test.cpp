@@ -11,16 +11,26 @@
 namespace apace::rt::testing {
 namespace {
 
-constexpr const char* kRoudi = "/usr/bin/iox-roudi";
+// RouDi and its clients must be built for the same architecture: iceoryx keeps pthread
+// mutexes and condition variables in its management segment, and their layout differs
+// (pthread_mutex_t is 40 bytes on x86-64, 48 on aarch64; the segment is 65758056 bytes from
+// the x86-64 RouDi, 65794920 from the aarch64 one). Aarch64 clients of the host's RouDi crash
+// with SIGSEGV on the first access, so cross builds run the sysroot's RouDi under the emulator.
+std::string roudi_path() {
+  const bool emulated = std::string(APACE_TEST_EMULATOR).size() > 0;
+  return emulated ? std::string(APACE_TEST_SYSROOT) + "/usr/bin/iox-roudi" : "/usr/bin/iox-roudi";
+}
 
 TEST(RtShm, GoalInSetpointsOutOverSharedMemory) {
-  if (!std::filesystem::exists(kRoudi)) GTEST_SKIP() << kRoudi << " not installed (scripts/install-deps)";
+  const std::string roudi_exe = roudi_path();
+  if (!std::filesystem::exists(roudi_exe)) GTEST_SKIP() << roudi_exe << " not installed (scripts/install-deps)";
   if (probe_roudi().running) GTEST_SKIP() << "a RouDi already runs on this machine";
   ProcessHarness h;
-  const pid_t roudi = h.start_path(kRoudi, "iox-roudi",
-                                   {"-c", std::string(APACE_SOURCE_DIR) + "/config/roudi.toml", "-l", "warning"});
+  const pid_t roudi = h.start_path(roudi_exe, "iox-roudi",
+                                   {"-c", std::string(APACE_SOURCE_DIR) + "/config/roudi.toml", "-l", "warning"},
+                                   /*target_binary=*/true);
   ASSERT_GT(roudi, 0);
-  const std::uint64_t end = monotonic_ns() + 5'000'000'000ull;
+  const std::uint64_t end = monotonic_ns() + 20'000'000'000ull;  // about 1 s emulated
   while (!probe_roudi().running && monotonic_ns() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ASSERT_TRUE(probe_roudi().running) << h.all_logs();
 
