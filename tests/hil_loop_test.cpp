@@ -27,6 +27,8 @@ namespace {
 
 constexpr double kMaxErrorM = 0.25;  // VO vs ground truth, any frame of the flight window
 constexpr double kFlightWindowS = 6.0;
+// Cross builds run every process under qemu-user (APACE_TEST_EMULATOR).
+const bool kEmulated = !std::string(APACE_TEST_EMULATOR).empty();
 
 constexpr const char* kScenario = R"(version: 1
 name: hil_textured_room
@@ -163,10 +165,19 @@ TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
   ASSERT_TRUE(w.wait_for([&] { return !h.running(g); }, 15.0)) << h.all_logs();
   ASSERT_EQ(h.stop(g), 0) << h.all_logs();
 
-  const std::size_t odom_from = w.odom.size(), sp_from = w.setpoints.size();
+  const std::size_t odom_from = w.odom.size(), sp_from = w.setpoints.size(), truth_from = w.truth.size();
   w.wait_for([] { return false; }, kFlightWindowS);
-  ASSERT_GT(w.odom.size(), odom_from + static_cast<std::size_t>(kFlightWindowS * 15 * 0.5))
-      << "VO published too few estimates\n" << h.all_logs();
+  const std::size_t needed = odom_from + static_cast<std::size_t>(kFlightWindowS * 15 * 0.5);
+  if (kEmulated && w.odom.size() <= needed) {
+    // Under qemu-user every instruction is translated: measured 1.5-2.3 Hz of rendered pairs
+    // and as many VO estimates (apace-sim's two renders per pair are the bottleneck; load 2-4)
+    // from the 15 Hz loop, too slow for the loop to be judged.
+    GTEST_SKIP() << "emulated: VO at " << static_cast<double>(w.odom.size() - odom_from) / kFlightWindowS
+                 << " Hz, ground truth (rendered pairs) at "
+                 << static_cast<double>(w.truth.size() - truth_from) / kFlightWindowS
+                 << " Hz; the closed loop needs >= 7.5 Hz of its 15 Hz camera (runs on the host and the target)";
+  }
+  ASSERT_GT(w.odom.size(), needed) << "VO published too few estimates\n" << h.all_logs();
 
   int compared = 0, lost = 0;
   double max_err = 0.0;
