@@ -258,7 +258,11 @@ TEST(SetpointLink, Px4TopicsTypesFieldsAndVehicleStatus) {
 TEST(SetpointLink, Px4NamespaceAndSuffixEndToEnd) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(25);
-  const pid_t peer = start_peer(h, domain, "4",
+  // The peer's lifetime has to cover apace-setpoint's and apace-vio's start-up: under qemu-user
+  // at load 4-5 the link connected and sent OffboardControlMode for only the last 0.6 s of a
+  // 4 s peer, and no setpoint at all (no odometry from the emulated apace-vio yet).
+  const bool emulated = !std::string(APACE_TEST_EMULATOR).empty();
+  const pid_t peer = start_peer(h, domain, emulated ? "12" : "4",
                                 {"--namespace", "px4_1", "--suffix", "_v1", "--arming-state", "1", "--nav-state", "2"});
   ASSERT_GT(peer, 0) << h.all_logs();
   StatusWatcher status(domain);
@@ -271,7 +275,7 @@ TEST(SetpointLink, Px4NamespaceAndSuffixEndToEnd) {
   EXPECT_FALSE(c.armed);  // arming_state 1 (disarmed)
   EXPECT_FALSE(c.offboard);  // nav_state 2 (position control)
   EXPECT_EQ(c.px4_nav_state, 2);
-  ASSERT_TRUE(wait_log(h, peer, "peer_done", 10.0)) << h.all_logs();
+  ASSERT_TRUE(wait_log(h, peer, "peer_done", emulated ? 20.0 : 10.0)) << h.all_logs();
   const std::string out = h.log_of(peer);
   EXPECT_NE(out.find(R"("topic":"rt/px4_1/fmu/in/trajectory_setpoint_v1","type":"px4_msgs::msg::dds_::TrajectorySetpoint_")"),
             std::string::npos) << out;
