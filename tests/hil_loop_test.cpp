@@ -217,8 +217,10 @@ TEST(HilLoop, LaunchStartsTheSimulator) {
   const std::string cfg_path = write_hil_config(h, domain, "launch:\n  sim: true\nvio:\n  source: camera_topic\n");
   Watcher w(domain);
   ASSERT_TRUE(w.ok());
-  const pid_t launch = h.start("apace-launch", {"--config", cfg_path, "--duration", "5"});
-  w.wait_for([&] { return !h.running(launch); }, 20.0);
+  // Emulated, apace-sim renders ~2 pairs/s: at load 6 a 5 s launch ended before the first
+  // odometry from apace-vio (passed at load 3), so the launch runs longer there.
+  const pid_t launch = h.start("apace-launch", {"--config", cfg_path, "--duration", kEmulated ? "15" : "5"});
+  w.wait_for([&] { return !h.running(launch); }, kEmulated ? 40.0 : 20.0);
   const std::string log = h.log_of(launch);
   EXPECT_EQ(h.stop(launch), 0) << h.all_logs();
   EXPECT_NE(log.find("started apace-sim"), std::string::npos) << log;
