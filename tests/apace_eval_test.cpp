@@ -53,11 +53,12 @@ TEST(ApaceEval, UsageErrorsExitTwo) {
 TEST(ApaceEval, TextureSeedsGiveOneRowEachWithBlur) {
   if (!std::string(APACE_TEST_EMULATOR).empty()) {
     // Motion blur renders blur_subframes (8) sub-frames per image, for two scene seeds: under
-    // qemu-user the test took 897.5 s (load 4-6 on a 2-core VM), at the 900 s kill of the
+    // qemu-user the test took 897.5 s (31.8 s natively; load 4-6 on a 2-core VM), at the 900 s kill of the
     // emulator wrapper (APACE_EMULATOR_TIMEOUT).
     // SmallEvaluationWritesRowsTableAndCsvs still runs apace-eval emulated, and renderer_test
     // the blur itself.
-    GTEST_SKIP() << "emulated: two blurred closed-loop runs took 897.5 s under qemu-user (the emulator's kill is at 900 s); run it on the host or the target";
+    GTEST_SKIP() << "emulated: two blurred closed-loop runs took 897.5 s under qemu-user (the emulator's kill "
+                    "is at 900 s); run it on the host or the target";
   }
   const std::string dir = temp_dir("seeds");
   const std::string scenario = dir + "/small.yaml";

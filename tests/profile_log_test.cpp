@@ -277,8 +277,8 @@ TEST(ApaceProfileLog, ToolProfilesALoggedFlight) {
   write_flight_log(path, {});
   const std::string cfg = temp_path("budgets.yaml");
   std::ofstream(cfg) << apace::testing::kIterationBudgetsOnlyYaml;
-  const auto r = apace::testing::run_tool("apace-profile", "--scenario " + kScenario + " --log " + path + " --config " + cfg +
-                                                        " --planners pag --plans 3 --no-plot");
+  const auto r = apace::testing::run_tool("apace-profile", "--scenario " + kScenario + " --log " + path +
+                                                                " --config " + cfg + " --planners pag --plans 3 --no-plot");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("\"kind\": \"log\""), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\"request_times\": \"planner_status\""), std::string::npos) << r.out;

@@ -75,7 +75,9 @@ Result<LogRequests> log_plan_requests(const std::string& path, const Eigen::Vect
   const hil::LogTopic* odom_t = hil::find_log_type("apace_msgs/msg/Odometry");
   const hil::LogTopic* goal_t = hil::find_log_topic(kGoalTopic);
   const hil::LogTopic* status_t = hil::find_log_topic(kStatusTopic);
-  if (!odom_t || !goal_t || !status_t) return make_error(ErrorCode::kNotConfigured, "log requests: topic table incomplete");
+  if (!odom_t || !goal_t || !status_t) {
+    return make_error(ErrorCode::kNotConfigured, "log requests: topic table incomplete");
+  }
 
   std::map<std::uint16_t, std::string> topic_of;
   std::vector<OdometryAt> odometry;
