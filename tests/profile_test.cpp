@@ -41,6 +41,9 @@ TEST(PlannerProfile, CountsFailuresMissesAndStages) {
   p.add(fake_result(0.30, true), 0.1);
   p.add(fake_result(0.01, false), 0.01);
   EXPECT_EQ(p.failed, 1);
+  ASSERT_EQ(p.failed_by_status.size(), 1u);
+  EXPECT_EQ(p.failed_by_status[0].first, "infeasible");
+  EXPECT_EQ(p.failed_by_status[0].second, 1);
   EXPECT_EQ(p.deadline_misses, 1);
   ASSERT_EQ(p.stages.size(), 2u);
   EXPECT_EQ(p.stages[1].name, "position");

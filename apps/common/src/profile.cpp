@@ -57,7 +57,16 @@ void PlannerProfile::add(const PlanResult& result, double cpu_s) {
   const PlanSummary& s = result.summary;
   plan_ms.push_back(s.planning_time_s * 1e3);
   cpu_ms.push_back(cpu_s * 1e3);
-  if (!result.ok()) ++failed;
+  if (!result.ok()) {
+    ++failed;
+    const std::string why(s.status == ErrorCode::kOk ? "no_trajectory" : error_name(s.status));
+    auto f = std::find_if(failed_by_status.begin(), failed_by_status.end(), [&](const auto& x) { return x.first == why; });
+    if (f == failed_by_status.end()) {
+      failed_by_status.emplace_back(why, 1);
+    } else {
+      ++f->second;
+    }
+  }
   if (s.planning_time_s > deadline_s) ++deadline_misses;
   for (const StageSummary& st : s.stages) {
     auto it = std::find_if(stages.begin(), stages.end(), [&](const StageSamples& x) { return x.name == st.name; });
@@ -140,6 +149,9 @@ void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std:
     json.field("plans", static_cast<int>(p.plan_ms.size()));
     json.field("deadline_s", p.deadline_s);
     json.field("failed", p.failed);
+    json.key("failed_by_status").begin_object();
+    for (const auto& [why, n] : p.failed_by_status) json.field(why, n);
+    json.end_object();
     json.field("deadline_misses", p.deadline_misses);
     write_percentiles(json, "plan_time_ms", p.plan_ms);
     write_percentiles(json, "cpu_time_ms", p.cpu_ms);

@@ -26,7 +26,8 @@ struct StageSamples {
 struct PlannerProfile {
   std::string planner;
   double deadline_s = 0.25;
-  int failed = 0;             // plans without an ok status
+  int failed = 0;             // plans without an ok status (and a trajectory)
+  std::vector<std::pair<std::string, int>> failed_by_status;  // error_name -> count, first seen first
   int deadline_misses = 0;    // plans whose planning_time_s exceeded deadline_s
   std::vector<double> plan_ms;  // wall time per plan (the planner's planning_time_s)
   std::vector<double> cpu_ms;   // this thread's CPU time per plan
