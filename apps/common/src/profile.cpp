@@ -57,7 +57,16 @@ void PlannerProfile::add(const PlanResult& result, double cpu_s) {
   const PlanSummary& s = result.summary;
   plan_ms.push_back(s.planning_time_s * 1e3);
   cpu_ms.push_back(cpu_s * 1e3);
-  if (!result.ok()) ++failed;
+  if (!result.ok()) {
+    ++failed;
+    const std::string why(s.status == ErrorCode::kOk ? "no_trajectory" : error_name(s.status));
+    auto f = std::find_if(failed_by_status.begin(), failed_by_status.end(), [&](const auto& x) { return x.first == why; });
+    if (f == failed_by_status.end()) {
+      failed_by_status.emplace_back(why, 1);
+    } else {
+      ++f->second;
+    }
+  }
   if (s.planning_time_s > deadline_s) ++deadline_misses;
   for (const StageSummary& st : s.stages) {
     auto it = std::find_if(stages.begin(), stages.end(), [&](const StageSamples& x) { return x.name == st.name; });
@@ -71,13 +80,20 @@ void PlannerProfile::add(const PlanResult& result, double cpu_s) {
 }
 
 PlannerProfile profile_planner(Planner& planner, const PlanRequest& request, int plans, double deadline_s) {
+  return profile_planner(planner, std::vector<PlanRequest>{request}, plans, deadline_s);
+}
+
+PlannerProfile profile_planner(Planner& planner, const std::vector<PlanRequest>& requests, int plans,
+                               double deadline_s) {
   PlannerProfile profile;
   profile.planner = std::string(planner.name());
   profile.deadline_s = deadline_s;
+  if (requests.empty()) return profile;
   profile.plan_ms.reserve(static_cast<size_t>(plans));
   profile.cpu_ms.reserve(static_cast<size_t>(plans));
-  (void)planner.plan(request);  // warm-up: page faults and cold caches are start-up costs
+  (void)planner.plan(requests.front());  // warm-up: page faults and cold caches are start-up costs
   for (int i = 0; i < plans; ++i) {
+    const PlanRequest& request = requests[static_cast<size_t>(i) % requests.size()];
     const double cpu0 = thread_cpu_s();
     const PlanResult r = planner.plan(request);
     profile.add(r, thread_cpu_s() - cpu0);
@@ -106,11 +122,26 @@ MachineInfo machine_info() {
 
 void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std::string& scenario,
                         const std::vector<PlannerProfile>& profiles) {
+  ProfileSource source;
+  source.path = scenario;
+  write_profile_json(json, machine, scenario, source, profiles);
+}
+
+void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std::string& scenario,
+                        const ProfileSource& source, const std::vector<PlannerProfile>& profiles) {
   json.begin_object();
   json.key("machine").begin_object();
   json.field("arch", machine.arch).field("cpus", machine.cpus).field("cpu_model", machine.cpu_model);
   json.end_object();
   json.field("scenario", scenario);
+  json.key("source").begin_object();
+  json.field("kind", source.kind).field(source.kind == "log" ? "log" : "scenario", source.path);
+  json.field("requests", source.requests);
+  if (source.kind == "log") {
+    json.field("odometry_topic", source.odometry_topic).field("request_times", source.times);
+    json.field("goal", source.goal).field("flight_s", source.flight_s);
+  }
+  json.end_object();
   json.key("planners").begin_array();
   for (const PlannerProfile& p : profiles) {
     json.begin_object();
@@ -118,6 +149,9 @@ void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std:
     json.field("plans", static_cast<int>(p.plan_ms.size()));
     json.field("deadline_s", p.deadline_s);
     json.field("failed", p.failed);
+    json.key("failed_by_status").begin_object();
+    for (const auto& [why, n] : p.failed_by_status) json.field(why, n);
+    json.end_object();
     json.field("deadline_misses", p.deadline_misses);
     write_percentiles(json, "plan_time_ms", p.plan_ms);
     write_percentiles(json, "cpu_time_ms", p.cpu_ms);
