@@ -318,6 +318,15 @@ std::string jq(const std::string& s) { return "\"" + s + "\""; }
 
 // Stops the flight processes (apace-launch forwards the signal and stops its children by PID),
 // then the recorder, so the log holds the whole run. Returns a failure text ("" when clean).
+// apace-record is up before the flight software starts (false: it is not, and why was said).
+bool recording(Proc& recorder) {
+  if (recorder.started() &&
+      wait_until([&] { return recorder.log_has("recording "); }, 15.0, [&] { return !recorder.alive(); }))
+    return true;
+  say("apace-record did not start (" + recorder.how() + "): " + recorder.log());
+  return false;
+}
+
 std::string stop_all(Proc& launch, Proc* recorder) {
   std::string why;
   const bool launch_was_running = launch.alive();
@@ -390,10 +399,7 @@ int run_hil_sim(const HilSimOptions& o) {
   std::vector<std::string> rec_args = common;
   rec_args.insert(rec_args.end(), {"--out", mcap});
   Proc recorder("apace-record", exe(o.common, "apace-record"), rec_args, logs + "/apace-record.log");
-  if (!recorder.started() || !wait_until([&] { return recorder.log_has("recording "); }, 15.0, [&] { return !recorder.alive(); })) {
-    say("apace-record did not start (" + recorder.how() + "): " + recorder.log());
-    return 1;
-  }
+  if (!recording(recorder)) return 1;
   std::vector<std::string> launch_args = common;
   if (o.common.shm) launch_args.push_back("--shm");
   Proc launch("apace-launch", exe(o.common, "apace-launch"), launch_args, logs + "/apace-launch.log");
@@ -561,10 +567,7 @@ int run_hil_replay(const HilReplayOptions& o) {
   std::vector<std::string> rec_args = common;
   rec_args.insert(rec_args.end(), {"--out", mcap});
   Proc recorder("apace-record", exe(o.common, "apace-record"), rec_args, logs + "/apace-record.log");
-  if (!recorder.started() || !wait_until([&] { return recorder.log_has("recording "); }, 15.0, [&] { return !recorder.alive(); })) {
-    say("apace-record did not start (" + recorder.how() + "): " + recorder.log());
-    return 1;
-  }
+  if (!recording(recorder)) return 1;
   std::vector<std::string> launch_args = common;
   if (o.common.shm) launch_args.push_back("--shm");
   Proc launch("apace-launch", exe(o.common, "apace-launch"), launch_args, logs + "/apace-launch.log");

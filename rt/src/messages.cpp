@@ -31,6 +31,12 @@ void stamp(msg::Header& h, std::uint8_t frame, std::uint64_t seq, std::uint64_t 
   h.stamp_ns = stamp_ns;
 }
 
+double yaw_rad(const msg::Odometry& o) noexcept {
+  const double x = o.orientation_xyzw[0], y = o.orientation_xyzw[1], z = o.orientation_xyzw[2],
+               w = o.orientation_xyzw[3];
+  return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+}
+
 Rejection check(const msg::Odometry& m) noexcept {
   if (m.header.version != msg::kVersion) return Rejection::kVersion;
   if (!finite(m.position_m) || !finite(m.orientation_xyzw) || !finite(m.velocity_mps) ||

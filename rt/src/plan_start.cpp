@@ -6,14 +6,6 @@
 
 namespace apace::rt {
 
-namespace {
-double yaw_of(const msg::Odometry& o) noexcept {
-  const double x = o.orientation_xyzw[0], y = o.orientation_xyzw[1], z = o.orientation_xyzw[2],
-               w = o.orientation_xyzw[3];
-  return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
-}
-}  // namespace
-
 PlanStart plan_start(const msg::Trajectory* current, const msg::Odometry& odom, std::uint64_t t0_ns,
                      double max_start_deviation_m, PlanRequest& req) noexcept {
   const Eigen::Vector3d odom_p(odom.position_m[0], odom.position_m[1], odom.position_m[2]);
@@ -22,7 +14,7 @@ PlanStart plan_start(const msg::Trajectory* current, const msg::Odometry& odom, 
     req.start.position_m = odom_p;
     req.start.velocity_mps = Eigen::Vector3d(odom.velocity_mps[0], odom.velocity_mps[1], odom.velocity_mps[2]);
     req.start.acceleration_mps2.setZero();
-    req.start_yaw_rad = yaw_of(odom);
+    req.start_yaw_rad = yaw_rad(odom);
     req.start_yaw_rate_radps = 0.0;
     return out;
   }
@@ -36,7 +28,7 @@ PlanStart plan_start(const msg::Trajectory* current, const msg::Odometry& odom, 
   if (out.restart) req.start.position_m += offset;
   req.start.velocity_mps = Eigen::Vector3d(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]);
   req.start.acceleration_mps2 = Eigen::Vector3d(s.acceleration_mps2[0], s.acceleration_mps2[1], s.acceleration_mps2[2]);
-  req.start_yaw_rad = s.has_yaw ? s.yaw_rad : yaw_of(odom);
+  req.start_yaw_rad = s.has_yaw ? s.yaw_rad : yaw_rad(odom);
   req.start_yaw_rate_radps = s.has_yaw ? s.yaw_rate_radps : 0.0;
   return out;
 }

@@ -7,11 +7,6 @@
 namespace apace::rt {
 
 namespace {
-double yaw_of(const msg::Odometry& o) noexcept {
-  const double x = o.orientation_xyzw[0], y = o.orientation_xyzw[1], z = o.orientation_xyzw[2],
-               w = o.orientation_xyzw[3];
-  return std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
-}
 bool age_ok(std::uint64_t now_ns, std::uint64_t stamp_ns, std::int64_t max_age_ns) noexcept {
   if (stamp_ns > now_ns) return true;  // stamped a little after our clock read: fresh
   return static_cast<std::int64_t>(now_ns - stamp_ns) <= max_age_ns;
@@ -50,7 +45,7 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
     if (!has_odom_) return false;
     // First setpoint: where the vehicle is.
     for (int d = 0; d < 3; ++d) last_pos_[d] = odom_.position_m[d], last_vel_[d] = 0.0;
-    last_yaw_ = yaw_of(odom_);
+    last_yaw_ = yaw_rad(odom_);
     last_ns_ = now_ns;
     has_last_ = true;
     holding_ = false;

@@ -89,6 +89,8 @@ inline constexpr const char* kGroundTruthTopic = "rt/apace/sim/ground_truth";
 
 // Fills a header with the current version.
 void stamp(msg::Header& h, std::uint8_t frame, std::uint64_t seq, std::uint64_t stamp_ns) noexcept;
+// Heading (rotation about ENU z) of the odometry's orientation quaternion.
+double yaw_rad(const msg::Odometry& o) noexcept;
 
 // Takes samples from a reader until one passes check() (kept in `out`) or none is left;
 // rejected samples are counted. Returns true when `out` was updated.
