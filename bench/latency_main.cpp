@@ -1,8 +1,13 @@
 // apace-latency: camera-frame hand-off latency (640x480 mono stereo pair, 614 KB) between two
 // processes over iceoryx shared memory and over loopback UDP, and the wake-up lateness of a
 // 100 Hz periodic loop (the setpoint loop's timing).
-//   apace-latency [--samples N] [--rate HZ] [--transport shm|udp|both] [--loop-seconds S] [--fifo PRIO] [--poll]
-// (--poll: the subscriber busy-polls instead of blocking in a waitset: a lower bound.)
+//   apace-latency [--samples N] [--rate HZ] [--transport shm|udp|both] [--loop-seconds S] [--fifo PRIO]
+//                 [--wait waitset|loop|listener|poll]
+// How the subscriber learns of a sample (--wait): waitset (a thread blocked in
+// dds_waitset_wait, the default), loop (the processes' own path: a ClockedLoop woken by the
+// reader, as apace-vio takes camera frames), listener (Cyclone's data-available callback, on the thread
+// that delivers the sample: for SHM the iceoryx listener thread, for UDP the receive thread),
+// poll (busy dds_take: a lower bound that burns a core; --poll is the same).
 // The coordinator itself never joins DDS: it starts RouDi (for shm, when none runs), then a
 // subscriber and a publisher (this executable with --role), and stops them by PID, RouDi
 // last. Latency = subscriber's CLOCK_MONOTONIC at take minus the stamp the publisher wrote
@@ -22,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include "apace/rt/clocked_loop.hpp"
 #include "apace/rt/messages.hpp"
 #include "apace/rt/periodic_loop.hpp"
 #include "apace/rt/schedule.hpp"
@@ -78,7 +84,34 @@ int run_pub(const std::string& transport, std::uint32_t domain, double rate_hz) 
   return r ? 0 : 1;
 }
 
-int run_sub(const std::string& transport, std::uint32_t domain, std::size_t samples, const std::string& out, bool poll) {
+// The subscriber's record of hand-offs; filled by one thread at a time (the waiting thread,
+// or the listener callback while the main thread only reads `count`).
+struct Arrivals {
+  std::vector<std::int64_t> latency_ns;
+  std::uint64_t last_seq = 0, skipped = 0;
+  std::atomic<std::size_t> count{0};
+  std::size_t wanted = 0;
+  void take_all(Reader<msg::CameraFrames>& reader) noexcept {
+    for (;;) {
+      auto r = reader.take_visit([&](const msg::CameraFrames& f) {
+        const std::uint64_t now = monotonic_ns();
+        if (last_seq != 0 && f.header.seq > last_seq + 1) skipped += f.header.seq - last_seq - 1;
+        last_seq = f.header.seq;
+        if (latency_ns.size() < wanted) latency_ns.push_back(static_cast<std::int64_t>(now - f.header.stamp_ns));
+      });
+      if (!r || *r == 0) break;
+    }
+    count.store(latency_ns.size(), std::memory_order_release);
+  }
+};
+
+extern "C" void on_frames_available(dds_entity_t, void* arg) {
+  auto* ctx = static_cast<std::pair<Arrivals*, Reader<msg::CameraFrames>*>*>(arg);
+  ctx->first->take_all(*ctx->second);
+}
+
+int run_sub(const std::string& transport, std::uint32_t domain, std::size_t samples, const std::string& out,
+            const std::string& wait) {
   auto p = Participant::create({domain, config_for(transport)});
   if (!p) {
     std::cerr << p.error().message << "\n";
@@ -88,34 +121,51 @@ int run_sub(const std::string& transport, std::uint32_t domain, std::size_t samp
   auto reader = Reader<msg::CameraFrames>::create(*p, *topic);
   auto ws = WaitSet::create(*p);
   if (!topic || !reader || !ws || !ws->attach_reader(reader->get())) return 1;
-  std::vector<std::int64_t> lat;
-  lat.reserve(samples);
-  std::uint64_t last_seq = 0, lost = 0;
+  Arrivals a;
+  a.wanted = samples;
+  a.latency_ns.reserve(samples);
+  std::pair<Arrivals*, Reader<msg::CameraFrames>*> ctx{&a, &*reader};
+  dds_listener_t* listener = nullptr;
+  if (wait == "listener") {
+    listener = dds_create_listener(&ctx);
+    dds_lset_data_available(listener, on_frames_available);
+    if (dds_set_listener(reader->get(), listener) != DDS_RETCODE_OK) return 1;
+  }
   const std::uint64_t deadline = monotonic_ns() + 300'000'000'000ull;
-  while (lat.size() < samples && monotonic_ns() < deadline) {
-    if (!poll) {
+  if (wait == "loop") {
+    std::atomic<bool> interrupt{false}, done{false};
+    auto loop = ClockedLoop::create(*p, "apace-latency", 1'000'000'000, ClockSettings{}, interrupt);
+    if (!loop || !loop->wake_on(*reader)) return 1;
+    (void)loop->run([&](std::uint64_t now) noexcept {
+      a.take_all(*reader);
+      if (a.latency_ns.size() >= samples || now >= deadline) done = true;
+    }, done);
+  }
+  while (a.count.load(std::memory_order_acquire) < samples && monotonic_ns() < deadline) {
+    if (wait == "listener") {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      continue;
+    }
+    if (wait == "waitset") {
       auto w = ws->wait(1'000'000'000);
       if (!w) return 1;
     }
-    for (;;) {
-      auto r = reader->take_visit([&](const msg::CameraFrames& f) {
-        const std::uint64_t now = monotonic_ns();
-        if (last_seq != 0 && f.header.seq > last_seq + 1) lost += f.header.seq - last_seq - 1;
-        last_seq = f.header.seq;
-        if (lat.size() < samples) lat.push_back(static_cast<std::int64_t>(now - f.header.stamp_ns));
-      });
-      if (!r || *r == 0) break;
-    }
+    a.take_all(*reader);
   }
+  if (listener != nullptr) {
+    dds_set_listener(reader->get(), nullptr);  // no callback runs after this returns
+    dds_delete_listener(listener);
+  }
+  auto& lat = a.latency_ns;
   std::sort(lat.begin(), lat.end());
   auto q = [&](double f) {
     return lat.empty() ? 0.0 : static_cast<double>(lat[static_cast<std::size_t>(f * static_cast<double>(lat.size() - 1))]);
   };
   std::ofstream o(out);
-  o << "{\"transport\":\"" << transport << "\",\"samples\":" << lat.size() << ",\"skipped_seq\":" << lost
+  o << "{\"transport\":\"" << transport << "\",\"samples\":" << lat.size() << ",\"skipped_seq\":" << a.skipped
     << ",\"p50_us\":" << q(0.5) / 1000.0 << ",\"p99_us\":" << q(0.99) / 1000.0
-    << ",\"max_us\":" << (lat.empty() ? 0.0 : static_cast<double>(lat.back())) / 1000.0 << ",\"wait\":\""
-    << (poll ? "poll" : "waitset") << "\"}";
+    << ",\"max_us\":" << (lat.empty() ? 0.0 : static_cast<double>(lat.back())) / 1000.0 << ",\"wait\":\"" << wait
+    << "\"}";
   return lat.size() == samples ? 0 : 1;
 }
 
@@ -149,13 +199,12 @@ std::string read_file(const std::string& p) {
 }
 
 std::string measure_handoff(const std::string& self, const std::string& transport, std::size_t samples, double rate,
-                            bool poll) {
+                            const std::string& wait) {
   const std::uint32_t domain = 200u + static_cast<std::uint32_t>(getpid() % 25);
   const std::string out = (std::filesystem::temp_directory_path() / ("apace_latency_" + transport + "_" +
                                                                       std::to_string(getpid()) + ".json")).string();
   std::vector<std::string> sub_args{"--role", "sub", "--transport", transport, "--domain", std::to_string(domain),
-                                    "--samples", std::to_string(samples), "--out", out};
-  if (poll) sub_args.push_back("--poll");  // busy-polling take (a lower bound without the waitset wake-up)
+                                    "--samples", std::to_string(samples), "--out", out, "--wait", wait};
   const pid_t sub = spawn_self(self, sub_args);
   const pid_t pub = spawn_self(self, {"--role", "pub", "--transport", transport, "--domain", std::to_string(domain),
                                       "--rate", std::to_string(rate)});
@@ -197,7 +246,7 @@ int main(int argc, char** argv) {
   std::size_t samples = 10000;
   double rate = 500.0, loop_seconds = 10.0;
   int fifo = 0;
-  bool poll = false;
+  std::string wait = "waitset";
   std::uint32_t domain = 200;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -209,7 +258,8 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     if (a == "--help" || a == "-h") {
-      std::cout << "usage: apace-latency [--samples N] [--rate HZ] [--transport shm|udp|both] [--loop-seconds S] [--fifo PRIO] [--poll]\n"
+      std::cout << "usage: apace-latency [--samples N] [--rate HZ] [--transport shm|udp|both] [--loop-seconds S] [--fifo PRIO]\n"
+                   "                     [--wait waitset|loop|listener|poll]\n"
                    "Camera-frame (640x480 stereo) hand-off latency between two processes, shared memory vs UDP,\n"
                    "and 100 Hz loop wake-up lateness. Prints JSON.\n";
       return 0;
@@ -222,20 +272,25 @@ int main(int argc, char** argv) {
     else if (a == "--fifo") fifo = std::stoi(next());
     else if (a == "--domain") domain = static_cast<std::uint32_t>(std::stoul(next()));
     else if (a == "--out") out = next();
-    else if (a == "--poll") poll = true;
+    else if (a == "--poll") wait = "poll";
+    else if (a == "--wait") wait = next();
     else {
       std::cerr << "apace-latency: unknown option '" << a << "'\n";
       return 2;
     }
   }
+  if (wait != "waitset" && wait != "loop" && wait != "listener" && wait != "poll") {
+    std::cerr << "apace-latency: --wait must be waitset, loop, listener or poll (not '" << wait << "')\n";
+    return 2;
+  }
   if (role == "pub") return run_pub(transport, domain, rate);
-  if (role == "sub") return run_sub(transport, domain, samples, out, poll);
+  if (role == "sub") return run_sub(transport, domain, samples, out, wait);
 
   std::error_code ec;
   const std::string self = std::filesystem::read_symlink("/proc/self/exe", ec).string();
   std::ostringstream result;
   result << "{\"loop\":" << measure_loop(loop_seconds, fifo);
-  if (transport == "udp" || transport == "both") result << ",\"udp\":" << measure_handoff(self, "udp", samples, rate, poll);
+  if (transport == "udp" || transport == "both") result << ",\"udp\":" << measure_handoff(self, "udp", samples, rate, wait);
   if (transport == "shm" || transport == "both") {
     pid_t roudi = -1;
     if (!probe_roudi().running) {
@@ -243,7 +298,7 @@ int main(int argc, char** argv) {
       const std::uint64_t end = monotonic_ns() + 5'000'000'000ull;
       while (!probe_roudi().running && monotonic_ns() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    result << ",\"shm\":" << measure_handoff(self, "shm", samples, rate, poll);
+    result << ",\"shm\":" << measure_handoff(self, "shm", samples, rate, wait);
     if (roudi > 0) {
       kill(roudi, SIGTERM);
       wait_pid(roudi, 10);

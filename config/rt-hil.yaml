@@ -18,7 +18,7 @@ dds:
 
 vio:
   source: camera_topic
-  rate_hz: 200.0                          # frame-source poll rate (one estimate per pair)
+  rate_hz: 200.0                          # frame-source look rate; camera_topic pairs also wake the loop on arrival
   calibration: camera_calibration.yaml
 
 sim:

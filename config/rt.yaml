@@ -31,7 +31,7 @@ vio:
   #   directory:    a recorded sequence (vio.directory; layout in rt/README.md)
   #   v4l2:         a V4L2 camera (vio.device), side-by-side pair in one frame
   source: simulated
-  rate_hz: 100.0                          # [1, 1000] simulated: odometry rate; visual: frame-source poll rate
+  rate_hz: 100.0                          # [1, 1000] simulated: odometry rate; visual: frame-source look rate (camera_topic pairs also wake the loop on arrival)
   position_noise_m: 0.0                   # simulated: standard deviation per axis [0, 1]
   velocity_noise_mps: 0.0                 # simulated: [0, 1]
   seed: 1                                 # simulated: noise seed

@@ -75,6 +75,23 @@ Status ClockedLoop::add_gate(msg::ClockTopic topic, dds_entity_t reader, Peek pe
   return {};
 }
 
+Status ClockedLoop::add_wake(dds_entity_t reader) {
+  if (!wake_waitset_.valid()) {
+    const dds_entity_t ws = dds_create_waitset(dds_get_participant(reader));
+    if (ws < 0) return make_error(ErrorCode::kIoError, describe(DdsError{ws, dds_strretcode(ws), "dds_create_waitset"}));
+    wake_waitset_ = Entity(ws);
+  }
+  return attach(wake_waitset_.get(), reader);
+}
+
+void ClockedLoop::wait_input(std::uint64_t deadline_ns) noexcept {
+  const std::uint64_t now = monotonic_ns();
+  if (now >= deadline_ns) return;
+  // A relative timeout: DDS's absolute times are on the wall clock, the loop's on CLOCK_MONOTONIC.
+  if (dds_waitset_wait(wake_waitset_.get(), nullptr, 0, static_cast<dds_duration_t>(deadline_ns - now)) < 0)
+    (void)sleep_until_ns(deadline_ns);  // never spin on a broken waitset
+}
+
 void ClockedLoop::report_output(msg::ClockTopic topic, std::function<std::uint64_t()> last_seq) {
   if (lockstep_) outputs_.emplace_back(topic, std::move(last_seq));
 }

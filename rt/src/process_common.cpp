@@ -115,7 +115,7 @@ Result<std::string> write_histograms(const std::string& dir, std::string_view pr
   std::ofstream f(path);
   f << "{\"process\":\"" << process << "\",\"loop\":\"" << loop << "\",\"iterations\":" << stats.iterations
     << ",\"overruns\":" << stats.overruns << ",\"skipped\":" << stats.skipped
-    << ",\"wakeup_lateness\":" << stats.lateness.to_json() << ",\"work_time\":" << stats.work.to_json();
+    << ",\"data_wakeups\":" << stats.data_wakeups << ",\"wakeup_lateness\":" << stats.lateness.to_json() << ",\"work_time\":" << stats.work.to_json();
   if (!extra_json.empty()) f << "," << extra_json;
   f << "}\n";
   if (!f) return make_error(ErrorCode::kIoError, "cannot write " + path);

@@ -4,8 +4,9 @@
 //                 vio.rate_hz, features empty; a warning at start says so
 //   camera_topic, directory, v4l2
 //                 VisualOdometrySource: stereo pairs from that source, modules/vio StereoVo,
-//                 one odometry and one features sample per processed pair; the loop polls
-//                 the frame source at vio.rate_hz
+//                 one odometry and one features sample per processed pair; the loop looks
+//                 at the frame source at vio.rate_hz and, on camera_topic, also the moment
+//                 a pair arrives (ClockedLoop::wake_on)
 // The map frame is the scenario's: the estimate starts from its start pose.
 #include <sstream>
 
@@ -94,6 +95,7 @@ int run_vio(const CommonOptions& options) {
     if (auto g = loop.gate_input(msg::ClockTopic::kSetpoint, *sp_reader); log_failure(kName, g)) return 1;
   } else if (camera_reader != nullptr) {
     if (auto g = loop.gate_input(msg::ClockTopic::kCameraFrames, *camera_reader); log_failure(kName, g)) return 1;
+    if (auto w = loop.wake_on(*camera_reader); log_failure(kName, w)) return 1;
   }
   loop.report_output(msg::ClockTopic::kOdometry, [&] { return odom.header.seq; });
   apply_schedule_entry(kName, "loop", *cfg);

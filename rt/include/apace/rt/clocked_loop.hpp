@@ -7,6 +7,8 @@
 //              Clock_'s required_seq for that topic, runs body(t) for every period boundary
 //              t <= Clock_.now_ns (t is the process's "now": stamps, ages, timeouts), and
 //              answers with a ClockAck_ carrying the last seq it wrote per output topic.
+// In monotonic mode a loop may also wake on input (wake_on): the body then runs as soon as a
+// sample arrives, and at the latest one period after the previous deadline.
 // Every lockstep wait is bounded by clock.timeout_s (the conductor gone, an input lost):
 // run() then ends with failure() naming what it waited for. Nothing in lockstep mode reads
 // CLOCK_MONOTONIC except to measure work time and the timeout.
@@ -65,6 +67,17 @@ class ClockedLoop {
   }
   void report_output(msg::ClockTopic topic, std::function<std::uint64_t()> last_seq);
 
+  // Monotonic only (a no-op in lockstep, where gate_input orders the inputs), start-up: run()
+  // also calls the body as soon as `reader` holds an unread sample, so a consumer picks it up
+  // on arrival instead of up to a period later; the body must take what it reads (an unread
+  // sample keeps waking the loop). Wake-up lateness is recorded for deadline wake-ups only;
+  // data wake-ups are counted in stats().data_wakeups.
+  template <class T>
+  Status wake_on(const Reader<T>& reader) {
+    if (lockstep_) return {};
+    return add_wake(reader.get());
+  }
+
   // The loop's current time: CLOCK_MONOTONIC, or in lockstep the simulated time of the body
   // being run (before the first step: kClockStartNs).
   std::uint64_t now_ns() const noexcept { return lockstep_ ? sim_now_ns_ : monotonic_ns(); }
@@ -75,7 +88,8 @@ class ClockedLoop {
   // Calls body(now_ns) until `stop` is set (or max_iterations ran, periodic only); see above.
   template <class Body>
   SysResult<int> run(Body&& body, const std::atomic<bool>& stop, std::uint64_t max_iterations = 0) noexcept {
-    if (!lockstep_) return periodic_.run(body, stop, max_iterations);
+    if (!lockstep_) return wake_waitset_.valid() ? run_woken(body, stop, max_iterations)
+                                                 : periodic_.run(body, stop, max_iterations);
     while (!stop.load(std::memory_order_relaxed)) {
       if (!wait_step()) break;
       std::uint64_t ran = 0;
@@ -94,7 +108,7 @@ class ClockedLoop {
   }
 
   std::int64_t period_ns() const noexcept { return period_ns_; }
-  const LoopStats& stats() const noexcept { return lockstep_ ? stats_ : periodic_.stats(); }
+  const LoopStats& stats() const noexcept { return lockstep_ || wake_waitset_.valid() ? stats_ : periodic_.stats(); }
   // Lockstep: why run() ended early (timeout, DDS error); empty after a signal, --duration
   // or the conductor's end command.
   const std::string& failure() const noexcept { return failure_; }
@@ -104,6 +118,37 @@ class ClockedLoop {
   ClockedLoop(std::int64_t period_ns) : period_ns_(period_ns), periodic_(period_ns) {}
   using Peek = std::function<dds_return_t(dds_entity_t reader, std::uint64_t& seen)>;
   Status add_gate(msg::ClockTopic topic, dds_entity_t reader, Peek peek);
+  Status add_wake(dds_entity_t reader);
+  // Blocks until an input of wake_on has an unread sample or until deadline_ns (monotonic).
+  void wait_input(std::uint64_t deadline_ns) noexcept;
+  template <class Body>
+  SysResult<int> run_woken(Body& body, const std::atomic<bool>& stop, std::uint64_t max_iterations) noexcept {
+    const auto period = static_cast<std::uint64_t>(period_ns_);
+    std::uint64_t next = monotonic_ns() + period;
+    while (!stop.load(std::memory_order_relaxed)) {
+      wait_input(next);
+      const std::uint64_t woke = monotonic_ns();
+      if (woke >= next) {
+        stats_.lateness.record(static_cast<std::int64_t>(woke - next));
+        next += period;
+      } else {
+        ++stats_.data_wakeups;
+      }
+      body(woke);
+      const std::uint64_t done = monotonic_ns();
+      stats_.work.record(static_cast<std::int64_t>(done - woke));
+      ++stats_.iterations;
+      if (done - woke > period) ++stats_.overruns;
+      if (done > next + period) {  // as PeriodicLoop: skip the deadlines an overrun missed
+        const std::uint64_t missed = (done - next) / period;
+        stats_.skipped += missed;
+        next += missed * period;
+      }
+      if (max_iterations != 0 && stats_.iterations >= max_iterations) break;
+    }
+    return 0;
+  }
+
   bool wait_step() noexcept;  // false: end (command, signal, duration, failure)
   bool take_clock() noexcept;
   void ack(std::uint64_t iterations) noexcept;
@@ -128,6 +173,7 @@ class ClockedLoop {
   std::optional<Writer<msg::ClockAck>> ack_writer_;
   Entity waitset_;       // the clock reader
   Entity gate_waitset_;  // the gated input readers
+  Entity wake_waitset_;  // monotonic: the wake_on readers (invalid: a plain PeriodicLoop)
   std::vector<Gate> gates_;
   std::vector<std::pair<msg::ClockTopic, std::function<std::uint64_t()>>> outputs_;
   msg::Clock clock_{};

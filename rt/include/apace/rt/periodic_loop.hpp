@@ -22,6 +22,7 @@ struct LoopStats {
   std::uint64_t iterations = 0;
   std::uint64_t overruns = 0;  // body longer than the period
   std::uint64_t skipped = 0;   // deadlines skipped after an overrun
+  std::uint64_t data_wakeups = 0;  // bodies run early because an input arrived (ClockedLoop::wake_on)
 };
 
 class PeriodicLoop {
