@@ -15,6 +15,20 @@ function(apace_library name)
   apace_warnings(apace_${name})
 endfunction()
 
+# apace_executable(NAME SOURCES ... DEPS ... [WITH_SOURCE_DIR]): an executable in <build>/bin
+# linking DEPS privately; WITH_SOURCE_DIR defines APACE_SOURCE_DIR (the checkout, for shipped
+# configs and scenarios).
+function(apace_executable name)
+  cmake_parse_arguments(A "WITH_SOURCE_DIR" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${A_SOURCES})
+  target_link_libraries(${name} PRIVATE ${A_DEPS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  if(A_WITH_SOURCE_DIR)
+    target_compile_definitions(${name} PRIVATE APACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
+  apace_warnings(${name})
+endfunction()
+
 # toolchain/aarch64-linux-gnu.cmake puts the sysroot's include path into CMAKE_<LANG>_FLAGS_INIT.
 if(APACE_TOOLCHAIN_NOSTDINC AND NOT CMAKE_CXX_FLAGS MATCHES "-nostdinc")
   message(FATAL_ERROR "CMAKE_CXX_FLAGS='${CMAKE_CXX_FLAGS}' replaced the cross toolchain's include "
