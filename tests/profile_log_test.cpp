@@ -18,6 +18,7 @@
 #include "apace/hil/log_topics.hpp"
 #include "apace/hil/mcap_writer.hpp"
 #include "apace/rt/messages.hpp"
+#include "apace/rt/trajectory_sampler.hpp"
 #include "support/planner_configs.hpp"
 #include "support/run_tool.hpp"
 
@@ -41,6 +42,18 @@ std::string temp_path(const std::string& name) {
 struct FlightLog {
   bool odometry = true, goals = true, status = true;
   std::string odometry_topic = "rt/apace/vio/odometry";
+  double x0_m = -9.0;  // the odometry's x at 1 s
+  // With trajectories (trajectory_log()): the planner's trajectories and statuses that say
+  // which attempt produced which (plan_id, planning_time_s).
+  std::vector<msg::Trajectory> trajectories;
+  struct Status {
+    double t_s;
+    std::uint64_t plans;
+    std::uint32_t plan_id = 0;
+    double planning_time_s = 0.0;
+    std::uint8_t last_status = 0;
+  };
+  std::vector<Status> statuses{{0.5, 1}, {1.25, 2}, {2.0, 3}, {2.1, 3}, {2.5, 4}, {3.0, 5}, {4.8, 6}};
 };
 
 // The ground truth is Odometry_ on its own topic.
@@ -52,7 +65,8 @@ void write_flight_log(const std::string& path, const FlightLog& f) {
   auto w = hil::mcap::McapWriter::open(path);
   ASSERT_TRUE(w) << w.error().message;
   std::map<std::string, std::uint16_t> channel;
-  for (const char* topic : {f.odometry_topic.c_str(), "rt/apace/goal", "rt/apace/planner/status"}) {
+  for (const char* topic :
+       {f.odometry_topic.c_str(), "rt/apace/goal", "rt/apace/planner/status", "rt/apace/planner/trajectory"}) {
     const hil::LogTopic& t = *log_topic(topic);
     auto s = w->add_schema(t.schema_name(), "ros2msg", std::string(hil::ros2_schema_text(t)));
     ASSERT_TRUE(s);
@@ -77,7 +91,7 @@ void write_flight_log(const std::string& path, const FlightLog& f) {
       const double ts = 1.0 + 0.1 * i;
       msg::Odometry o{};
       rt::stamp(o.header, msg::kFrameMapEnu, static_cast<std::uint64_t>(i + 1), static_cast<std::uint64_t>(ts * 1e9));
-      o.position_m[0] = -9.0 + 0.5 * (ts - 1.0);
+      o.position_m[0] = f.x0_m + 0.5 * (ts - 1.0);
       o.position_m[2] = 1.3;
       o.orientation_xyzw[2] = std::sin(0.05);
       o.orientation_xyzw[3] = std::cos(0.05);
@@ -107,15 +121,19 @@ void write_flight_log(const std::string& path, const FlightLog& f) {
     add(at_s(4.5), "rt/apace/goal", &g);
   }
   if (f.status) {
-    const std::pair<double, std::uint64_t> statuses[] = {{0.5, 1}, {1.25, 2}, {2.0, 3}, {2.1, 3},
-                                                         {2.5, 4}, {3.0, 5},  {4.8, 6}};
     std::uint64_t n = 0;
-    for (const auto& [ts, plans] : statuses) {
+    for (const FlightLog::Status& st : f.statuses) {
       msg::PlannerStatus s{};
-      rt::stamp(s.header, msg::kFrameMapEnu, ++n, static_cast<std::uint64_t>(ts * 1e9));
-      s.plans = plans;
-      add(at_s(ts), "rt/apace/planner/status", &s);
+      rt::stamp(s.header, msg::kFrameMapEnu, ++n, static_cast<std::uint64_t>(st.t_s * 1e9));
+      s.plans = st.plans;
+      s.plan_id = st.plan_id;
+      s.planning_time_s = st.planning_time_s;
+      s.last_status = st.last_status;
+      add(at_s(st.t_s), "rt/apace/planner/status", &s);
     }
+  }
+  for (const msg::Trajectory& t : f.trajectories) {
+    add(kEpochNs + t.header.stamp_ns, "rt/apace/planner/trajectory", &t);
   }
   std::stable_sort(messages.begin(), messages.end(), [](const Timed& a, const Timed& b) { return a.t < b.t; });
   for (const Timed& m : messages) {
@@ -155,6 +173,123 @@ TEST(LogRequests, OneRequestPerPlannerAttemptFromTheLatestOdometryAndGoal) {
     EXPECT_NEAR(q.request.start_yaw_rad, 0.1, 1e-9);
   }
   EXPECT_EQ(r->plan_requests().size(), 3u);
+  fs::remove(path);
+}
+
+// A planner trajectory along +x from x0 (speeding up: the control points' spacing grows,
+// so the acceleration is not zero), at height 1.3 m and the given y, yaw 0.1 rad.
+msg::Trajectory planner_trajectory(std::uint32_t plan_id, double stamp_s, double start_s, double x0, double y) {
+  msg::Trajectory t{};
+  rt::stamp(t.header, msg::kFrameMapEnu, plan_id, static_cast<std::uint64_t>(stamp_s * 1e9));
+  t.plan_id = plan_id;
+  t.goal_id = 1;
+  t.start_time_ns = static_cast<std::uint64_t>(start_s * 1e9);
+  t.knot_span_s = 0.5;
+  t.num_position_points = 12;
+  t.num_yaw_points = 12;
+  for (int i = 0; i < 12; ++i) {
+    t.position_m[3 * i] = x0 + 0.2 * i + 0.02 * i * i;
+    t.position_m[3 * i + 1] = y;
+    t.position_m[3 * i + 2] = 1.3;
+    t.yaw_rad[i] = 0.1;
+  }
+  return t;
+}
+
+// The flight of write_flight_log with the planner's trajectories: plan 1 (published at
+// 1.26 s) is current at the attempts of 2.0 s and 2.6 s; the attempt logged at 2.6 s began at
+// 2.5 s (planning_time_s 0.1) and produced plan 2, whose start time (2.62 s) is its t0; plan 2
+// runs 2 m to the side of the odometry, so the attempt at 3.0 s is a restart.
+FlightLog trajectory_log() {
+  FlightLog f;
+  f.trajectories = {planner_trajectory(1, 1.26, 1.3, -8.9, 0.0), planner_trajectory(2, 2.55, 2.62, -8.6, 2.0)};
+  f.statuses = {{1.25, 1, 0}, {2.0, 2, 1}, {2.6, 3, 2, 0.1}, {3.0, 4, 2, 0.0, 9}};
+  return f;
+}
+
+void expect_state(const PlanRequest& r, const rt::TrajectorySample& s, const Eigen::Vector3d& offset, int i) {
+  for (int d = 0; d < 3; ++d) {
+    EXPECT_NEAR(r.start.position_m[d], s.position_m[d] + offset[d], 1e-9) << i << " axis " << d;
+    EXPECT_NEAR(r.start.velocity_mps[d], s.velocity_mps[d], 1e-9) << i << " axis " << d;
+    EXPECT_NEAR(r.start.acceleration_mps2[d], s.acceleration_mps2[d], 1e-9) << i << " axis " << d;
+  }
+  EXPECT_NEAR(r.start_yaw_rad, s.yaw_rad, 1e-9) << i;
+}
+
+// apace-planner plans from its current trajectory at t0 (rt::plan_start), not from the
+// odometry with zero acceleration; the requests must do the same or they are not the
+// planner's (a braking vehicle replanned from the odometry has no deceleration yet).
+TEST(LogRequests, StartFromThePlannersTrajectoryAtT0LikeThePlanner) {
+  const std::string path = temp_path("trajectory.mcap");
+  const FlightLog f = trajectory_log();
+  write_flight_log(path, f);
+  auto r = log_plan_requests(path, kScenarioGoal, {});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->times, "planner_status");
+  EXPECT_EQ(r->trajectory_messages, 2u);
+  ASSERT_EQ(r->requests.size(), 3u);  // 1.25 s: no goal yet
+  EXPECT_EQ(r->from_trajectory, 2u);
+  EXPECT_EQ(r->restarts, 1u);
+  EXPECT_EQ(r->from_odometry, 0u);
+  const msg::Trajectory& plan1 = f.trajectories[0];
+  const msg::Trajectory& plan2 = f.trajectories[1];
+
+  // 2.0 s: plan 1 at now + expected_latency_s (0.1 s); the odometry is within 0.5 m of it.
+  const LogRequest& a = r->requests[0];
+  EXPECT_EQ(a.start_source, StartSource::kTrajectory);
+  EXPECT_EQ(a.logged_status, 0);
+  EXPECT_LT(a.start_deviation_m, 0.5);
+  const rt::TrajectorySample s_a = rt::sample_trajectory(plan1, 2'100'000'000ull);
+  ASSERT_GT(Eigen::Vector3d(s_a.acceleration_mps2[0], 0, 0).norm(), 0.01);  // not the odometry's zero
+  expect_state(a.request, s_a, Eigen::Vector3d::Zero(), 0);
+
+  // Logged at 2.6 s, began at 2.5 s, produced plan 2: t0 is plan 2's start (2.62 s), on plan 1.
+  const LogRequest& b = r->requests[1];
+  EXPECT_EQ(b.start_source, StartSource::kTrajectory);
+  EXPECT_EQ(b.log_time_ns, at_s(2.6));
+  expect_state(b.request, rt::sample_trajectory(plan1, plan2.start_time_ns), Eigen::Vector3d::Zero(), 1);
+
+  // 3.0 s (a failed attempt, logged status 9): plan 2 is 2 m from the odometry -> a restart from
+  // plan 2's state at 3.1 s shifted by the deviation (measured at the odometry's stamp).
+  const LogRequest& c = r->requests[2];
+  EXPECT_EQ(c.start_source, StartSource::kRestart);
+  EXPECT_EQ(c.logged_status, 9);
+  const rt::TrajectorySample at_odom = rt::sample_trajectory(plan2, 3'000'000'000ull);
+  const Eigen::Vector3d odom_p(-9.0 + 0.5 * 2.0, 0.0, 1.3);
+  const Eigen::Vector3d offset = odom_p - Eigen::Vector3d(at_odom.position_m[0], at_odom.position_m[1], at_odom.position_m[2]);
+  EXPECT_NEAR(c.start_deviation_m, offset.norm(), 1e-9);
+  expect_state(c.request, rt::sample_trajectory(plan2, 3'100'000'000ull), offset, 2);
+
+  // The process config's latency moves t0; --log-odometry-start gives the old odometry starts.
+  LogRequestOptions later;
+  later.expected_latency_s = 0.3;
+  auto l = log_plan_requests(path, kScenarioGoal, later);
+  ASSERT_TRUE(l) << l.error().message;
+  expect_state(l->requests[0].request, rt::sample_trajectory(plan1, 2'300'000'000ull), Eigen::Vector3d::Zero(), 0);
+  LogRequestOptions odometry;
+  odometry.odometry_start = true;
+  auto o = log_plan_requests(path, kScenarioGoal, odometry);
+  ASSERT_TRUE(o) << o.error().message;
+  EXPECT_EQ(o->from_odometry, 3u);
+  EXPECT_TRUE(o->requests[0].request.start.acceleration_mps2.isZero());
+  EXPECT_NEAR(o->requests[0].request.start.position_m.x(), -8.5, 1e-6);
+  fs::remove(path);
+}
+
+// Without statuses the trajectories are the attempts: each new plan's start time is its t0
+// and the trajectory before it the current one.
+TEST(LogRequests, TrajectoryTimesStartFromThePreviousTrajectory) {
+  const std::string path = temp_path("trajonly.mcap");
+  FlightLog f = trajectory_log();
+  f.status = false;
+  write_flight_log(path, f);
+  auto r = log_plan_requests(path, kScenarioGoal, {});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->times, "trajectory");
+  ASSERT_EQ(r->requests.size(), 1u);  // plan 1 (1.26 s) came before the goal
+  EXPECT_EQ(r->requests[0].start_source, StartSource::kTrajectory);
+  expect_state(r->requests[0].request, rt::sample_trajectory(f.trajectories[0], f.trajectories[1].start_time_ns),
+               Eigen::Vector3d::Zero(), 0);
   fs::remove(path);
 }
 

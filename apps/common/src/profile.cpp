@@ -84,7 +84,7 @@ PlannerProfile profile_planner(Planner& planner, const PlanRequest& request, int
 }
 
 PlannerProfile profile_planner(Planner& planner, const std::vector<PlanRequest>& requests, int plans,
-                               double deadline_s) {
+                               double deadline_s, bool check_requests) {
   PlannerProfile profile;
   profile.planner = std::string(planner.name());
   profile.deadline_s = deadline_s;
@@ -92,8 +92,31 @@ PlannerProfile profile_planner(Planner& planner, const std::vector<PlanRequest>&
   profile.plan_ms.reserve(static_cast<size_t>(plans));
   profile.cpu_ms.reserve(static_cast<size_t>(plans));
   (void)planner.plan(requests.front());  // warm-up: page faults and cold caches are start-up costs
-  for (int i = 0; i < plans; ++i) {
-    const PlanRequest& request = requests[static_cast<size_t>(i) % requests.size()];
+  std::vector<const PlanRequest*> timed;
+  for (std::size_t i = 0; i < requests.size(); ++i) {
+    if (!check_requests) {
+      timed.push_back(&requests[i]);
+      continue;
+    }
+    const PlanResult r = planner.plan(requests[i]);
+    if (r.ok()) {
+      timed.push_back(&requests[i]);
+      continue;
+    }
+    FailedRequest f;
+    f.request = static_cast<int>(i);
+    f.status = r.summary.status == ErrorCode::kOk ? "no_trajectory" : std::string(error_name(r.summary.status));
+    f.message = r.summary.message;
+    f.start_position_m = requests[i].start.position_m;
+    f.start_velocity_mps = requests[i].start.velocity_mps;
+    f.start_acceleration_mps2 = requests[i].start.acceleration_mps2;
+    f.goal_distance_m = (requests[i].goal_m - requests[i].start.position_m).norm();
+    profile.failed_requests.push_back(std::move(f));
+  }
+  profile.checked = check_requests;
+  profile.timed_requests = static_cast<int>(timed.size());
+  for (int i = 0; i < plans && !timed.empty(); ++i) {
+    const PlanRequest& request = *timed[static_cast<size_t>(i) % timed.size()];
     const double cpu0 = thread_cpu_s();
     const PlanResult r = planner.plan(request);
     profile.add(r, thread_cpu_s() - cpu0);
@@ -140,6 +163,11 @@ void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std:
   if (source.kind == "log") {
     json.field("odometry_topic", source.odometry_topic).field("request_times", source.times);
     json.field("goal", source.goal).field("flight_s", source.flight_s);
+    int from[3] = {0, 0, 0};
+    for (const std::string& s : source.request_start) ++from[s == "trajectory" ? 0 : s == "restart" ? 1 : 2];
+    json.key("start_from").begin_object();
+    json.field("trajectory", from[0]).field("restart", from[1]).field("odometry", from[2]);
+    json.end_object();
   }
   json.end_object();
   json.key("planners").begin_array();
@@ -164,6 +192,34 @@ void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std:
     }
     json.end_object();
     json.field("peak_rss_mb", p.peak_rss_mb);
+    if (p.checked) {
+      json.field("timed_requests", p.timed_requests);
+      json.key("failed_requests").begin_array();
+      const auto vec = [&](std::string_view key, const Eigen::Vector3d& v) {
+        json.key(key).begin_array();
+        for (int d = 0; d < 3; ++d) json.value(v[d]);
+        json.end_array();
+      };
+      for (const FailedRequest& f : p.failed_requests) {
+        const auto i = static_cast<std::size_t>(f.request);
+        json.begin_object();
+        json.field("request", f.request);
+        if (i < source.request_time_s.size()) json.field("time_s", source.request_time_s[i]);
+        if (i < source.request_start.size()) json.field("start_from", source.request_start[i]);
+        if (i < source.request_logged_status.size()) {
+          const int st = source.request_logged_status[i];
+          json.field("logged_status", st < 0 ? std::string("unknown") : std::string(error_name(static_cast<ErrorCode>(st))));
+        }
+        json.field("status", f.status).field("message", f.message);
+        vec("start_position_m", f.start_position_m);
+        vec("start_velocity_mps", f.start_velocity_mps);
+        vec("start_acceleration_mps2", f.start_acceleration_mps2);
+        json.field("start_speed_mps", f.start_velocity_mps.norm());
+        json.field("goal_distance_m", f.goal_distance_m);
+        json.end_object();
+      }
+      json.end_array();
+    }
     json.end_object();
   }
   json.end_array();

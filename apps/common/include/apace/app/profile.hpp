@@ -23,6 +23,16 @@ struct StageSamples {
   std::vector<double> iterations;
 };
 
+// A request the planner could not plan in the per-request check (profile_planner with
+// check_requests): which one, the planner's status and message, and its start state.
+struct FailedRequest {
+  int request = 0;  // index into the request list
+  std::string status, message;
+  Eigen::Vector3d start_position_m = Eigen::Vector3d::Zero(), start_velocity_mps = Eigen::Vector3d::Zero(),
+                  start_acceleration_mps2 = Eigen::Vector3d::Zero();
+  double goal_distance_m = 0.0;
+};
+
 struct PlannerProfile {
   std::string planner;
   double deadline_s = 0.25;
@@ -33,6 +43,11 @@ struct PlannerProfile {
   std::vector<double> cpu_ms;   // this thread's CPU time per plan
   std::vector<StageSamples> stages;
   double peak_rss_mb = 0.0;     // process peak resident set after this planner's plans
+  // check_requests only: requests that failed their check plan (left out of the timed plans)
+  // and how many requests the timed plans cycled through.
+  bool checked = false;
+  std::vector<FailedRequest> failed_requests;
+  int timed_requests = 0;
 
   // Appends one plan's figures (stage order is the planner's own).
   void add(const PlanResult& result, double cpu_s);
@@ -43,8 +58,12 @@ struct PlannerProfile {
 PlannerProfile profile_planner(Planner& planner, const PlanRequest& request, int plans, double deadline_s);
 // The same over several requests (a logged flight's), cycling through them: plan i uses
 // requests[i % size]; the warm-up plan uses requests[0]. An empty list gives an empty profile.
+// With check_requests (a logged flight): first one untimed plan per request; the requests it
+// cannot plan are listed in failed_requests with the planner's status, and the timed plans
+// cycle through the others only (so failures of the request set never mix into the timing;
+// `failed` then counts timed plans that failed although their check plan did not).
 PlannerProfile profile_planner(Planner& planner, const std::vector<PlanRequest>& requests, int plans,
-                               double deadline_s);
+                               double deadline_s, bool check_requests = false);
 
 struct MachineInfo {
   std::string arch, cpu_model;
@@ -59,6 +78,9 @@ struct ProfileSource {
   int requests = 1;               // distinct requests the plans cycle through
   std::string odometry_topic, times, goal;  // log only (LogRequests' fields)
   double flight_s = 0.0;                    // log only
+  std::vector<double> request_time_s;       // log only: each request's time since the first odometry
+  std::vector<std::string> request_start;   // log only: each request's start source
+  std::vector<int> request_logged_status;   // log only: the logged planner's ErrorCode, -1 unknown
 };
 
 void write_profile_json(JsonWriter& json, const MachineInfo& machine, const std::string& scenario,
