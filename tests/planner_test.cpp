@@ -228,6 +228,29 @@ TEST(PagPlanner, StartingInMotionJoinsTheStartState) {
   EXPECT_LT((r.trajectory.position.acceleration(0) - req.start.acceleration_mps2).norm(), 1e-6);
 }
 
+// A replan while braking towards a goal just ahead (apace-planner's start 0.58 m before the
+// goal on its last trajectory in a logged paper_room flight, offsets and state kept): the
+// first optimized trajectory brakes at 2.59 m/s^2 (> 2.5 * 1.02), which only a longer
+// trajectory fixes. The time stretch once judged the acceleration by its square root
+// (1.018 < 1.02: "not broken") and the plan failed as infeasible.
+TEST(PagPlanner, BrakingJustBeforeTheGoalStretchesTimeInsteadOfFailing) {
+  Scenario s = empty_room();
+  auto world = build_world(s);
+  ASSERT_TRUE(world);
+  auto planner = make_planner("pag", *world, testing::iteration_budgets_only());
+  ASSERT_TRUE(planner);
+  PlanRequest req = request_for(s);
+  req.start.position_m = s.goal_position_m - Eigen::Vector3d(0.57213, 0.0642586, 0.0910100);
+  req.start.velocity_mps = Eigen::Vector3d(1.53742, 0.175204, 0.241654);
+  req.start.acceleration_mps2 = Eigen::Vector3d(-1.55604, -0.194351, -0.225561);
+  const PlanResult r = (*planner)->plan(req);
+  ASSERT_TRUE(r.ok()) << error_name(r.summary.status) << ": " << r.summary.message;
+  EXPECT_GE(r.summary.time_reallocations, 1);
+  EXPECT_LE(r.summary.metrics.max_acc_mps2, s.a_max_mps2 * 1.02);
+  EXPECT_LT((r.trajectory.position.acceleration(0) - req.start.acceleration_mps2).norm(), 1e-6);
+  EXPECT_LT((r.trajectory.position.position(r.trajectory.duration_s()) - s.goal_position_m).norm(), 1e-6);
+}
+
 TEST(PlannerConfig, ParsesOverridesAndRejectsUnknownKeys) {
   auto ok = parse_planner_config("deadline_s: 0.1\nposition: {w_collision: 5.0, max_evaluations: 50}\n", "cfg.yaml");
   ASSERT_TRUE(ok) << ok.error().message;

@@ -193,9 +193,15 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
         break;
       }
       if (!m.finite) break;
-      const double ratio = std::max(m.max_speed_mps / world_->limits.v_max_mps,
-                                    std::sqrt(m.max_acc_mps2 / world_->limits.a_max_mps2));
-      const bool limits_broken = ratio > 1.0 + config_.validation.limit_tolerance;
+      // Broken by the same test as position_valid(); the stretch takes the square root of the
+      // acceleration ratio (acceleration scales with 1/dt^2). Testing that root against the
+      // tolerance let an acceleration up to (1 + tol)^2 * a_max pass as "not broken", so such
+      // a plan never stretched and failed (a replan braking towards a goal just ahead).
+      const double tol = 1.0 + config_.validation.limit_tolerance;
+      const double speed_ratio = m.max_speed_mps / world_->limits.v_max_mps;
+      const double acc_ratio = m.max_acc_mps2 / world_->limits.a_max_mps2;
+      const double ratio = std::max(speed_ratio, std::sqrt(acc_ratio));
+      const bool limits_broken = speed_ratio > tol || acc_ratio > tol;
       if (limits_broken && summary.time_reallocations < pc.max_reallocations) {
         dt *= std::min(ratio, 2.0) * 1.02;
         Eigen::Matrix3d head;
