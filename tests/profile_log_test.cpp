@@ -431,4 +431,43 @@ TEST(ApaceProfileLog, ToolProfilesALoggedFlight) {
   fs::remove(cfg);
 }
 
+// A logged vehicle that flew into the pile (odometry x = -1.75, -1.5, -1.25 m at the three
+// attempts, towards the pile's west face at x = -1.3 m): the requests it cannot plan (0.2 m
+// from the face heading into it; inside it) are reported per request with the planner's
+// status and kept out of the timing, not mixed into it.
+TEST(ApaceProfileLog, ToolListsTheRequestsAPlannerCannotPlan) {
+  const std::string path = temp_path("pile.mcap");
+  FlightLog f;
+  f.x0_m = -2.25;
+  write_flight_log(path, f);
+  const std::string cfg = temp_path("pile_budgets.yaml");
+  std::ofstream(cfg) << apace::testing::kIterationBudgetsOnlyYaml;
+  const auto r = apace::testing::run_tool("apace-profile", "--scenario " + kScenario + " --log " + path +
+                                                                " --config " + cfg + " --planners pag --plans 4 --no-plot");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"timed_requests\": 1,"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"failed\": 0,"), std::string::npos) << r.out;  // the timed plans: request 0 only
+  EXPECT_NE(r.out.find("\"odometry\": 3"), std::string::npos) << r.out;  // start_from (no trajectories logged)
+  const auto entry_of = [&](const char* request) {
+    const auto at = r.out.find(request);
+    return at == std::string::npos ? std::string() : r.out.substr(at, r.out.find('}', at) - at);
+  };
+  const std::string near = entry_of("\"request\": 1,"), inside = entry_of("\"request\": 2,");
+  ASSERT_FALSE(near.empty()) << r.out;
+  ASSERT_FALSE(inside.empty()) << r.out;
+  EXPECT_NE(near.find("\"status\": \"infeasible\""), std::string::npos) << near;
+  EXPECT_NE(inside.find("\"status\": \"start_in_collision\""), std::string::npos) << inside;
+  EXPECT_NE(inside.find("inside an obstacle"), std::string::npos) << inside;
+  for (const std::string& e : {near, inside}) {
+    EXPECT_NE(e.find("\"start_from\": \"odometry\""), std::string::npos) << e;
+    EXPECT_NE(e.find("\"logged_status\": \"ok\""), std::string::npos) << e;
+    EXPECT_NE(e.find("\"start_speed_mps\": 0.5"), std::string::npos) << e;
+  }
+  EXPECT_TRUE(entry_of("\"request\": 0,").empty()) << r.out;
+  EXPECT_NE(r.err.find("request 2 (t = 2 s, start from odometry"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("failed: start_in_collision"), std::string::npos) << r.err;
+  fs::remove(path);
+  fs::remove(cfg);
+}
+
 }  // namespace
