@@ -12,7 +12,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <map>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -41,78 +40,6 @@ goal: {position_m: [2.0, 0.0, 1.3]}
 limits: {v_max_mps: 0.6, a_max_mps2: 0.8, yaw_rate_max_radps: 0.5}
 camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz: 15.0, depth_m: 5.0}
 )";
-
-class Watcher {
- public:
-  explicit Watcher(std::uint32_t domain) {
-    auto p = Participant::create({domain, udp_config()});
-    if (!p) {
-      ADD_FAILURE() << p.error().message;
-      return;
-    }
-    p_ = std::move(*p);
-    odom_topic_ = must(Topic<msg::Odometry>::create(p_));
-    gt_topic_ = must(Topic<msg::Odometry>::create(p_, kGroundTruthTopic));
-    sp_topic_ = must(Topic<msg::Setpoint>::create(p_));
-    feat_topic_ = must(Topic<msg::Features>::create(p_));
-    odom_reader_ = must(Reader<msg::Odometry>::create(p_, odom_topic_));
-    gt_reader_ = must(Reader<msg::Odometry>::create(p_, gt_topic_));
-    sp_reader_ = must(Reader<msg::Setpoint>::create(p_, sp_topic_));
-    feat_reader_ = must(Reader<msg::Features>::create(p_, feat_topic_));
-    ok_ = true;
-  }
-  bool ok() const { return ok_; }
-  void poll() {
-    msg::Odometry o{};
-    for (;;) {
-      auto r = odom_reader_.take(o);
-      if (!r || !*r) break;
-      odom.push_back(o);
-    }
-    for (;;) {
-      auto r = gt_reader_.take(o);
-      if (!r || !*r) break;
-      truth[o.header.stamp_ns] = o;
-    }
-    msg::Setpoint s{};
-    for (;;) {
-      auto r = sp_reader_.take(s);
-      if (!r || !*r) break;
-      setpoints.push_back(s);
-    }
-    for (;;) {
-      auto r = feat_reader_.take(*features_);
-      if (!r || !*r) break;
-      max_features = std::max<std::uint32_t>(max_features, features_->count);
-    }
-  }
-  template <class Pred>
-  bool wait_for(Pred&& pred, double timeout_s) {
-    const std::uint64_t end = monotonic_ns() + static_cast<std::uint64_t>(timeout_s * 1e9);
-    while (monotonic_ns() < end) {
-      poll();
-      if (pred()) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    poll();
-    return pred();
-  }
-  std::vector<msg::Odometry> odom;
-  std::map<std::uint64_t, msg::Odometry> truth;  // by stamp (the render time of the pair)
-  std::vector<msg::Setpoint> setpoints;
-  std::uint32_t max_features = 0;
-
- private:
-  bool ok_ = false;
-  Participant p_;
-  Topic<msg::Odometry> odom_topic_, gt_topic_;
-  Topic<msg::Setpoint> sp_topic_;
-  Topic<msg::Features> feat_topic_;
-  Reader<msg::Odometry> odom_reader_, gt_reader_;
-  Reader<msg::Setpoint> sp_reader_;
-  Reader<msg::Features> feat_reader_;
-  std::unique_ptr<msg::Features> features_ = std::make_unique<msg::Features>();
-};
 
 // The harness's process config on the textured room (written beside it) with `vio_extra`
 // (YAML appended at the top level) and the given setpoint odometry age; returns its path.
@@ -144,7 +71,7 @@ TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
   const std::string cfg_path = write_hil_config(
       h, domain, "sim:\n  disturbance_sigma_mps2: 0.1\nvio:\n  source: camera_topic\n  rate_hz: 200\n", "0.8");
 
-  Watcher w(domain);
+  FlightWatcher w(domain);
   ASSERT_TRUE(w.ok());
   const std::vector<std::string> args{"--config", cfg_path, "--duration", "60"};
   const pid_t sim = h.start("apace-sim", args);
@@ -215,7 +142,7 @@ TEST(HilLoop, LaunchStartsTheSimulator) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(23);
   const std::string cfg_path = write_hil_config(h, domain, "launch:\n  sim: true\nvio:\n  source: camera_topic\n");
-  Watcher w(domain);
+  FlightWatcher w(domain);
   ASSERT_TRUE(w.ok());
   // Emulated, apace-sim renders ~2 pairs/s: at load 6 a 5 s launch ended before the first
   // odometry from apace-vio (passed at load 3), so the launch runs longer there.
@@ -263,7 +190,7 @@ TEST(HilLoop, DirectorySourceReplaysARecordedSequence) {
     ts << name << " " << 0.05 * i << "\n";
   }
   ts.close();
-  Watcher w(domain);
+  FlightWatcher w(domain);
   ASSERT_TRUE(w.ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const pid_t vio = h.start("apace-vio", {"--config", cfg_path, "--duration", "30"});
@@ -335,7 +262,7 @@ TEST(HilLoop, DirectorySourceRectifiesARawRig) {
     ts << name << " " << 0.05 * i << "\n";
   }
   ts.close();
-  Watcher w(domain);
+  FlightWatcher w(domain);
   ASSERT_TRUE(w.ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const pid_t vio = h.start("apace-vio", {"--config", cfg_path, "--duration", "30"});

@@ -1,13 +1,17 @@
 #pragma once
-// The integration tests' own DDS participant: sends goals and bad messages, collects the
-// setpoints, trajectories and loop status the processes publish.
+// The integration tests' own DDS participants: Observer sends goals and bad messages and
+// collects the setpoints, trajectories and loop status the processes publish; FlightWatcher
+// collects what the closed HIL loop publishes (odometry, ground truth, setpoints, features).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <map>
+#include <memory>
 #include <thread>
 #include <vector>
 
@@ -26,6 +30,25 @@ T must(Result<T>&& r) {
     return T{};
   }
   return std::move(r).value();
+}
+
+// poll() every `period` until pred() holds or timeout_s passed; pred() after a last poll().
+template <class Poll, class Pred>
+bool poll_until(Poll&& poll, Pred&& pred, double timeout_s, std::chrono::milliseconds period) {
+  const std::uint64_t end = monotonic_ns() + static_cast<std::uint64_t>(timeout_s * 1e9);
+  while (monotonic_ns() < end) {
+    poll();
+    if (pred()) return true;
+    std::this_thread::sleep_for(period);
+  }
+  poll();
+  return pred();
+}
+
+// Takes everything from `reader` into `add` (one call per sample).
+template <class T, class Add>
+void take_all(Reader<T>& reader, T& sample, Add&& add) {
+  for (auto r = reader.take(sample); r && *r; r = reader.take(sample)) add(sample);
 }
 
 class Observer {
@@ -74,14 +97,7 @@ class Observer {
   }
   template <class Pred>
   bool wait_for(Pred&& pred, double timeout_s) {
-    const std::uint64_t end = monotonic_ns() + static_cast<std::uint64_t>(timeout_s * 1e9);
-    while (monotonic_ns() < end) {
-      poll();
-      if (pred()) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    poll();
-    return pred();
+    return poll_until([&] { poll(); }, pred, timeout_s, std::chrono::milliseconds(2));
   }
   void collect_for(double s) {
     wait_for([] { return false; }, s);
@@ -185,6 +201,60 @@ class Observer {
   std::vector<std::uint64_t> received_ns_;
   std::vector<msg::LoopStatus> statuses_;
   std::uint64_t last_traj_stamp_ns_ = 0;
+};
+
+// The closed HIL loop seen from outside (UDP participant on the test's domain): every
+// odometry sample, the simulator's ground truth by stamp, every setpoint, and the largest
+// feature count apace-vio published.
+class FlightWatcher {
+ public:
+  explicit FlightWatcher(std::uint32_t domain) {
+    auto p = Participant::create({domain, udp_config()});
+    if (!p) {
+      ADD_FAILURE() << p.error().message;
+      return;
+    }
+    p_ = std::move(*p);
+    odom_topic_ = must(Topic<msg::Odometry>::create(p_));
+    gt_topic_ = must(Topic<msg::Odometry>::create(p_, kGroundTruthTopic));
+    sp_topic_ = must(Topic<msg::Setpoint>::create(p_));
+    feat_topic_ = must(Topic<msg::Features>::create(p_));
+    odom_reader_ = must(Reader<msg::Odometry>::create(p_, odom_topic_));
+    gt_reader_ = must(Reader<msg::Odometry>::create(p_, gt_topic_));
+    sp_reader_ = must(Reader<msg::Setpoint>::create(p_, sp_topic_));
+    feat_reader_ = must(Reader<msg::Features>::create(p_, feat_topic_));
+    ok_ = true;
+  }
+  bool ok() const { return ok_; }
+  void poll() {
+    if (!ok_) return;
+    msg::Odometry o{};
+    take_all(odom_reader_, o, [&](const msg::Odometry& s) { odom.push_back(s); });
+    take_all(gt_reader_, o, [&](const msg::Odometry& s) { truth[s.header.stamp_ns] = s; });
+    msg::Setpoint sp{};
+    take_all(sp_reader_, sp, [&](const msg::Setpoint& s) { setpoints.push_back(s); });
+    take_all(feat_reader_, *features_,
+             [&](const msg::Features& f) { max_features = std::max<std::uint32_t>(max_features, f.count); });
+  }
+  template <class Pred>
+  bool wait_for(Pred&& pred, double timeout_s) {
+    return poll_until([&] { poll(); }, pred, timeout_s, std::chrono::milliseconds(5));
+  }
+  std::vector<msg::Odometry> odom;
+  std::map<std::uint64_t, msg::Odometry> truth;  // by stamp (the render time of the pair)
+  std::vector<msg::Setpoint> setpoints;
+  std::uint32_t max_features = 0;
+
+ private:
+  bool ok_ = false;
+  Participant p_;
+  Topic<msg::Odometry> odom_topic_, gt_topic_;
+  Topic<msg::Setpoint> sp_topic_;
+  Topic<msg::Features> feat_topic_;
+  Reader<msg::Odometry> odom_reader_, gt_reader_;
+  Reader<msg::Setpoint> sp_reader_;
+  Reader<msg::Features> feat_reader_;
+  std::unique_ptr<msg::Features> features_ = std::make_unique<msg::Features>();  // large: not on the stack
 };
 
 // Goal in -> setpoints out: tracking setpoints that move towards the goal, finite, without
