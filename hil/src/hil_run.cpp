@@ -15,6 +15,8 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -316,8 +318,6 @@ bool report(const std::string& mcap, const std::string& dir, const HilReportOpti
 
 std::string jq(const std::string& s) { return "\"" + s + "\""; }
 
-// Stops the flight processes (apace-launch forwards the signal and stops its children by PID),
-// then the recorder, so the log holds the whole run. Returns a failure text ("" when clean).
 // apace-record is up before the flight software starts (false: it is not, and why was said).
 bool recording(Proc& recorder) {
   if (recorder.started() &&
@@ -327,6 +327,33 @@ bool recording(Proc& recorder) {
   return false;
 }
 
+// Both runs' processes: apace-record into `mcap`, then, once it records, apace-launch, from the
+// run config on the run's DDS domain; their output in the run's log folder.
+struct RunProcesses {
+  std::vector<std::string> common;  // --config RUN.yaml --domain N: what every process is given
+  std::unique_ptr<Proc> recorder, launch;
+  std::string failure;  // apace-launch could not be started ("" when it was)
+};
+
+// nullopt when apace-record did not start (said why; it is killed when the result goes).
+std::optional<RunProcesses> start_recorder_and_launch(const HilCommonOptions& o, const Prepared& prep,
+                                                      const std::string& mcap) {
+  RunProcesses r;
+  const std::string& logs = prep.cfg.log_dir;
+  r.common = {"--config", prep.config_path, "--domain", std::to_string(prep.cfg.dds.domain_id)};
+  std::vector<std::string> rec_args = r.common;
+  rec_args.insert(rec_args.end(), {"--out", mcap});
+  r.recorder = std::make_unique<Proc>("apace-record", exe(o, "apace-record"), rec_args, logs + "/apace-record.log");
+  if (!recording(*r.recorder)) return std::nullopt;
+  std::vector<std::string> launch_args = r.common;
+  if (o.shm) launch_args.push_back("--shm");
+  r.launch = std::make_unique<Proc>("apace-launch", exe(o, "apace-launch"), launch_args, logs + "/apace-launch.log");
+  if (!r.launch->started()) r.failure = "cannot start apace-launch from " + o.bin_dir;
+  return r;
+}
+
+// Stops the flight processes (apace-launch forwards the signal and stops its children by PID),
+// then the recorder, so the log holds the whole run. Returns a failure text ("" when clean).
 std::string stop_all(Proc& launch, Proc* recorder) {
   std::string why;
   const bool launch_was_running = launch.alive();
@@ -395,17 +422,12 @@ int run_hil_sim(const HilSimOptions& o) {
     return 1;
   }
   const std::string logs = cfg.log_dir;
-  std::vector<std::string> common{"--config", prep->config_path, "--domain", std::to_string(cfg.dds.domain_id)};
-  std::vector<std::string> rec_args = common;
-  rec_args.insert(rec_args.end(), {"--out", mcap});
-  Proc recorder("apace-record", exe(o.common, "apace-record"), rec_args, logs + "/apace-record.log");
-  if (!recording(recorder)) return 1;
-  std::vector<std::string> launch_args = common;
-  if (o.common.shm) launch_args.push_back("--shm");
-  Proc launch("apace-launch", exe(o.common, "apace-launch"), launch_args, logs + "/apace-launch.log");
-  std::string failure;
+  auto procs = start_recorder_and_launch(o.common, *prep, mcap);
+  if (!procs) return 1;
+  const std::vector<std::string>& common = procs->common;
+  Proc &recorder = *procs->recorder, &launch = *procs->launch;
+  std::string failure = procs->failure;
   const auto died = [&] { return !launch.alive() || !recorder.alive(); };
-  if (!launch.started()) failure = "cannot start apace-launch from " + o.common.bin_dir;
   // Up: the world (ground truth) and the estimator (odometry).
   if (failure.empty() && !wait_until([&] {
         watcher.value()->poll();
@@ -563,16 +585,11 @@ int run_hil_replay(const HilReplayOptions& o) {
   const std::string logs = cfg.log_dir, mcap = (dir / "replay.mcap").string();
   say("replay of " + o.log_path + " (" + n(log_s) + " s) through apace-vio, apace-planner, apace-setpoint; DDS domain " +
       std::to_string(cfg.dds.domain_id) + "; report folder " + dir.string());
-  std::vector<std::string> common{"--config", prep->config_path, "--domain", std::to_string(cfg.dds.domain_id)};
-  std::vector<std::string> rec_args = common;
-  rec_args.insert(rec_args.end(), {"--out", mcap});
-  Proc recorder("apace-record", exe(o.common, "apace-record"), rec_args, logs + "/apace-record.log");
-  if (!recording(recorder)) return 1;
-  std::vector<std::string> launch_args = common;
-  if (o.common.shm) launch_args.push_back("--shm");
-  Proc launch("apace-launch", exe(o.common, "apace-launch"), launch_args, logs + "/apace-launch.log");
-  std::string failure;
-  if (!launch.started()) failure = "cannot start apace-launch from " + o.common.bin_dir;
+  auto procs = start_recorder_and_launch(o.common, *prep, mcap);
+  if (!procs) return 1;
+  const std::vector<std::string>& common = procs->common;
+  Proc &recorder = *procs->recorder, &launch = *procs->launch;
+  std::string failure = procs->failure;
   if (failure.empty() && !wait_until([&] { return launch.log_has("started apace-setpoint"); }, 20.0, [&] { return !launch.alive(); }))
     failure = "apace-launch did not start its processes (" + launch.how() + ")";
   if (failure.empty()) {
