@@ -16,10 +16,10 @@
 #include <sstream>
 
 #include "apace/hil/hil_report.hpp"
-#include "apace/hil/hil_run.hpp"
 #include "apace/hil/log_topics.hpp"
 #include "apace/hil/mcap_writer.hpp"
 #include "apace/rt/messages.hpp"
+#include "apace/rt/process_config.hpp"
 
 namespace apace::hil {
 namespace {
@@ -250,7 +250,7 @@ TEST(HilReport, FailRulesAndEmptyLogs) {
   std::filesystem::remove_all(dir);
 }
 
-// run.yaml (process_config_yaml) holds every key: a config with no default value anywhere
+// run.yaml (rt::format_process_config_yaml) holds every key: a config with no default value anywhere
 // reads back field for field.
 TEST(HilRunConfig, EveryKeyRoundTrips) {
   const std::string text = R"(version: 1
@@ -283,7 +283,7 @@ setpoint:
 )";
   auto a = rt::parse_process_config(text, "a.yaml", "");
   ASSERT_TRUE(a) << a.error().message;
-  const std::string yaml = process_config_yaml(*a);
+  const std::string yaml = rt::format_process_config_yaml(*a);
   auto b = rt::parse_process_config(yaml, "b.yaml", "");
   ASSERT_TRUE(b) << b.error().message << "\n" << yaml;
   EXPECT_EQ(b->scenario, a->scenario);
@@ -360,14 +360,14 @@ void collect_keys(const YAML::Node& node, const std::string& prefix, std::set<st
 }  // namespace
 
 // config/rt.yaml documents every process key; run.yaml must write each of them, so a key
-// added to ProcessConfig without process_config_yaml fails here.
+// added to ProcessConfig without rt::format_process_config_yaml fails here.
 TEST(HilRunConfig, RunYamlWritesEveryKeyOfRtYaml) {
   const std::string path = std::string(APACE_SOURCE_DIR) + "/config/rt.yaml";
   auto cfg = rt::load_process_config(path);
   ASSERT_TRUE(cfg) << cfg.error().message;
   std::set<std::string> documented, written;
   collect_keys(YAML::LoadFile(path), "", documented);
-  collect_keys(YAML::Load(process_config_yaml(*cfg)), "", written);
+  collect_keys(YAML::Load(rt::format_process_config_yaml(*cfg)), "", written);
   for (const auto& k : documented) EXPECT_TRUE(written.count(k)) << "run.yaml lacks " << k;
   for (const auto& k : written) EXPECT_TRUE(documented.count(k)) << "config/rt.yaml does not document " << k;
 }

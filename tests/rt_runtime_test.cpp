@@ -366,6 +366,80 @@ TEST(RtProcessConfig, SetpointLinkSection) {
   EXPECT_NE(error_of("{px4: {offboard_rate_hz: 1}}").find("setpoint.link.px4.offboard_rate_hz"), std::string::npos);
 }
 
+// format_process_config_yaml writes what parse_process_config reads: a config with no default
+// value in any section (and paths holding a quote, a backslash, ': ', '#' and a tab) reads
+// back equal, and writing it again gives the same text; a minimal config (empty optional
+// paths left out) too.
+TEST(RtProcessConfig, FormatThenParseIsTheSameConfig) {
+  const std::string text = R"(version: 1
+scenario: '/s/a "quoted" \back: #1.yaml'
+schedule: /s/schedule.yaml
+log_dir: "/logs\tx"
+status_period_s: 0.3
+clock: {source: lockstep, timeout_s: 12.5}
+launch: {sim: true, cyphal_bus: "unix:/tmp/bus.sock"}
+dds: {domain_id: 17, udp_config: /s/u.xml, shm_config: /s/m.xml, shared_memory: true, roudi_config: /s/r.toml}
+vio: {source: directory, rate_hz: 50, position_noise_m: 0.1, velocity_noise_mps: 0.2, seed: 9, calibration: /s/c.yaml,
+      directory: /s/rec, device: /dev/video3}
+sim: {camera_rate_hz: 15, image_noise_sigma: 3.3, disturbance_sigma_mps2: 0.5, seed: 7, texture_seed: 3,
+      setpoint_input: cyphal}
+planner: {method: pag, planner_config: /s/p.yaml, replan_period_s: 0.4, expected_latency_s: 0.05, goal_tolerance_m: 0.3,
+          max_start_deviation_m: 0.7}
+flight: {autopilot_link: autopilot_status, link_timeout_s: 0.6, estimator_timeout_s: 0.4, planner_timeout_s: 2,
+         estimator_land_after_s: 3}
+setpoint:
+  rate_hz: 50
+  max_trajectory_age_s: 1.5
+  max_odometry_age_s: 0.25
+  max_jump_m: 0.4
+  rejoin_speed_mps: 2
+  max_rejoin_distance_m: 2.5
+  link:
+    kind: cyphal
+    status_rate_hz: 5
+    cyphal: {interface: "unix:/tmp/bus.sock", node_id: 40, autopilot_node_id: 3, subject_id: 1300, mtu: 8}
+    px4: {namespace: px4_1, topic_suffix: _v1, offboard_rate_hz: 20, status_timeout_s: 2}
+)";
+  auto a = parse_process_config(text, "a.yaml", "");
+  ASSERT_TRUE(a) << a.error().message;
+  const ProcessConfig defaults;
+  EXPECT_NE(a->scenario, defaults.scenario);
+  EXPECT_NE(a->schedule, defaults.schedule);
+  EXPECT_NE(a->log_dir, defaults.log_dir);
+  EXPECT_NE(a->status_period_s, defaults.status_period_s);
+  EXPECT_FALSE(a->dds == defaults.dds);
+  EXPECT_FALSE(a->vio == defaults.vio);
+  EXPECT_FALSE(a->sim == defaults.sim);
+  EXPECT_FALSE(a->planner == defaults.planner);
+  EXPECT_FALSE(a->flight == defaults.flight);
+  EXPECT_FALSE(a->launch == defaults.launch);
+  EXPECT_FALSE(a->setpoint == defaults.setpoint);
+  EXPECT_FALSE(a->setpoint.link.cyphal == defaults.setpoint.link.cyphal);
+  EXPECT_FALSE(a->setpoint.link.px4 == defaults.setpoint.link.px4);
+  EXPECT_FALSE(a->clock == defaults.clock);
+  EXPECT_EQ(a->scenario, "/s/a \"quoted\" \\back: #1.yaml");
+  EXPECT_EQ(a->log_dir, "/logs\tx");
+
+  const std::string yaml = format_process_config_yaml(*a);
+  auto b = parse_process_config(yaml, "b.yaml", "");
+  ASSERT_TRUE(b) << b.error().message << "\n" << yaml;
+  EXPECT_EQ(b->source_path, "b.yaml");
+  b->source_path = a->source_path;
+  EXPECT_TRUE(*b == *a) << yaml;
+  EXPECT_EQ(format_process_config_yaml(*b), yaml);
+
+  auto minimal = parse_process_config("version: 1\nscenario: /s/s.yaml\ndds: {udp_config: /s/u.xml, shm_config: /s/m.xml}\n",
+                                      "m.yaml", "/cfg");
+  ASSERT_TRUE(minimal) << minimal.error().message;
+  const std::string minimal_yaml = format_process_config_yaml(*minimal);
+  EXPECT_EQ(minimal_yaml.find("schedule:"), std::string::npos) << minimal_yaml;
+  EXPECT_EQ(minimal_yaml.find("cyphal_bus:"), std::string::npos) << minimal_yaml;
+  // Written paths are resolved already: reading them from another folder changes nothing.
+  auto minimal_back = parse_process_config(minimal_yaml, "m.yaml", "/elsewhere");
+  ASSERT_TRUE(minimal_back) << minimal_back.error().message << "\n" << minimal_yaml;
+  EXPECT_TRUE(*minimal_back == *minimal) << minimal_yaml;
+}
+
 }  // namespace
 }  // namespace apace::rt
 

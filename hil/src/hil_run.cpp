@@ -29,6 +29,7 @@
 #include "apace/rt/flight_state.hpp"
 #include "apace/rt/messages.hpp"
 #include "apace/rt/process_common.hpp"
+#include "apace/rt/process_config.hpp"
 #include "apace/scenario/scenario.hpp"
 
 extern char** environ;
@@ -122,60 +123,12 @@ bool wait_until(const std::function<bool()>& done, double timeout_s, const std::
   return done();
 }
 
-std::string q(const std::string& s) { return "\"" + s + "\""; }
 std::string n(double v) {
   char b[40];
   std::snprintf(b, sizeof b, "%.17g", v);
   return b;
 }
 std::string b(bool v) { return v ? "true" : "false"; }
-
-}  // namespace
-
-std::string process_config_yaml(const rt::ProcessConfig& c) {
-  std::ostringstream y;
-  y << "# Written by apace-hil: the run's complete process configuration (keys: config/rt.yaml).\n"
-    << "version: 1\nscenario: " << q(c.scenario) << "\n";
-  if (!c.schedule.empty()) y << "schedule: " << q(c.schedule) << "\n";
-  y << "log_dir: " << q(c.log_dir) << "\nstatus_period_s: " << n(c.status_period_s) << "\n"
-    << "clock:\n  source: " << c.clock.source << "\n  timeout_s: " << n(c.clock.timeout_s) << "\n"
-    << "launch:\n  sim: " << b(c.launch.sim) << "\n";
-  if (!c.launch.cyphal_bus.empty()) y << "  cyphal_bus: " << q(c.launch.cyphal_bus) << "\n";
-  y << "dds:\n  domain_id: " << c.dds.domain_id << "\n  udp_config: " << q(c.dds.udp_config)
-    << "\n  shm_config: " << q(c.dds.shm_config) << "\n  shared_memory: " << b(c.dds.shared_memory)
-    << "\n  roudi_config: " << q(c.dds.roudi_config) << "\n"
-    << "vio:\n  source: " << c.vio.source << "\n  rate_hz: " << n(c.vio.rate_hz) << "\n  position_noise_m: "
-    << n(c.vio.position_noise_m) << "\n  velocity_noise_mps: " << n(c.vio.velocity_noise_mps) << "\n  seed: " << c.vio.seed
-    << "\n  calibration: " << q(c.vio.calibration) << "\n";
-  if (!c.vio.directory.empty()) y << "  directory: " << q(c.vio.directory) << "\n";
-  y << "  device: " << q(c.vio.device) << "\n"
-    << "sim:\n  camera_rate_hz: " << n(c.sim.camera_rate_hz) << "\n  image_noise_sigma: " << n(c.sim.image_noise_sigma)
-    << "\n  disturbance_sigma_mps2: " << n(c.sim.disturbance_sigma_mps2) << "\n  seed: " << c.sim.seed
-    << "\n  texture_seed: " << c.sim.texture_seed << "\n  setpoint_input: " << c.sim.setpoint_input << "\n"
-    << "planner:\n  method: " << c.planner.method << "\n";
-  if (!c.planner.planner_config.empty()) y << "  planner_config: " << q(c.planner.planner_config) << "\n";
-  y << "  replan_period_s: " << n(c.planner.replan_period_s) << "\n  expected_latency_s: " << n(c.planner.expected_latency_s)
-    << "\n  goal_tolerance_m: " << n(c.planner.goal_tolerance_m) << "\n  max_start_deviation_m: "
-    << n(c.planner.max_start_deviation_m) << "\n"
-    << "flight:\n  autopilot_link: " << c.flight.autopilot_link << "\n  link_timeout_s: " << n(c.flight.link_timeout_s)
-    << "\n  estimator_timeout_s: " << n(c.flight.estimator_timeout_s) << "\n  planner_timeout_s: "
-    << n(c.flight.planner_timeout_s) << "\n  estimator_land_after_s: " << n(c.flight.estimator_land_after_s) << "\n"
-    << "setpoint:\n  rate_hz: " << n(c.setpoint.rate_hz) << "\n  max_trajectory_age_s: " << n(c.setpoint.max_trajectory_age_s)
-    << "\n  max_odometry_age_s: " << n(c.setpoint.max_odometry_age_s) << "\n  max_jump_m: " << n(c.setpoint.max_jump_m)
-    << "\n  rejoin_speed_mps: " << n(c.setpoint.rejoin_speed_mps)
-    << "\n  max_rejoin_distance_m: " << n(c.setpoint.max_rejoin_distance_m)
-    << "\n  link:\n    kind: " << c.setpoint.link.kind << "\n    status_rate_hz: " << n(c.setpoint.link.status_rate_hz)
-    << "\n    cyphal:\n      interface: " << q(c.setpoint.link.cyphal.interface)
-    << "\n      node_id: " << unsigned{c.setpoint.link.cyphal.node_id}
-    << "\n      autopilot_node_id: " << unsigned{c.setpoint.link.cyphal.autopilot_node_id}
-    << "\n      subject_id: " << c.setpoint.link.cyphal.subject_id << "\n      mtu: " << c.setpoint.link.cyphal.mtu
-    << "\n    px4:\n      namespace: " << q(c.setpoint.link.px4.topic_namespace) << "\n      topic_suffix: "
-    << q(c.setpoint.link.px4.topic_suffix) << "\n      offboard_rate_hz: " << n(c.setpoint.link.px4.offboard_rate_hz)
-    << "\n      status_timeout_s: " << n(c.setpoint.link.px4.status_timeout_s) << "\n";
-  return y.str();
-}
-
-namespace {
 
 Status write_text(const fs::path& p, const std::string& text) {
   std::ofstream f(p);
@@ -231,7 +184,9 @@ Result<Prepared> prepare(const HilCommonOptions& o, const std::function<void(rt:
     p.deadline_s = pc->deadline_s;
   }
   p.config_path = (dir / "run.yaml").string();
-  if (auto s = write_text(p.config_path, process_config_yaml(p.cfg)); !s) return Unexpected<Error>{s.error()};
+  const std::string yaml = "# Written by apace-hil: the run's complete process configuration (keys: config/rt.yaml).\n" +
+                           rt::format_process_config_yaml(p.cfg);
+  if (auto s = write_text(p.config_path, yaml); !s) return Unexpected<Error>{s.error()};
   // Read back: the written file must be a valid config (the processes read it).
   if (auto check = rt::load_process_config(p.config_path); !check) return Unexpected<Error>{check.error()};
   return p;

@@ -1,7 +1,9 @@
 #include "apace/rt/process_config.hpp"
 
 #include <cctype>
+#include <cstdio>
 #include <filesystem>
+#include <sstream>
 
 #include "apace/core/yaml_reader.hpp"
 
@@ -187,6 +189,77 @@ Result<ProcessConfig> parse_process_config(const std::string& text, const std::s
 
 Result<ProcessConfig> load_process_config(const std::string& path) {
   return read(YamlDoc::from_file(path), std::filesystem::path(path).parent_path().string());
+}
+
+namespace {
+// A YAML double-quoted scalar: any string (paths may hold quotes, backslashes, '#', ': ').
+std::string q(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (u < 0x20 || u == 0x7f) {
+      char e[8];
+      std::snprintf(e, sizeof e, "\\x%02x", u);
+      out += e;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+// Enough digits to read back as the same double.
+std::string n(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+std::string b(bool v) { return v ? "true" : "false"; }
+}  // namespace
+
+// The writer of what read() reads, key for key in the same sections.
+std::string format_process_config_yaml(const ProcessConfig& c) {
+  std::ostringstream y;
+  y << "version: 1\nscenario: " << q(c.scenario) << "\n";
+  if (!c.schedule.empty()) y << "schedule: " << q(c.schedule) << "\n";
+  y << "log_dir: " << q(c.log_dir) << "\nstatus_period_s: " << n(c.status_period_s) << "\n"
+    << "clock:\n  source: " << c.clock.source << "\n  timeout_s: " << n(c.clock.timeout_s) << "\n"
+    << "launch:\n  sim: " << b(c.launch.sim) << "\n";
+  if (!c.launch.cyphal_bus.empty()) y << "  cyphal_bus: " << q(c.launch.cyphal_bus) << "\n";
+  y << "dds:\n  domain_id: " << c.dds.domain_id << "\n  udp_config: " << q(c.dds.udp_config)
+    << "\n  shm_config: " << q(c.dds.shm_config) << "\n  shared_memory: " << b(c.dds.shared_memory)
+    << "\n  roudi_config: " << q(c.dds.roudi_config) << "\n"
+    << "vio:\n  source: " << c.vio.source << "\n  rate_hz: " << n(c.vio.rate_hz) << "\n  position_noise_m: "
+    << n(c.vio.position_noise_m) << "\n  velocity_noise_mps: " << n(c.vio.velocity_noise_mps) << "\n  seed: " << c.vio.seed
+    << "\n  calibration: " << q(c.vio.calibration) << "\n";
+  if (!c.vio.directory.empty()) y << "  directory: " << q(c.vio.directory) << "\n";
+  y << "  device: " << q(c.vio.device) << "\n"
+    << "sim:\n  camera_rate_hz: " << n(c.sim.camera_rate_hz) << "\n  image_noise_sigma: " << n(c.sim.image_noise_sigma)
+    << "\n  disturbance_sigma_mps2: " << n(c.sim.disturbance_sigma_mps2) << "\n  seed: " << c.sim.seed
+    << "\n  texture_seed: " << c.sim.texture_seed << "\n  setpoint_input: " << c.sim.setpoint_input << "\n"
+    << "planner:\n  method: " << c.planner.method << "\n";
+  if (!c.planner.planner_config.empty()) y << "  planner_config: " << q(c.planner.planner_config) << "\n";
+  y << "  replan_period_s: " << n(c.planner.replan_period_s) << "\n  expected_latency_s: " << n(c.planner.expected_latency_s)
+    << "\n  goal_tolerance_m: " << n(c.planner.goal_tolerance_m) << "\n  max_start_deviation_m: "
+    << n(c.planner.max_start_deviation_m) << "\n"
+    << "flight:\n  autopilot_link: " << c.flight.autopilot_link << "\n  link_timeout_s: " << n(c.flight.link_timeout_s)
+    << "\n  estimator_timeout_s: " << n(c.flight.estimator_timeout_s) << "\n  planner_timeout_s: "
+    << n(c.flight.planner_timeout_s) << "\n  estimator_land_after_s: " << n(c.flight.estimator_land_after_s) << "\n"
+    << "setpoint:\n  rate_hz: " << n(c.setpoint.rate_hz) << "\n  max_trajectory_age_s: " << n(c.setpoint.max_trajectory_age_s)
+    << "\n  max_odometry_age_s: " << n(c.setpoint.max_odometry_age_s) << "\n  max_jump_m: " << n(c.setpoint.max_jump_m)
+    << "\n  rejoin_speed_mps: " << n(c.setpoint.rejoin_speed_mps)
+    << "\n  max_rejoin_distance_m: " << n(c.setpoint.max_rejoin_distance_m)
+    << "\n  link:\n    kind: " << c.setpoint.link.kind << "\n    status_rate_hz: " << n(c.setpoint.link.status_rate_hz)
+    << "\n    cyphal:\n      interface: " << q(c.setpoint.link.cyphal.interface)
+    << "\n      node_id: " << unsigned{c.setpoint.link.cyphal.node_id}
+    << "\n      autopilot_node_id: " << unsigned{c.setpoint.link.cyphal.autopilot_node_id}
+    << "\n      subject_id: " << c.setpoint.link.cyphal.subject_id << "\n      mtu: " << c.setpoint.link.cyphal.mtu
+    << "\n    px4:\n      namespace: " << q(c.setpoint.link.px4.topic_namespace) << "\n      topic_suffix: "
+    << q(c.setpoint.link.px4.topic_suffix) << "\n      offboard_rate_hz: " << n(c.setpoint.link.px4.offboard_rate_hz)
+    << "\n      status_timeout_s: " << n(c.setpoint.link.px4.status_timeout_s) << "\n";
+  return y.str();
 }
 
 }  // namespace apace::rt

@@ -17,8 +17,6 @@
 #include <optional>
 #include <string>
 
-#include "apace/rt/process_config.hpp"
-
 namespace apace::hil {
 
 struct HilCommonOptions {
@@ -56,11 +54,6 @@ struct HilReplayOptions {
   // the processes' `--deterministic`; passed through unchanged when set.
   bool deterministic = false;
 };
-
-// The whole process config as YAML (every key of config/rt.yaml; paths as stored, i.e. resolved):
-// what run.yaml holds. A key added to rt::ProcessConfig must be added here too
-// (hil_report_test round-trips every field).
-std::string process_config_yaml(const rt::ProcessConfig& config);
 
 int run_hil_sim(const HilSimOptions& options);
 int run_hil_replay(const HilReplayOptions& options);

@@ -15,6 +15,7 @@ struct DdsSettings {
   std::string shm_config;   // Cyclone XML with SharedMemory enabled
   bool shared_memory = false;
   std::string roudi_config; // iox-roudi -c FILE (apace-launch --shm); default roudi.toml beside this file
+  bool operator==(const DdsSettings&) const = default;
 };
 
 struct VioSettings {
@@ -28,6 +29,7 @@ struct VioSettings {
   std::string calibration;           // visual sources: OpenCV calibration YAML; default camera_calibration.yaml beside this file
   std::string directory;             // source directory: the recorded sequence (layout in stereo_frame_source.hpp)
   std::string device = "/dev/video0";  // source v4l2
+  bool operator==(const VioSettings&) const = default;
 };
 
 // apace-sim (hil/): the simulated vehicle and camera for hardware-in-the-loop runs.
@@ -40,6 +42,7 @@ struct SimSettings {
   // Where the setpoints come from: dds (rt/apace/setpoint) or cyphal (the simulated
   // autopilot on setpoint.link.cyphal's interface: apace.SetpointNed in, heartbeats out).
   std::string setpoint_input = "dds";
+  bool operator==(const SimSettings&) const = default;
 };
 
 struct PlannerSettings {
@@ -49,6 +52,7 @@ struct PlannerSettings {
   double expected_latency_s = 0.1;   // a new trajectory starts this long after planning begins
   double goal_tolerance_m = 0.2;     // closer than this at rest: no new plan
   double max_start_deviation_m = 0.5;  // current trajectory further than this from odometry: plan from odometry
+  bool operator==(const PlannerSettings&) const = default;
 };
 
 // setpoint.link: where apace-setpoint hands each setpoint besides rt/apace/setpoint. Plain
@@ -59,18 +63,21 @@ struct CyphalLinkSettings {
   std::uint8_t autopilot_node_id = 1;  // whose heartbeat is tracked
   std::uint16_t subject_id = 1200;     // apace.SetpointNed
   int mtu = 64;                        // 64 CAN FD, 8 classic CAN
+  bool operator==(const CyphalLinkSettings&) const = default;
 };
 struct Px4LinkSettings {
   std::string topic_namespace;         // "" or e.g. "px4_1" (multi-vehicle: /px4_1/fmu/...)
   std::string topic_suffix;            // "" for PX4 v1.15 message names; e.g. "_v1" for newer
   double offboard_rate_hz = 10.0;      // OffboardControlMode; PX4 needs more than 2 Hz
   double status_timeout_s = 1.0;       // vehicle_status older: stale; twice this: lost
+  bool operator==(const Px4LinkSettings&) const = default;
 };
 struct LinkSettings {
   std::string kind = "none";           // none | cyphal | px4
   double status_rate_hz = 10.0;        // rt/apace/autopilot/status
   CyphalLinkSettings cyphal;
   Px4LinkSettings px4;
+  bool operator==(const LinkSettings&) const = default;
 };
 
 // The flight state machine in apace-planner (flight_state.hpp).
@@ -82,6 +89,7 @@ struct FlightSettings {
   double estimator_timeout_s = 0.5;      // no tracking odometry this long (stale, or lost all along): estimator lost
   double planner_timeout_s = 1.0;        // tracking without a new valid trajectory this long: hold
   double estimator_land_after_s = 2.0;   // airborne with the estimator lost this long: land
+  bool operator==(const FlightSettings&) const = default;
 };
 
 struct SetpointSettings {
@@ -92,6 +100,7 @@ struct SetpointSettings {
   double rejoin_speed_mps = 1.0;       // closing speed towards a trajectory further than max_jump_m
   double max_rejoin_distance_m = 1.5;  // a trajectory further than this from the setpoints: hold
   LinkSettings link;
+  bool operator==(const SetpointSettings&) const = default;
 };
 
 // Where the processes' loops take their time from (clocked_loop.hpp).
@@ -101,12 +110,14 @@ struct ClockSettings {
   // topic and the planner on iteration budgets only (deterministic replay).
   std::string source = "monotonic";
   double timeout_s = 30.0;  // lockstep: no Clock_ or a required input this long: exit 1
+  bool operator==(const ClockSettings&) const = default;
 };
 
 // apace-launch: optional processes.
 struct LaunchSettings {
   bool sim = false;                  // also start apace-sim (hardware-in-the-loop runs; vio.source camera_topic)
   std::string cyphal_bus;            // unix:PATH: start `apace-can bus unix:PATH` before the processes; empty: none
+  bool operator==(const LaunchSettings&) const = default;
 };
 
 struct ProcessConfig {
@@ -123,10 +134,16 @@ struct ProcessConfig {
   LaunchSettings launch;
   SetpointSettings setpoint;
   ClockSettings clock;
+  bool operator==(const ProcessConfig&) const = default;
 };
 
 Result<ProcessConfig> load_process_config(const std::string& path);
 Result<ProcessConfig> parse_process_config(const std::string& text, const std::string& source_name,
                                            const std::string& base_dir);
+// The whole config as YAML that parse_process_config reads back equal (but for source_path):
+// every key of config/rt.yaml, paths as stored (i.e. resolved), strings double-quoted with
+// escapes; optional paths that are empty (schedule, launch.cyphal_bus, vio.directory,
+// planner.planner_config) are left out. A key added to the reader must be added here.
+std::string format_process_config_yaml(const ProcessConfig& config);
 
 }  // namespace apace::rt
