@@ -53,6 +53,18 @@ if(CMAKE_CROSSCOMPILING AND APACE_QEMU)
   set(APACE_TEST_EMULATOR "'${APACE_QEMU}' '-L' '${CMAKE_SYSROOT}' ")
 endif()
 
+# Sanitizer builds (APACE_SANITIZER, set by the asan / tsan presets) instrument every memory
+# access: the rt processes start and plan several times slower (tests/README.md has the
+# figures). Every ctest TIMEOUT, and the waits of tests that start processes
+# (tests/rt_process_harness.hpp: scaled()), are multiplied by this one factor (compile
+# definition APACE_TEST_TIME_SCALE; 1 without a sanitizer). Tests of deadlines and rates carry
+# the label timing and are not built under sanitizers at all.
+set(APACE_SANITIZER_TIME_SCALE 4 CACHE STRING "Test waits and timeouts are multiplied by this under a sanitizer")
+set(APACE_TEST_TIME_SCALE 1)
+if(APACE_SANITIZER)
+  set(APACE_TEST_TIME_SCALE ${APACE_SANITIZER_TIME_SCALE})
+endif()
+
 # apace_test(NAME SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s] [RESOURCE_LOCK name]): a GoogleTest
 # executable; each case is a ctest test. RESOURCE_LOCK serializes its cases with every other test
 # holding the same lock (e.g. "roudi": one iceoryx RouDi per machine).
@@ -67,7 +79,7 @@ function(apace_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE APACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     APACE_BINARY_DIR="${PROJECT_BINARY_DIR}" APACE_TEST_LAUNCHER="${APACE_TEST_LAUNCHER}"
-    APACE_TEST_EMULATOR="${APACE_TEST_EMULATOR}")
+    APACE_TEST_EMULATOR="${APACE_TEST_EMULATOR}" APACE_TEST_TIME_SCALE=${APACE_TEST_TIME_SCALE})
   apace_warnings(${name})
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 300)
@@ -85,7 +97,14 @@ function(apace_test name)
     set(discovery_timeout 120)
     math(EXPR A_TIMEOUT "${A_TIMEOUT} * ${APACE_EMULATED_TIMEOUT_SCALE}")
   endif()
+  math(EXPR A_TIMEOUT "${A_TIMEOUT} * ${APACE_TEST_TIME_SCALE}")
   set(extra_properties)
+  # TSan: the suppressions for Debian's uninstrumented Cyclone DDS / iceoryx (tests/tsan.supp)
+  # for every ctest invocation, and inherited by the processes a test starts.
+  if(APACE_SANITIZER STREQUAL "tsan")
+    list(APPEND extra_properties ENVIRONMENT
+      "TSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/tsan.supp second_deadlock_stack=1")
+  endif()
   if(A_RESOURCE_LOCK)
     list(APPEND extra_properties RESOURCE_LOCK ${A_RESOURCE_LOCK})
   endif()
