@@ -77,6 +77,11 @@ endif()
 if(TARGET apace-setpoint AND TARGET apace-vio AND TARGET apace-planner)
   apace_test(rt_processes_test SOURCES rt_processes_test.cpp DEPS apace::rt LABELS integration TIMEOUT 90)
   add_dependencies(rt_processes_test apace-setpoint apace-vio apace-planner apace-launch)
+  if(NOT APACE_SANITIZER)
+    # The deadline/rate half of the planner-killed run (tests/README.md: sanitizer runs).
+    apace_test(rt_processes_timing_test SOURCES rt_processes_timing_test.cpp DEPS apace::rt LABELS timing TIMEOUT 90)
+    add_dependencies(rt_processes_timing_test apace-setpoint apace-vio apace-planner)
+  endif()
   apace_test(rt_shm_test SOURCES rt_shm_test.cpp DEPS apace::rt LABELS integration TIMEOUT 90 RESOURCE_LOCK roudi)
   add_dependencies(rt_shm_test apace-setpoint apace-vio apace-planner)
   # Cross builds start the target's iox-roudi from the sysroot (rt_shm_test.cpp says why).

@@ -262,10 +262,10 @@ class FlightWatcher {
 inline void expect_goal_to_setpoints(ProcessHarness& h, Observer& obs, const std::vector<pid_t>& pids,
                                      bool shm) {
   ASSERT_TRUE(obs.ok());
-  ASSERT_TRUE(obs.wait_ready(15.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_ready(scaled(15.0))) << h.all_logs();
   const double x0 = obs.setpoints().back().position_m[0];
   obs.send_goal(9.0, 0.0, 1.3, 1);
-  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 150; }, 15.0))
+  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 150; }, scaled(15.0)))
       << obs.setpoints().size() << " setpoints, " << obs.tracking_count() << " tracking, last trajectory stamp "
       << obs.last_trajectory_stamp_ns() << ", setpoint loop status iterations "
       << obs.status_of("apace-setpoint").iterations << ", goal writer matched " << obs.goal_writer().matched_readers()

@@ -24,6 +24,16 @@ extern char** environ;
 
 namespace apace::rt::testing {
 
+// Sanitizer builds start and run the processes several times slower (tests/README.md): the
+// tests' waits on processes (and their ctest TIMEOUT) are multiplied by this one factor
+// (cmake: APACE_SANITIZER_TIME_SCALE; 1 otherwise). The processes' own time limits in
+// write_config() are not scaled: they are what the tests check, and a sanitizer build meets them.
+#ifndef APACE_TEST_TIME_SCALE
+#define APACE_TEST_TIME_SCALE 1
+#endif
+inline constexpr double kTimeScale = APACE_TEST_TIME_SCALE;
+inline constexpr double scaled(double seconds) { return seconds * kTimeScale; }
+
 class ProcessHarness {
  public:
   ProcessHarness() {
@@ -108,7 +118,7 @@ class ProcessHarness {
 
   // SIGTERM (or `sig`), wait up to timeout_s, then SIGKILL. Returns the exit status
   // (-1 when killed or unknown). A child that already exited is only reaped, never signalled.
-  int stop(pid_t pid, int sig = SIGTERM, double timeout_s = 5.0) {
+  int stop(pid_t pid, int sig = SIGTERM, double timeout_s = scaled(5.0)) {
     for (auto it = children_.begin(); it != children_.end(); ++it) {
       if (it->pid != pid) continue;
       int status = it->status;

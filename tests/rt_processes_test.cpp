@@ -1,8 +1,9 @@
 // Integration (label integration): the real processes (apace-vio simulated, apace-planner,
 // apace-setpoint) over Cyclone DDS on loopback UDP. Goal in -> setpoints out; the planner
-// killed mid-run -> setpoints keep coming and hold within one period of the staleness
-// limit; restarted -> tracking resumes; bad messages dropped and counted. Every process is
-// started and stopped by PID with deadlines.
+// killed mid-run -> the setpoints hold, not before the staleness limit; restarted ->
+// tracking resumes; bad messages dropped and counted. Every process is started and stopped
+// by PID with deadlines (the test's waits scaled under sanitizers: kTimeScale); how soon the
+// hold begins and that the stream never pauses is rt_processes_timing_test's (label timing).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,8 +14,7 @@
 namespace apace::rt::testing {
 namespace {
 
-constexpr double kPeriodS = 0.01;       // setpoint.rate_hz 100
-constexpr double kMaxTrajAgeS = 1.0;    // setpoint.max_trajectory_age_s
+constexpr double kMaxTrajAgeS = 1.0;  // setpoint.max_trajectory_age_s (write_config)
 
 TEST(RtProcesses, GoalInSetpointsOutUdp) {
   ProcessHarness h;
@@ -36,29 +36,25 @@ TEST(RtProcesses, PlannerKilledHoldsThenResumes) {
   h.start("apace-setpoint", args);
   h.start("apace-vio", args);
   pid_t planner = h.start("apace-planner", args);
-  ASSERT_TRUE(obs.wait_ready(15.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_ready(scaled(15.0))) << h.all_logs();
   obs.send_goal(9.0, 0.0, 1.3, 1);
-  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 30; }, 15.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 30; }, scaled(15.0))) << h.all_logs();
 
   // Kill the planner without warning.
-  h.stop(planner, SIGKILL, 2.0);
+  h.stop(planner, SIGKILL, scaled(2.0));
   const std::uint64_t kill_ns = monotonic_ns();
   obs.clear();
-  ASSERT_TRUE(obs.wait_for([&] { return obs.first_hold_index() >= 0; }, kMaxTrajAgeS + 3.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_for([&] { return obs.first_hold_index() >= 0; }, kMaxTrajAgeS + scaled(3.0))) << h.all_logs();
   obs.collect_for(0.3);
   const auto sps = obs.setpoints();
   const int hold = obs.first_hold_index();
   ASSERT_GE(hold, 0);
-  // Setpoints never stopped: no gap longer than a few periods (loose: shared VM).
-  EXPECT_LT(obs.max_gap_s(), 0.25);
-  // The hold began within one period of the staleness limit (stamps are the loop's wake-up
-  // times; 20 ms slack for wake-up lateness on a shared VM).
+  // The hold came from the staleness limit, not before it (stamps are the loop's wake-up times).
   const std::uint64_t last_traj_ns = obs.last_trajectory_stamp_ns();
   ASSERT_GT(last_traj_ns, 0u);
   ASSERT_LT(last_traj_ns, kill_ns);
   const double hold_after_s = static_cast<double>(sps[hold].header.stamp_ns - last_traj_ns) * 1e-9;
   EXPECT_GT(hold_after_s, kMaxTrajAgeS);
-  EXPECT_LT(hold_after_s, kMaxTrajAgeS + kPeriodS + 0.02) << "hold began " << hold_after_s << " s after the last trajectory";
   // Held: one position, zero velocity, from then on.
   for (std::size_t i = static_cast<std::size_t>(hold); i < sps.size(); ++i) {
     EXPECT_EQ(sps[i].mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
@@ -73,7 +69,7 @@ TEST(RtProcesses, PlannerKilledHoldsThenResumes) {
   // and plans from the odometry at the held point; tracking resumes towards the goal.
   planner = h.start("apace-planner", args);
   obs.clear();
-  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 30; }, 15.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 30; }, scaled(15.0))) << h.all_logs();
   const auto resumed = obs.setpoints();
   EXPECT_GT(resumed.back().position_m[0], held_x);
   EXPECT_LT(obs.max_step_m(), 0.5);  // no jump at the resume (setpoint.max_jump_m)
@@ -89,9 +85,9 @@ TEST(RtProcesses, BadMessagesAreDroppedAndCounted) {
   h.start("apace-setpoint", args);
   h.start("apace-vio", args);
   h.start("apace-planner", args);
-  ASSERT_TRUE(obs.wait_ready(15.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_ready(scaled(15.0))) << h.all_logs();
   obs.send_goal(9.0, 0.0, 1.3, 1);
-  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 20; }, 15.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 20; }, scaled(15.0))) << h.all_logs();
   // Bursts of odometry with a wrong version and with NaN, and trajectories with NaN control
   // points, interleaved with the good stream.
   for (int i = 0; i < 40; ++i) {
@@ -100,8 +96,8 @@ TEST(RtProcesses, BadMessagesAreDroppedAndCounted) {
     obs.collect_for(0.01);
   }
   obs.clear();
-  ASSERT_TRUE(obs.wait_for([&] { return obs.setpoint_process_dropped() > 0; }, 3.0)) << h.all_logs();
-  obs.collect_for(0.3);
+  ASSERT_TRUE(obs.wait_for([&] { return obs.setpoint_process_dropped() > 0; }, scaled(3.0))) << h.all_logs();
+  obs.collect_for(scaled(0.3));
   obs.expect_all_finite();
   EXPECT_GT(obs.tracking_count(), 10);  // still tracking the good trajectory
   EXPECT_LT(obs.max_step_m(), 0.5);
@@ -113,7 +109,7 @@ TEST(RtProcesses, BadConfigExitsTwoNamingTheKey) {
   std::string cfg = h.write_config(test_domain(7), "  max_jump_mm: 1\n");
   for (const char* name : {"apace-setpoint", "apace-vio", "apace-planner", "apace-launch"}) {
     const pid_t pid = h.start(name, {"--config", cfg});
-    const std::uint64_t end = monotonic_ns() + 10'000'000'000ull;
+    const std::uint64_t end = monotonic_ns() + static_cast<std::uint64_t>(scaled(10.0) * 1e9);
     while (h.running(pid) && monotonic_ns() < end) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     const std::string log = h.log_of(pid);
     EXPECT_EQ(h.stop(pid), 2) << name << ": " << log;
@@ -129,9 +125,9 @@ TEST(RtProcesses, LaunchSupervisesAndForwardsSigterm) {
   const std::string cfg = h.write_config(domain);
   Observer obs(domain, udp_config());
   const pid_t launch = h.start("apace-launch", {"--config", cfg, "--duration", "60"});
-  ASSERT_TRUE(obs.wait_ready(15.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_ready(scaled(15.0))) << h.all_logs();
   obs.send_goal(9.0, 0.0, 1.3, 1);
-  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 20; }, 15.0)) << h.all_logs();
+  ASSERT_TRUE(obs.wait_for([&] { return obs.tracking_count() > 20; }, scaled(15.0))) << h.all_logs();
   const std::string started = h.log_of(launch);
   std::vector<pid_t> children;
   for (const char* name : {"apace-vio", "apace-planner", "apace-setpoint"}) {
@@ -140,7 +136,7 @@ TEST(RtProcesses, LaunchSupervisesAndForwardsSigterm) {
     ASSERT_NE(at, std::string::npos) << started;
     children.push_back(static_cast<pid_t>(std::stol(started.substr(at + key.size()))));
   }
-  EXPECT_EQ(h.stop(launch, SIGTERM, 15.0), 0) << h.all_logs();
+  EXPECT_EQ(h.stop(launch, SIGTERM, scaled(15.0)), 0) << h.all_logs();
   for (pid_t c : children) EXPECT_NE(::kill(c, 0), 0) << "child " << c << " still runs";
   const std::string log = ProcessHarness::read(h.dir() / "apace-launch.1.log");
   EXPECT_NE(log.find("signal received: stopping"), std::string::npos) << log;
