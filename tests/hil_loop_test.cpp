@@ -83,18 +83,21 @@ TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
   const auto tracking = [](const msg::Odometry& o) {
     return o.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking);
   };
-  ASSERT_TRUE(w.wait_for([&] { return !w.odom.empty() && tracking(w.odom.back()) && !w.setpoints.empty(); }, 20.0))
+  ASSERT_TRUE(w.wait_for([&] { return !w.odom.empty() && tracking(w.odom.back()) && !w.setpoints.empty(); }, scaled(20.0)))
       << w.odom.size() << " odometry samples, " << w.truth.size() << " ground truth\n" << h.all_logs();
   const double start_to_goal = distance_to(w.setpoints.back().position_m, 2.0, 0.0, 1.3);
   const double true_start_to_goal = distance_to(w.truth.rbegin()->second.position_m, 2.0, 0.0, 1.3);
 
   const pid_t g = h.start("apace-goal", {"--config", cfg_path, "--goal", "2.0,0.0,1.3", "--id", "7", "--wait", "10"});
-  ASSERT_TRUE(w.wait_for([&] { return !h.running(g); }, 15.0)) << h.all_logs();
+  ASSERT_TRUE(w.wait_for([&] { return !h.running(g); }, scaled(15.0))) << h.all_logs();
   ASSERT_EQ(h.stop(g), 0) << h.all_logs();
 
   const std::size_t odom_from = w.odom.size(), sp_from = w.setpoints.size(), truth_from = w.truth.size();
   w.wait_for([] { return false; }, kFlightWindowS);
-  const std::size_t needed = odom_from + static_cast<std::size_t>(kFlightWindowS * 15 * 0.5);
+  // Half the 15 Hz camera as estimates; a sanitizer build's VO runs slower (ASan -O1: 6 Hz
+  // measured at load 1-2), so there the rate asked is divided by the time scale and the
+  // estimates' quality is still judged below.
+  const std::size_t needed = odom_from + static_cast<std::size_t>(kFlightWindowS * 15 * 0.5 / kTimeScale);
   if (kEmulated && w.odom.size() <= needed) {
     // Under qemu-user every instruction is translated: measured 1.5-2.3 Hz of rendered pairs
     // and as many VO estimates (apace-sim's two renders per pair are the bottleneck; load 2-4)

@@ -250,105 +250,6 @@ TEST(HilReport, FailRulesAndEmptyLogs) {
   std::filesystem::remove_all(dir);
 }
 
-// run.yaml (rt::format_process_config_yaml) holds every key: a config with no default value anywhere
-// reads back field for field.
-TEST(HilRunConfig, EveryKeyRoundTrips) {
-  const std::string text = R"(version: 1
-scenario: /s/scen.yaml
-schedule: /s/schedule.yaml
-log_dir: /logs
-status_period_s: 0.3
-clock: {source: lockstep, timeout_s: 12}
-launch: {sim: true, cyphal_bus: "unix:/tmp/bus.sock"}
-dds: {domain_id: 17, udp_config: /s/u.xml, shm_config: /s/m.xml, shared_memory: true, roudi_config: /s/r.toml}
-vio: {source: directory, rate_hz: 50, position_noise_m: 0.1, velocity_noise_mps: 0.2, seed: 9, calibration: /s/c.yaml,
-      directory: /s/rec, device: /dev/video3}
-sim: {camera_rate_hz: 15, image_noise_sigma: 3, disturbance_sigma_mps2: 0.5, seed: 7, texture_seed: 3, setpoint_input: cyphal}
-planner: {method: pag, planner_config: /s/p.yaml, replan_period_s: 0.4, expected_latency_s: 0.05, goal_tolerance_m: 0.3,
-          max_start_deviation_m: 0.7}
-flight: {autopilot_link: autopilot_status, link_timeout_s: 0.6, estimator_timeout_s: 0.4, planner_timeout_s: 2,
-         estimator_land_after_s: 3}
-setpoint:
-  rate_hz: 50
-  max_trajectory_age_s: 1.5
-  max_odometry_age_s: 0.25
-  max_jump_m: 0.4
-  rejoin_speed_mps: 2
-  max_rejoin_distance_m: 2.5
-  link:
-    kind: cyphal
-    status_rate_hz: 5
-    cyphal: {interface: "unix:/tmp/bus.sock", node_id: 40, autopilot_node_id: 3, subject_id: 1300, mtu: 8}
-    px4: {namespace: px4_1, topic_suffix: _v1, offboard_rate_hz: 20, status_timeout_s: 2}
-)";
-  auto a = rt::parse_process_config(text, "a.yaml", "");
-  ASSERT_TRUE(a) << a.error().message;
-  const std::string yaml = rt::format_process_config_yaml(*a);
-  auto b = rt::parse_process_config(yaml, "b.yaml", "");
-  ASSERT_TRUE(b) << b.error().message << "\n" << yaml;
-  EXPECT_EQ(b->scenario, a->scenario);
-  EXPECT_EQ(b->schedule, a->schedule);
-  EXPECT_EQ(b->log_dir, a->log_dir);
-  EXPECT_EQ(b->status_period_s, a->status_period_s);
-  EXPECT_EQ(b->clock.source, a->clock.source);
-  EXPECT_EQ(b->clock.timeout_s, a->clock.timeout_s);
-  EXPECT_EQ(b->launch.sim, a->launch.sim);
-  EXPECT_EQ(b->launch.cyphal_bus, a->launch.cyphal_bus);
-  EXPECT_EQ(b->dds.domain_id, a->dds.domain_id);
-  EXPECT_EQ(b->dds.udp_config, a->dds.udp_config);
-  EXPECT_EQ(b->dds.shm_config, a->dds.shm_config);
-  EXPECT_EQ(b->dds.shared_memory, a->dds.shared_memory);
-  EXPECT_EQ(b->dds.roudi_config, a->dds.roudi_config);
-  EXPECT_EQ(b->vio.source, a->vio.source);
-  EXPECT_EQ(b->vio.rate_hz, a->vio.rate_hz);
-  EXPECT_EQ(b->vio.position_noise_m, a->vio.position_noise_m);
-  EXPECT_EQ(b->vio.velocity_noise_mps, a->vio.velocity_noise_mps);
-  EXPECT_EQ(b->vio.seed, a->vio.seed);
-  EXPECT_EQ(b->vio.calibration, a->vio.calibration);
-  EXPECT_EQ(b->vio.directory, a->vio.directory);
-  EXPECT_EQ(b->vio.device, a->vio.device);
-  EXPECT_EQ(b->sim.camera_rate_hz, a->sim.camera_rate_hz);
-  EXPECT_EQ(b->sim.image_noise_sigma, a->sim.image_noise_sigma);
-  EXPECT_EQ(b->sim.disturbance_sigma_mps2, a->sim.disturbance_sigma_mps2);
-  EXPECT_EQ(b->sim.seed, a->sim.seed);
-  EXPECT_EQ(b->sim.texture_seed, a->sim.texture_seed);
-  EXPECT_EQ(b->sim.setpoint_input, a->sim.setpoint_input);
-  EXPECT_EQ(b->planner.method, a->planner.method);
-  EXPECT_EQ(b->planner.planner_config, a->planner.planner_config);
-  EXPECT_EQ(b->planner.replan_period_s, a->planner.replan_period_s);
-  EXPECT_EQ(b->planner.expected_latency_s, a->planner.expected_latency_s);
-  EXPECT_EQ(b->planner.goal_tolerance_m, a->planner.goal_tolerance_m);
-  EXPECT_EQ(b->planner.max_start_deviation_m, a->planner.max_start_deviation_m);
-  EXPECT_EQ(b->flight.autopilot_link, a->flight.autopilot_link);
-  EXPECT_EQ(b->flight.link_timeout_s, a->flight.link_timeout_s);
-  EXPECT_EQ(b->flight.estimator_timeout_s, a->flight.estimator_timeout_s);
-  EXPECT_EQ(b->flight.planner_timeout_s, a->flight.planner_timeout_s);
-  EXPECT_EQ(b->flight.estimator_land_after_s, a->flight.estimator_land_after_s);
-  EXPECT_EQ(b->setpoint.rate_hz, a->setpoint.rate_hz);
-  EXPECT_EQ(b->setpoint.max_trajectory_age_s, a->setpoint.max_trajectory_age_s);
-  EXPECT_EQ(b->setpoint.max_odometry_age_s, a->setpoint.max_odometry_age_s);
-  EXPECT_EQ(b->setpoint.max_jump_m, a->setpoint.max_jump_m);
-  EXPECT_EQ(b->setpoint.rejoin_speed_mps, a->setpoint.rejoin_speed_mps);
-  EXPECT_EQ(b->setpoint.max_rejoin_distance_m, a->setpoint.max_rejoin_distance_m);
-  const auto &la = a->setpoint.link, &lb = b->setpoint.link;
-  EXPECT_EQ(lb.kind, la.kind);
-  EXPECT_EQ(lb.status_rate_hz, la.status_rate_hz);
-  EXPECT_EQ(lb.cyphal.interface, la.cyphal.interface);
-  EXPECT_EQ(lb.cyphal.node_id, la.cyphal.node_id);
-  EXPECT_EQ(lb.cyphal.autopilot_node_id, la.cyphal.autopilot_node_id);
-  EXPECT_EQ(lb.cyphal.subject_id, la.cyphal.subject_id);
-  EXPECT_EQ(lb.cyphal.mtu, la.cyphal.mtu);
-  EXPECT_EQ(lb.px4.topic_namespace, la.px4.topic_namespace);
-  EXPECT_EQ(lb.px4.topic_suffix, la.px4.topic_suffix);
-  EXPECT_EQ(lb.px4.offboard_rate_hz, la.px4.offboard_rate_hz);
-  EXPECT_EQ(lb.px4.status_timeout_s, la.px4.status_timeout_s);
-}
-
-}  // namespace
-}  // namespace apace::hil
-
-namespace apace::hil {
-namespace {
 void collect_keys(const YAML::Node& node, const std::string& prefix, std::set<std::string>& out) {
   if (!node.IsMap()) return;
   for (const auto& kv : node) {
@@ -357,7 +258,9 @@ void collect_keys(const YAML::Node& node, const std::string& prefix, std::set<st
     collect_keys(kv.second, key + ".", out);
   }
 }
-}  // namespace
+
+// (The formatter's field-for-field round trip is rt_runtime_test's
+// RtProcessConfig.FormatThenParseIsTheSameConfig.)
 
 // config/rt.yaml documents every process key; run.yaml must write each of them, so a key
 // added to ProcessConfig without rt::format_process_config_yaml fails here.
@@ -372,4 +275,5 @@ TEST(HilRunConfig, RunYamlWritesEveryKeyOfRtYaml) {
   for (const auto& k : written) EXPECT_TRUE(documented.count(k)) << "config/rt.yaml does not document " << k;
 }
 
+}  // namespace
 }  // namespace apace::hil
