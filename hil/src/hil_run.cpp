@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -27,6 +28,7 @@
 #include "apace/planner/planner_config.hpp"
 #include "apace/rt/dds.hpp"
 #include "apace/rt/flight_state.hpp"
+#include "apace/rt/launcher.hpp"
 #include "apace/rt/messages.hpp"
 #include "apace/rt/process_common.hpp"
 #include "apace/rt/process_config.hpp"
@@ -41,7 +43,9 @@ using rt::monotonic_ns;
 
 void say(const std::string& s) { std::cerr << "apace-hil: " << s << "\n" << std::flush; }
 
-// A child process with its output in a log file; stopped by PID only.
+// A child process (a project executable) with its output in a log file; stopped by PID only.
+// Started through APACE_EXEC_PREFIX when set, as apace-launch starts its processes (the
+// emulator of a cross build without binfmt_misc; empty on a vehicle).
 class Proc {
  public:
   Proc(std::string name, const std::string& exe, const std::vector<std::string>& args, const std::string& log)
@@ -50,12 +54,13 @@ class Proc {
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    std::vector<std::string> argv_s{exe};
+    std::vector<std::string> argv_s = rt::split_exec_prefix(std::getenv("APACE_EXEC_PREFIX"));
+    argv_s.push_back(exe);
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (auto& a : argv_s) argv.push_back(a.data());
     argv.push_back(nullptr);
-    if (posix_spawn(&pid_, exe.c_str(), &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    if (posix_spawnp(&pid_, argv_s[0].c_str(), &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&fa);
   }
   Proc(const Proc&) = delete;

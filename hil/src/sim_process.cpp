@@ -55,6 +55,8 @@ void fill_ground_truth(const VehicleState& s, std::uint64_t seq, std::uint64_t s
 int run_sim(const rt::CommonOptions& options) {
   using namespace apace::rt;
   constexpr std::string_view kName = "apace-sim";
+  // First: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
+  const auto& stop = install_stop_signals();
   auto cfg = load_with_overrides(options);
   if (log_failure(kName, cfg)) return 2;
   auto scenario = load_scenario(cfg->scenario);
@@ -71,7 +73,6 @@ int run_sim(const rt::CommonOptions& options) {
   auto renderer = Renderer::create(*scenario, cam, rc);
   if (log_failure(kName, renderer)) return 2;
   const double camera_rate_hz = cfg->sim.camera_rate_hz > 0 ? cfg->sim.camera_rate_hz : scenario->camera.rate_hz;
-  const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
   if (log_failure(kName, transport)) return 1;
   const Participant& pp = transport->participant;

@@ -38,6 +38,8 @@ std::int64_t to_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
 
 int run_planner(const CommonOptions& options) {
   constexpr std::string_view kName = "apace-planner";
+  // First: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
+  const auto& stop = install_stop_signals();
   auto cfg = load_with_overrides(options);
   if (log_failure(kName, cfg)) return 2;
   auto scenario = load_scenario(cfg->scenario);
@@ -55,7 +57,6 @@ int run_planner(const CommonOptions& options) {
   auto planner = make_planner(cfg->planner.method, *world, planner_config);
   if (log_failure(kName, planner)) return 2;
   install_lttng_tracing();  // plan and stage boundaries as LTTng events, when built in
-  const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
   if (log_failure(kName, transport)) return 1;
   const Participant& pp = transport->participant;

@@ -16,9 +16,10 @@ namespace apace::rt {
 
 int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_sink) {
   constexpr std::string_view kName = "apace-setpoint";
+  // First: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
+  const auto& stop = install_stop_signals();
   auto cfg = load_with_overrides(options);
   if (log_failure(kName, cfg)) return 2;
-  const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
   if (log_failure(kName, transport)) return 1;
   const Participant& pp = transport->participant;

@@ -28,6 +28,8 @@ Result<std::unique_ptr<StereoFrameSource>> make_frame_source(const ProcessConfig
 
 int run_vio(const CommonOptions& options) {
   constexpr std::string_view kName = "apace-vio";
+  // First: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
+  const auto& stop = install_stop_signals();
   auto cfg = load_with_overrides(options);
   if (log_failure(kName, cfg)) return 2;
   auto scenario = load_scenario(cfg->scenario);
@@ -39,7 +41,6 @@ int run_vio(const CommonOptions& options) {
     if (log_failure(kName, cal)) return 2;
     calibration = *cal;
   }
-  const auto& stop = install_stop_signals();
   auto transport = open_transport(kName, *cfg);
   if (log_failure(kName, transport)) return 1;
   const Participant& pp = transport->participant;
