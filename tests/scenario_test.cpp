@@ -529,3 +529,28 @@ TEST(SampleSurfaceFeatures, DropsPointsInsideObstaclesAndOutsideTheWorld) {
 
 }  // namespace
 }  // namespace apace
+
+namespace apace {
+namespace {
+
+TEST(ParseScenario, ReadsAnOptionalMidFlightStartAndChecksItsRange) {
+  const std::string moving = with(kBase, "start: {position_m: [1, 1, 1], yaw_rad: 0.0}",
+                                  "start: {position_m: [1, 1, 1], yaw_rad: 0.0, velocity_mps: [1.5, -0.5, 0.1], "
+                                  "acceleration_mps2: [0.2, 0, -0.1]}");
+  const auto s = parse(moving);
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_EQ(s->start_velocity_mps, Eigen::Vector3d(1.5, -0.5, 0.1));
+  EXPECT_EQ(s->start_acceleration_mps2, Eigen::Vector3d(0.2, 0.0, -0.1));
+  const auto at_rest = parse(kBase);
+  ASSERT_TRUE(at_rest);
+  EXPECT_TRUE(at_rest->start_velocity_mps.isZero(0.0));
+  expect_rejected(with(moving, "velocity_mps: [1.5, -0.5, 0.1]", "velocity_mps: [45, 0, 0]"),
+                  ErrorCode::kInvalidArgument, "start.velocity_mps");
+  expect_rejected(with(moving, "acceleration_mps2: [0.2, 0, -0.1]", "acceleration_mps2: [0.2, .nan, 0]"),
+                  ErrorCode::kInvalidArgument, "start.acceleration_mps2");
+  expect_rejected(with(moving, "velocity_mps", "velocty_mps"), ErrorCode::kParseError,
+                  "start: unknown key 'velocty_mps'");
+}
+
+}  // namespace
+}  // namespace apace

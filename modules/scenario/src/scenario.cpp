@@ -25,6 +25,7 @@ constexpr double kPositionMaxM = 1e6;      // |start|, |goal|, |box centre| per 
 constexpr double kBoxSizeMaxM = 1000.0;
 constexpr double kDoubleMax = std::numeric_limits<double>::max();
 constexpr double kDefaultYawRateMaxRadps = 1.57;
+constexpr double kStartRateMax = 30.0;     // |start.velocity_mps|, |start.acceleration_mps2| per axis
 
 Texture read_texture(const YamlNode& node) {
   return node.choice<Texture>(
@@ -126,6 +127,11 @@ Status read_all(const YamlDoc& doc, Scenario& s) {
   const YamlNode start = root.required("start");
   s.start_position_m = start.required("position_m").vec3(-kPositionMaxM, kPositionMaxM);
   s.start_yaw_rad = start.required("yaw_rad").number(-kDoubleMax, kDoubleMax);
+  // Optional: a start in mid-flight, as a replan's is.
+  if (const auto v = start.optional("velocity_mps")) s.start_velocity_mps = v->vec3(-kStartRateMax, kStartRateMax);
+  if (const auto a = start.optional("acceleration_mps2")) {
+    s.start_acceleration_mps2 = a->vec3(-kStartRateMax, kStartRateMax);
+  }
   start.finish();
 
   const YamlNode goal = root.required("goal");

@@ -121,6 +121,13 @@ struct PlanSummary {
   double mean_pair_features = 0.0;     // APACE: mean vertically visible features per knot pair
 };
 
+// The kind of a PlanSummary warning, a stable name for counting fallbacks:
+// "relaxed_clearance" (start or goal near an obstacle), "frontend_trajectory" (stage 1 gave
+// nothing valid), "velocity_yaw" (a perception-agnostic velocity-direction yaw was flown),
+// "unoptimized_yaw" (the yaw optimization was unusable; its guide was flown), "yaw_search"
+// (the yaw search failed), "empty_features", "paw_yaw" (PAW's optimizer failed), or "other".
+std::string_view warning_kind(std::string_view warning) noexcept;
+
 struct PlanResult {
   bool has_trajectory = false;
   Trajectory trajectory;
@@ -128,7 +135,8 @@ struct PlanResult {
   bool ok() const noexcept { return summary.status == ErrorCode::kOk && has_trajectory; }
 };
 
-// The scenario's own request: from its start (at rest, its start yaw) to its goal.
+// The scenario's own request: from its start (its velocity and acceleration, at rest unless given;
+// its start yaw) to its goal.
 PlanRequest scenario_request(const Scenario& scenario);
 
 class Planner {

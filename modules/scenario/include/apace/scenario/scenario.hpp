@@ -60,6 +60,8 @@ struct Scenario {
 
   Eigen::Vector3d start_position_m = Eigen::Vector3d::Zero();
   double start_yaw_rad = 0;
+  Eigen::Vector3d start_velocity_mps = Eigen::Vector3d::Zero();       // optional: mid-flight start
+  Eigen::Vector3d start_acceleration_mps2 = Eigen::Vector3d::Zero();
   Eigen::Vector3d goal_position_m = Eigen::Vector3d::Zero();
 
   double v_max_mps = 2.0;
