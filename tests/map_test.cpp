@@ -266,5 +266,104 @@ TEST(Esdf, OutsideTheWorldIsNegativeWithInwardGradient) {
   EXPECT_LT(esdf.distance(Eigen::Vector3d(1e12, 0, 0)), -1e11);
 }
 
+// Signed distance to a yawed box (test-local: the map module knows no scenario types).
+double box_distance(const Eigen::Vector3d& c, const Eigen::Vector3d& size, double yaw, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d d = p - c;
+  const double cy = std::cos(yaw), sy = std::sin(yaw);
+  const Eigen::Vector3d local(cy * d.x() + sy * d.y(), -sy * d.x() + cy * d.y(), d.z());
+  const Eigen::Vector3d q = local.cwiseAbs() - 0.5 * size;
+  return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+}
+
+struct RandomBox {
+  Eigen::Vector3d c, size;
+  double yaw;
+};
+
+RandomBox random_box(Rng& rng) {
+  return {Eigen::Vector3d(rng.uniform(1.0, 3.0), rng.uniform(1.0, 3.0), rng.uniform(0.5, 1.5)),
+          Eigen::Vector3d(rng.uniform(0.02, 1.2), rng.uniform(0.02, 1.2), rng.uniform(0.02, 1.0)),
+          rng.uniform(-std::numbers::pi, std::numbers::pi)};
+}
+
+TEST(OccupancyGridCovering, EveryPointOfTheBoxLiesInAnOccupiedVoxelAndNoFarVoxelIsMarked) {
+  Rng rng(11);
+  for (int trial = 0; trial < 30; ++trial) {
+    OccupancyGrid g(Eigen::Vector3d::Zero(), Eigen::Vector3d(4, 4, 2), 0.1);
+    const RandomBox b = random_box(rng);
+    g.add_box_covering(b.c, b.size, b.yaw);
+    const double cy = std::cos(b.yaw), sy = std::sin(b.yaw);
+    for (int i = 0; i < 2000; ++i) {  // points strictly inside the box
+      const Eigen::Vector3d l(rng.uniform(-0.499, 0.499) * b.size.x(), rng.uniform(-0.499, 0.499) * b.size.y(),
+                              rng.uniform(-0.499, 0.499) * b.size.z());
+      const Eigen::Vector3d p = b.c + Eigen::Vector3d(cy * l.x() - sy * l.y(), sy * l.x() + cy * l.y(), l.z());
+      ASSERT_TRUE(g.occupied_at(p)) << trial;
+    }
+    // A voxel whose centre is farther from the box than its half diagonal cannot overlap it.
+    const double half_diag = 0.5 * std::sqrt(3.0) * 0.1;
+    for (int k = 0; k < g.size().z(); ++k)
+      for (int j = 0; j < g.size().y(); ++j)
+        for (int i = 0; i < g.size().x(); ++i) {
+          const Eigen::Vector3i idx(i, j, k);
+          if (box_distance(b.c, b.size, b.yaw, g.center_of(idx)) > half_diag + 1e-9) {
+            ASSERT_FALSE(g.occupied(idx)) << trial;
+          }
+        }
+  }
+}
+
+TEST(OccupancyGridCovering, OccupiedDistanceMatchesBruteForceOverCubes) {
+  Rng rng(12);
+  OccupancyGrid g(Eigen::Vector3d::Zero(), Eigen::Vector3d(4, 4, 2), 0.1);
+  for (int b = 0; b < 4; ++b) {
+    const RandomBox box = random_box(rng);
+    g.add_box_covering(box.c, box.size, box.yaw);
+  }
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::Vector3d p(rng.uniform(0.01, 3.99), rng.uniform(0.01, 3.99), rng.uniform(0.01, 1.99));
+    double brute = std::min((p - g.min_m()).minCoeff(), (g.max_m() - p).minCoeff());
+    for (int k = 0; k < g.size().z(); ++k)
+      for (int j = 0; j < g.size().y(); ++j)
+        for (int i = 0; i < g.size().x(); ++i) {
+          if (!g.occupied({i, j, k})) continue;
+          const Eigen::Vector3d lo = g.min_m() + Eigen::Vector3d(i, j, k) * 0.1;
+          const Eigen::Vector3d gap = (lo - p).cwiseMax(p - lo - Eigen::Vector3d::Constant(0.1)).cwiseMax(0.0);
+          brute = std::min(brute, gap.norm());
+        }
+    EXPECT_NEAR(g.occupied_distance(p, 10.0), brute, 1e-12) << trial;
+    EXPECT_NEAR(g.occupied_distance(p, 0.25), std::min(brute, 0.25), 1e-12) << trial;
+  }
+}
+
+// The soundness the planner's validation rests on: a certified clearance of at least c means
+// the true distance to every box is at least c.
+TEST(EsdfCertifiedDistance, NeverClaimsMoreClearanceThanTheBoxesLeave) {
+  Rng rng(13);
+  int near_checked = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    OccupancyGrid g(Eigen::Vector3d::Zero(), Eigen::Vector3d(4, 4, 2), 0.1);
+    std::vector<RandomBox> boxes;
+    for (int b = 0; b < 3; ++b) {
+      boxes.push_back(random_box(rng));
+      g.add_box_covering(boxes.back().c, boxes.back().size, boxes.back().yaw);
+    }
+    const Esdf esdf(g);
+    for (int i = 0; i < 3000; ++i) {
+      const Eigen::Vector3d p(rng.uniform(0.3, 3.7), rng.uniform(0.3, 3.7), rng.uniform(0.3, 1.7));
+      double truth = std::min((p - g.min_m()).minCoeff(), (g.max_m() - p).minCoeff());
+      for (const RandomBox& b : boxes) truth = std::min(truth, box_distance(b.c, b.size, b.yaw, p));
+      for (const double needed : {0.1, 0.3, 0.5}) {
+        const double cert = esdf.certified_distance(p, needed);
+        if (cert >= needed) {
+          ASSERT_GE(truth, needed) << "trial " << trial << " needed " << needed;
+        }
+        if (truth < needed + 0.3) ++near_checked;
+      }
+      EXPECT_LE(esdf.certified_distance(p, 0.3), esdf.distance(p) + 1e-12);
+    }
+  }
+  EXPECT_GT(near_checked, 1000);  // the property was tested where it matters
+}
+
 }  // namespace
 }  // namespace apace

@@ -258,6 +258,16 @@ double Esdf::distance(const Eigen::Vector3d& p_m) const noexcept {
   return distance_and_gradient(p_m, nullptr);
 }
 
+double Esdf::error_bound_m() const noexcept { return std::sqrt(3.0) * grid_.resolution_m(); }
+
+double Esdf::certified_distance(const Eigen::Vector3d& p_m, double needed_m) const noexcept {
+  const double d = distance(p_m);
+  const double bound = error_bound_m();
+  if (d - bound >= needed_m) return d;
+  if (d < 0.0) return d;
+  return std::min(d, grid_.occupied_distance(p_m, std::max(needed_m, 0.0) + bound));
+}
+
 double Esdf::distance_and_gradient(const Eigen::Vector3d& p_m,
                                    Eigen::Vector3d* grad) const noexcept {
   if (dist_m_.empty() || !p_m.allFinite()) {

@@ -111,4 +111,78 @@ void OccupancyGrid::add_box(const Eigen::Vector3d& center_m, const Eigen::Vector
   }
 }
 
+namespace {
+
+// Separating-axis test of an axis-aligned square [x0, x1] x [y0, y1] against a rectangle of
+// half extents (hx, hy) at (cx, cy) rotated by yaw (cosine c, sine s); strict overlap.
+bool square_overlaps_rect(double x0, double x1, double y0, double y1, double cx, double cy, double hx, double hy,
+                          double c, double s) noexcept {
+  constexpr double kTouch = 1e-9;
+  const double ex = std::abs(c) * hx + std::abs(s) * hy, ey = std::abs(s) * hx + std::abs(c) * hy;
+  if (x1 <= cx - ex + kTouch || x0 >= cx + ex - kTouch || y1 <= cy - ey + kTouch || y0 >= cy + ey - kTouch) return false;
+  // The rectangle's own axes u = (c, s), v = (-s, c): project the square's centre and radius.
+  const double qx = 0.5 * (x0 + x1) - cx, qy = 0.5 * (y0 + y1) - cy, r = 0.5 * (x1 - x0);
+  const double ru = r * (std::abs(c) + std::abs(s));
+  return std::abs(c * qx + s * qy) < hx + ru - kTouch && std::abs(-s * qx + c * qy) < hy + ru - kTouch;
+}
+
+}  // namespace
+
+void OccupancyGrid::add_box_covering(const Eigen::Vector3d& center_m, const Eigen::Vector3d& size_m, double yaw_rad) {
+  if (occ_.empty()) return;
+  const Eigen::Vector3d half = size_m.cwiseAbs() * 0.5;
+  if (!(half.minCoeff() >= 0.0) || !center_m.allFinite() || !std::isfinite(yaw_rad)) return;
+  const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
+  const Eigen::Vector3d ext(std::abs(c) * half.x() + std::abs(s) * half.y(), std::abs(s) * half.x() + std::abs(c) * half.y(),
+                            half.z());
+  Eigen::Vector3i lo, hi;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::max(0, safe_floor_to_int((center_m[a] - ext[a] - min_m_[a]) / res_) - 1);
+    hi[a] = std::min(size_[a] - 1, safe_floor_to_int((center_m[a] + ext[a] - min_m_[a]) / res_) + 1);
+    if (lo[a] > hi[a]) return;
+  }
+  for (int k = lo.z(); k <= hi.z(); ++k) {
+    const double z0 = min_m_.z() + k * res_;
+    if (z0 + res_ <= center_m.z() - half.z() + 1e-9 || z0 >= center_m.z() + half.z() - 1e-9) continue;
+    for (int j = lo.y(); j <= hi.y(); ++j) {
+      const double y0 = min_m_.y() + j * res_;
+      std::int64_t lin = linear(Eigen::Vector3i(lo.x(), j, k));
+      for (int i = lo.x(); i <= hi.x(); ++i, ++lin) {
+        const double x0 = min_m_.x() + i * res_;
+        if (square_overlaps_rect(x0, x0 + res_, y0, y0 + res_, center_m.x(), center_m.y(), half.x(), half.y(), c, s)) {
+          occ_[static_cast<std::size_t>(lin)] = 1;
+        }
+      }
+    }
+  }
+}
+
+double OccupancyGrid::occupied_distance(const Eigen::Vector3d& p, double radius_m) const noexcept {
+  if (!p.allFinite() || !inside_world(p)) return 0.0;
+  double best = std::min({radius_m, (p - min_m_).minCoeff(), (max_m_ - p).minCoeff()});
+  if (occ_.empty()) return best;
+  const Eigen::Vector3i lo = index_of(p - Eigen::Vector3d::Constant(best)).cwiseMax(0);
+  const Eigen::Vector3i hi = index_of(p + Eigen::Vector3d::Constant(best)).cwiseMin(size_ - Eigen::Vector3i::Ones());
+  double best_sq = best * best;
+  for (int k = lo.z(); k <= hi.z(); ++k) {
+    const double z0 = min_m_.z() + k * res_;
+    const double dz = std::max({z0 - p.z(), 0.0, p.z() - z0 - res_});
+    if (dz * dz >= best_sq) continue;
+    for (int j = lo.y(); j <= hi.y(); ++j) {
+      const double y0 = min_m_.y() + j * res_;
+      const double dy = std::max({y0 - p.y(), 0.0, p.y() - y0 - res_});
+      const double dyz = dy * dy + dz * dz;
+      if (dyz >= best_sq) continue;
+      std::int64_t lin = linear(Eigen::Vector3i(lo.x(), j, k));
+      for (int i = lo.x(); i <= hi.x(); ++i, ++lin) {
+        if (occ_[static_cast<std::size_t>(lin)] == 0) continue;
+        const double x0 = min_m_.x() + i * res_;
+        const double dx = std::max({x0 - p.x(), 0.0, p.x() - x0 - res_});
+        best_sq = std::min(best_sq, dx * dx + dyz);
+      }
+    }
+  }
+  return std::sqrt(best_sq);
+}
+
 }  // namespace apace

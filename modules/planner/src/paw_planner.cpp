@@ -42,7 +42,8 @@ PlanResult PawPlanner::plan(const PlanRequest& request) {
   if (auto r = yaw_.optimize(problem, &result.trajectory.yaw); r) {
     stage.iterations = r->minimizer.evaluations;
     stage.ended_by = std::string(stop_reason_name(r->minimizer.reason));
-    ok = pipeline_.yaw_valid(measure_trajectory(result.trajectory, world_->esdf, config_.validation.sample_dt_s));
+    ok = pipeline_.yaw_valid(measure_trajectory(result.trajectory, world_->esdf, config_.validation.sample_dt_s,
+                                                pipeline_.required_clearance_m()));
   } else {
     summary.warnings.push_back("PAW yaw: " + r.error().message);
   }

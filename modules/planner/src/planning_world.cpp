@@ -9,7 +9,7 @@ namespace apace {
 
 Result<PlanningWorld> build_world(const Scenario& s) {
   OccupancyGrid grid(s.world_min_m, s.world_max_m, s.resolution_m);
-  for (const BoxObstacle& box : s.obstacles) grid.add_box(box.center_m, box.size_m, box.yaw_rad);
+  for (const BoxObstacle& box : s.obstacles) grid.add_box_covering(box.center_m, box.size_m, box.yaw_rad);
   PlanningWorld world;
   world.esdf = Esdf(grid);
   world.features_m = s.features;
@@ -22,6 +22,8 @@ Result<PlanningWorld> build_world(const Scenario& s) {
 PlanRequest scenario_request(const Scenario& s) {
   PlanRequest r;
   r.start.position_m = s.start_position_m;
+  r.start.velocity_mps = s.start_velocity_mps;
+  r.start.acceleration_mps2 = s.start_acceleration_mps2;
   r.start_yaw_rad = s.start_yaw_rad;
   r.goal_m = s.goal_position_m;
   return r;

@@ -62,7 +62,7 @@ Status PositionPipeline::add_extra_term(PositionCostTerm* term, double weight) {
 
 bool PositionPipeline::position_valid(const TrajectoryMetrics& m) const {
   const double tol = 1.0 + config_.validation.limit_tolerance;
-  return m.finite && m.min_clearance_m >= required_clearance_m_ && m.max_speed_mps <= world_->limits.v_max_mps * tol &&
+  return m.finite && m.min_clearance_m >= required_clearance_m_ + kClearanceSlackM && m.max_speed_mps <= world_->limits.v_max_mps * tol &&
          m.max_acc_mps2 <= world_->limits.a_max_mps2 * tol;
 }
 
@@ -119,7 +119,11 @@ bool PositionPipeline::run_frontend(const PlanRequest& request, const PlanClock&
                                " m from obstacles, closer than the search clearance; clearance relaxed to " +
                                std::to_string(astar.clearance_m) + " m");
   }
-  required_clearance_m_ = std::min(config_.validation.min_clearance_m, 0.9 * near);
+  // Validation asks for the clearance on the map's cubes (certified_distance), so a start or
+  // goal relaxes it by its own certified distance.
+  const double c = config_.validation.min_clearance_m;
+  const double near_cert = std::min(esdf.certified_distance(start, c), esdf.certified_distance(goal, c));
+  required_clearance_m_ = std::min(c, 0.9 * near_cert);
   if (astar.clearance_m != astar_clearance_m_) {  // passability is recomputed only on change
     astar_.configure(esdf, astar);
     astar_clearance_m_ = astar.clearance_m;
@@ -155,7 +159,7 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
                            Trajectory* traj, bool optimize) {
   if (!run_frontend(request, clock, summary, traj)) return false;
   const double sample_dt = config_.validation.sample_dt_s;
-  const TrajectoryMetrics initial_metrics = measure_trajectory(*traj, world_->esdf, sample_dt);
+  const TrajectoryMetrics initial_metrics = measure_trajectory(*traj, world_->esdf, sample_dt, required_clearance_m_);
   const bool initial_valid = position_valid(initial_metrics);
   const PositionSpline initial = traj->position;
 
@@ -185,7 +189,7 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
       stage.iterations += r.evaluations;
       stage.ended_by = ended_by(r, budget.max_time_s, pc.budget.max_time_s);
       const Trajectory candidate{PositionSpline(ctrl, dt), {}};
-      const TrajectoryMetrics m = measure_trajectory(candidate, world_->esdf, sample_dt);
+      const TrajectoryMetrics m = measure_trajectory(candidate, world_->esdf, sample_dt, required_clearance_m_);
       last = m;
       if (position_valid(m)) {
         traj->position = candidate.position;

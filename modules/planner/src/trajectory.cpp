@@ -5,7 +5,8 @@
 
 namespace apace {
 
-TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, double sample_dt_s) {
+TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, double sample_dt_s,
+                                     double required_clearance_m) {
   TrajectoryMetrics m;
   if (traj.position.empty()) {
     m.finite = false;
@@ -16,16 +17,25 @@ TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, d
   m.duration_s = duration;
   m.min_clearance_m = std::numeric_limits<double>::infinity();
   const int steps = std::max(1, static_cast<int>(std::ceil(duration / sample_dt_s)));
+  const double needed = required_clearance_m + kClearanceSlackM;
   Eigen::Vector3d prev = traj.position.position(0.0);
+  double prev_t = 0.0;
   for (int i = 0; i <= steps; ++i) {
     const double t = std::min(duration, i * sample_dt_s);
     const Eigen::Vector3d p = traj.position.position(t);
+    // Clearance between the limit samples, where they lie more than a clearance step apart.
+    const int sub = p.allFinite() && prev.allFinite() ? static_cast<int>(std::ceil((p - prev).norm() / kClearanceStepM)) : 1;
+    for (int k = 1; k < std::min(sub, 10000); ++k) {
+      const double ts = prev_t + (t - prev_t) * k / sub;
+      m.min_clearance_m = std::min(m.min_clearance_m, esdf.certified_distance(traj.position.position(ts), needed));
+    }
+    prev_t = t;
     const Eigen::Vector3d v = traj.position.velocity(t);
     const Eigen::Vector3d a = traj.position.acceleration(t);
     if (!p.allFinite() || !v.allFinite() || !a.allFinite()) m.finite = false;
     m.length_m += (p - prev).norm();
     prev = p;
-    m.min_clearance_m = std::min(m.min_clearance_m, esdf.distance(p));
+    m.min_clearance_m = std::min(m.min_clearance_m, esdf.certified_distance(p, needed));
     m.max_speed_mps = std::max(m.max_speed_mps, v.norm());
     m.max_acc_mps2 = std::max(m.max_acc_mps2, a.norm());
     if (has_yaw) {

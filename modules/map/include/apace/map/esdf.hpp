@@ -23,6 +23,15 @@ class Esdf {
   const OccupancyGrid& grid() const noexcept { return grid_; }
   double voxel_distance(const Eigen::Vector3i& idx) const noexcept;  // at a voxel centre
   double distance(const Eigen::Vector3d& p_m) const noexcept;
+  // A figure that is >= needed_m only if the distance from p to every occupied voxel cube (and
+  // the world's walls) is >= needed_m: the ESDF itself where it is at least needed_m plus its
+  // worst error against the cubes (twice the voxel's half diagonal: centre-to-centre
+  // distances, then trilinear interpolation), else the exact distance to the cubes
+  // (OccupancyGrid::occupied_distance). On a grid whose cubes cover the obstacles
+  // (add_box_covering) that certifies the true clearance.
+  double certified_distance(const Eigen::Vector3d& p_m, double needed_m) const noexcept;
+  // The ESDF's worst overestimate of the distance to the occupied cubes: sqrt(3) x resolution.
+  double error_bound_m() const noexcept;
   // Returns the distance and writes its gradient (unit-ish vector, metres per metre).
   double distance_and_gradient(const Eigen::Vector3d& p_m, Eigen::Vector3d* grad) const noexcept;
 

@@ -19,6 +19,16 @@ class OccupancyGrid {
   void add_box(const Eigen::Vector3d& center_m, const Eigen::Vector3d& size_m, double yaw_rad,
                double inflation_m = 0.0);
 
+  // Marks every voxel whose cube overlaps the box (more than touching): the occupied cubes
+  // then cover the box, so a distance to them never exceeds the distance to the box. What
+  // the planner's map uses (a depth map marks the voxels its points fall in, the same sense).
+  void add_box_covering(const Eigen::Vector3d& center_m, const Eigen::Vector3d& size_m, double yaw_rad);
+
+  // Exact distance from p to the nearest occupied voxel cube or the world box's walls, looked
+  // for within radius_m (radius_m when nothing is closer); 0 when p is inside an occupied
+  // cube or outside the world. Costs (2 radius / resolution + 1)^3 voxel tests.
+  double occupied_distance(const Eigen::Vector3d& p_m, double radius_m) const noexcept;
+
   const Eigen::Vector3d& min_m() const noexcept { return min_m_; }
   Eigen::Vector3d max_m() const noexcept { return max_m_; }
   double resolution_m() const noexcept { return res_; }

@@ -31,8 +31,9 @@ struct PlanningWorld {
   CameraModel camera;
 };
 
-// Rasterizes the scenario's boxes at its resolution (the room's walls are implicit in the grid)
-// and builds the ESDF.
+// Rasterizes the scenario's boxes at its resolution, marking every voxel a box overlaps
+// (OccupancyGrid::add_box_covering: the map covers the obstacles, so its certified clearance
+// holds on the exact geometry; the room's walls are implicit in the grid), and builds the ESDF.
 Result<PlanningWorld> build_world(const Scenario& scenario);
 
 }  // namespace apace
