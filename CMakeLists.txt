@@ -56,7 +56,7 @@ if(APACE_BUILD_BENCH AND NOT APACE_MODULES_ONLY)
 endif()
 if(NOT APACE_MODULES_ONLY)
   include(ApacePackaging)
-  apace_install_programs(apace-plan apace-profile apace-eval apace-can apace-vio apace-planner apace-setpoint
+  apace_install_programs(apace-plan apace-profile apace-worlds apace-suite apace-eval apace-can apace-vio apace-planner apace-setpoint
     apace-goal apace-launch apace-latency apace-bench apace-record apace-log apace-replay)
   apace_configure_deb_depends()
 endif()

@@ -2,6 +2,8 @@
 add_subdirectory(common)
 if(TARGET apace_planner)
   apace_executable(apace-plan SOURCES apace_plan_main.cpp DEPS apace::plan_report apace::tracing)
+  apace_executable(apace-worlds SOURCES apace_worlds_main.cpp DEPS apace::worlds apace::app)
+  apace_executable(apace-suite SOURCES apace_suite_main.cpp DEPS apace::world_suite apace::plan_report)
   apace_executable(apace-profile SOURCES apace_profile_main.cpp DEPS apace::profile apace::plan_report apace::tracing)
   if(TARGET apace_profile_log)
     target_link_libraries(apace-profile PRIVATE apace::profile_log)

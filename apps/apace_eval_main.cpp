@@ -54,16 +54,6 @@ int fail(const std::string& what) {
   return 2;
 }
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
 bool parse_double(const std::string& s, double* v) {
   char* end = nullptr;
   errno = 0;
@@ -173,10 +163,10 @@ int main(int argc, char** argv) {
   auto scenario = load_scenario(*scenario_path);
   if (!scenario) return fail(scenario.error().message);
 
-  const std::vector<std::string> planners = split(args->get("--planners").value_or("pag,paw,apace"));
+  const std::vector<std::string> planners = split_list(args->get("--planners").value_or("pag,paw,apace"));
   if (planners.empty()) return fail("--planners: empty list");
   std::vector<double> speeds;
-  for (const std::string& s : split(args->get("--vmax").value_or(speed_tag(scenario->v_max_mps)))) {
+  for (const std::string& s : split_list(args->get("--vmax").value_or(speed_tag(scenario->v_max_mps)))) {
     double v = 0;
     if (!parse_double(s, &v) || v <= 0 || v > 20) return fail("--vmax: '" + s + "' is not a speed in (0, 20] m/s");
     speeds.push_back(v);
@@ -188,7 +178,7 @@ int main(int argc, char** argv) {
   if (args->get("--texture-seed") && args->get("--texture-seeds")) return fail("--texture-seed and --texture-seeds: give one");
   std::vector<std::uint64_t> texture_seeds;
   const auto seeds_flag = args->get("--texture-seeds") ? "--texture-seeds" : "--texture-seed";
-  for (const std::string& s : split(args->get(seeds_flag).value_or("1"))) {
+  for (const std::string& s : split_list(args->get(seeds_flag).value_or("1"))) {
     std::uint64_t t = 0;
     if (!parse_u64(s, &t)) return fail(std::string(seeds_flag) + ": '" + s + "' is not a non-negative integer");
     texture_seeds.push_back(t);

@@ -2,7 +2,8 @@
 //   apace-plan --scenario FILE [--planner pag] [--out DIR] [--config FILE]
 // Prints the plan summary as one JSON object on stdout; with --out also writes
 // DIR/summary.json, DIR/trajectory.csv (100 Hz), DIR/scene.json and DIR/plot.png.
-// Exit status: 0 planned, 1 planning failed, 2 bad usage or input.
+// The plan is judged against the scenario's exact geometry (min_clearance_exact_m, valid).
+// Exit status: 0 planned and valid, 1 planning failed or the plan is invalid, 2 bad usage or input.
 #include <filesystem>
 #include <iostream>
 
@@ -23,7 +24,8 @@ constexpr const char* kUsage =
     "  --out DIR         write summary.json, trajectory.csv, scene.json and plot.png there\n"
     "  --config FILE     planner parameters YAML (see config/planner.yaml); defaults built in\n"
     "  --no-plot         skip plot.png\n"
-    "Prints the plan summary as JSON on stdout. Exit 0 planned, 1 planning failed, 2 bad input.\n";
+    "Prints the plan summary as JSON on stdout. Exit 0 planned and valid on the exact geometry,\n"
+    "1 planning failed or the plan is invalid (violations), 2 bad input.\n";
 
 int fail(const std::string& what) {
   std::cerr << "apace-plan: " << what << "\n";
@@ -67,14 +69,26 @@ int main(int argc, char** argv) {
     }
   }
   PerceptionMetrics perception;
-  if (result.has_trajectory) perception = measure_perception(result.trajectory, inputs->world->features_m, inputs->world->camera);
-  const std::string summary = plan_summary_json(planner_name, result, result.has_trajectory ? &perception : nullptr);
+  ExactValidation exact;
+  if (result.has_trajectory) {
+    perception = measure_perception(result.trajectory, inputs->world->features_m, inputs->world->camera);
+    exact = validate_exact(result.trajectory, ExactGeometry(inputs->scenario), exact_limits(config, inputs->scenario),
+                           request);
+  }
+  const std::string summary = plan_summary_json(planner_name, result, result.has_trajectory ? &perception : nullptr,
+                                                result.has_trajectory ? &exact : nullptr);
   if (out) {
     if (auto s = write_text_file(*out + "/summary.json", summary); !s) return fail(s.error().message);
   }
   std::cout << summary;
   if (!result.ok()) {
     std::cerr << "apace-plan: " << error_name(result.summary.status) << ": " << result.summary.message << "\n";
+    return 1;
+  }
+  if (!exact.valid) {
+    std::string why;
+    for (const auto& v : exact.violations) why += (why.empty() ? "" : "; ") + v;
+    std::cerr << "apace-plan: the plan is not valid on the exact geometry: " << why << "\n";
     return 1;
   }
   return 0;

@@ -63,28 +63,6 @@ int fail(const std::string& what) {
   return 2;
 }
 
-bool parse_count(const std::string& text, int lo, int hi, int* out) {
-  try {
-    size_t used = 0;
-    const long v = std::stol(text, &used);
-    if (used != text.size() || v < lo || v > hi) return false;
-    *out = static_cast<int>(v);
-    return true;
-  } catch (...) {
-    return false;
-  }
-}
-
-std::vector<std::string> split(const std::string& list) {
-  std::vector<std::string> out;
-  std::stringstream ss(list);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -114,7 +92,7 @@ int main(int argc, char** argv) {
       return fail("--threshold must be a number in [0, 100]");
     }
   }
-  const std::vector<std::string> names = split(args->get("--planners").value_or("pag,apace"));
+  const std::vector<std::string> names = split_list(args->get("--planners").value_or("pag,apace"));
   if (names.empty()) return fail("--planners is empty");
 
   std::string base_json;

@@ -30,6 +30,7 @@ endfunction()
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/PERFORMANCE.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT runtime)
 install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_plan.py ${PROJECT_SOURCE_DIR}/scripts/plot_profile.py
+  ${PROJECT_SOURCE_DIR}/scripts/plot_suite.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/apace COMPONENT runtime)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/apace/config
         COMPONENT runtime FILES_MATCHING PATTERN "*.yaml" PATTERN "*.xml" PATTERN "*.toml" PATTERN "README.md" EXCLUDE)

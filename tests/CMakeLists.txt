@@ -43,6 +43,15 @@ if(TARGET apace-plan)
     add_dependencies(lttng_trace_test apace-plan)
   endif()
 endif()
+apace_test_if(apace_validation exact_geometry_test SOURCES exact_geometry_test.cpp DEPS apace::validation apace::planner)
+apace_test_if(apace_worlds worlds_test SOURCES worlds_test.cpp DEPS apace::worlds apace::scenario)
+# Never an ok plan that is invalid on the exact geometry, over 200 random worlds (20 under
+# sanitizers and qemu); label property.
+apace_test_if(apace_worlds world_property_test SOURCES world_property_test.cpp
+  DEPS apace::worlds apace::validation apace::planner LABELS property TIMEOUT 600)
+if(TARGET apace_world_suite)
+  apace_test(world_suite_test SOURCES world_suite_test.cpp DEPS apace::world_suite)
+endif()
 apace_test_if(apace_planner apace_planner_test SOURCES apace_planner_test.cpp DEPS apace::planner apace::scenario)
 if(NOT APACE_SANITIZER)
   apace_test_if(apace_planner apace_planner_timing_test SOURCES apace_planner_timing_test.cpp

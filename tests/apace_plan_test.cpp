@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -144,6 +145,52 @@ TEST(ApacePlan, UnreachableGoalFailsCleanly) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.out.find("\"status\": \"unreachable\""), std::string::npos) << r.out;
   EXPECT_EQ(count_lines(r.err), 1u);
+}
+
+}  // namespace
+
+namespace {
+
+double json_number(const std::string& json, const std::string& key) {
+  const auto at = json.find("\"" + key + "\": ");
+  if (at == std::string::npos) return std::nan("");
+  return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
+}
+
+// One committed world per generated family (scenarios/worlds/, written by apace-worlds):
+// planned ok and valid on the exact geometry, by both planners.
+TEST(ApacePlan, PlansEveryCommittedFamilyWorldValidlyOnTheExactGeometry) {
+  const std::string out = temp_dir("worlds");
+  const std::string config = write_file(out, "config.yaml", apace::testing::kIterationBudgetsOnlyYaml);
+  int worlds = 0;
+  for (const auto& entry : fs::directory_iterator(std::string(APACE_SOURCE_DIR) + "/scenarios/worlds")) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++worlds;
+    for (const char* planner : {"pag", "apace"}) {
+      const RunResult r = run("--scenario " + entry.path().string() + " --planner " + planner + " --config " + config +
+                              " --no-plot");
+      EXPECT_EQ(r.exit_code, 0) << entry.path().filename() << " " << planner << ": " << r.err;
+      EXPECT_NE(r.out.find("\"valid\": true"), std::string::npos) << entry.path().filename() << " " << planner;
+      EXPECT_GE(json_number(r.out, "min_clearance_exact_m"), json_number(r.out, "required_clearance_m"))
+          << entry.path().filename() << " " << planner;
+    }
+  }
+  EXPECT_EQ(worlds, 7);  // one per family
+}
+
+// A plan the planner calls ok on its map but that cuts through a box thinner than a voxel
+// cannot happen (the map covers the box); the exact figure is reported beside the ESDF one.
+TEST(ApacePlan, ReportsTheExactClearanceBesideTheMapOne) {
+  const std::string out = temp_dir("exact");
+  const std::string config = write_file(out, "config.yaml", apace::testing::kIterationBudgetsOnlyYaml);
+  const RunResult r = run("--scenario " + kScenario + " --planner pag --config " + config + " --no-plot");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const double map = json_number(r.out, "min_clearance_m");
+  const double exact = json_number(r.out, "min_clearance_exact_m");
+  EXPECT_GT(exact, 0.3);
+  EXPECT_LT(exact, map);  // the voxel map overestimates distances by up to sqrt(3) x resolution
+  EXPECT_GT(exact, map - std::sqrt(3.0) * 0.1);
+  EXPECT_NE(r.out.find("\"violations\": []"), std::string::npos);
 }
 
 }  // namespace

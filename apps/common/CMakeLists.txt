@@ -9,7 +9,7 @@ if(TARGET apace_planner)
   add_library(apace_plan_report STATIC src/plan_report.cpp src/planning_inputs.cpp)
   add_library(apace::plan_report ALIAS apace_plan_report)
   target_include_directories(apace_plan_report PUBLIC include)
-  target_link_libraries(apace_plan_report PUBLIC apace_app apace::planner apace::scenario)
+  target_link_libraries(apace_plan_report PUBLIC apace_app apace::planner apace::scenario apace::validation)
   target_compile_definitions(apace_plan_report PRIVATE APACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   apace_warnings(apace_plan_report)
 
@@ -19,6 +19,14 @@ if(TARGET apace_planner)
   target_include_directories(apace_profile PUBLIC include)
   target_link_libraries(apace_profile PUBLIC apace_app apace::planner PRIVATE yaml-cpp)
   apace_warnings(apace_profile)
+
+  # The world suite (apace-suite): generated worlds, every planner, exact-geometry validity.
+  add_library(apace_world_suite STATIC src/world_suite_run.cpp src/world_suite_report.cpp)
+  add_library(apace::world_suite ALIAS apace_world_suite)
+  target_include_directories(apace_world_suite PUBLIC include)
+  target_link_libraries(apace_world_suite PUBLIC apace_profile apace::worlds apace::validation apace::planner
+                        PRIVATE Threads::Threads)
+  apace_warnings(apace_world_suite)
 
   # apace-profile --log: the planning requests of an MCAP log (hil/ reader + CDR decoding).
   if(TARGET apace_hil_log)

@@ -1,6 +1,8 @@
 #include "apace/app/cli.hpp"
 
+#include <charconv>
 #include <iostream>
+#include <sstream>
 
 #ifndef APACE_VERSION
 #define APACE_VERSION "0.0.0"
@@ -54,6 +56,31 @@ std::optional<CliArgs> parse_cli(int argc, char** argv, const CliSpec& spec, int
     args.positional.push_back(a);
   }
   return args;
+}
+
+std::vector<std::string> split_list(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+bool parse_count(const std::string& text, long long lo, long long hi, long long* out) {
+  long long v = 0;
+  const auto res = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || res.ec != std::errc() || res.ptr != text.data() + text.size() || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+
+bool parse_count(const std::string& text, int lo, int hi, int* out) {
+  long long v = 0;
+  if (!parse_count(text, static_cast<long long>(lo), static_cast<long long>(hi), &v)) return false;
+  *out = static_cast<int>(v);
+  return true;
 }
 
 }  // namespace apace

@@ -19,7 +19,7 @@
 namespace apace {
 
 void write_plan_summary(JsonWriter& json, std::string_view planner, const PlanResult& result,
-                        const PerceptionMetrics* perception) {
+                        const PerceptionMetrics* perception, const ExactValidation* exact) {
   const PlanSummary& s = result.summary;
   json.field("status", result.ok() ? std::string_view("ok") : error_name(s.status));
   if (!s.message.empty()) json.field("message", s.message);
@@ -44,7 +44,20 @@ void write_plan_summary(JsonWriter& json, std::string_view planner, const PlanRe
   const double nan = std::nan("");
   json.field("length_m", t ? m.length_m : nan);
   json.field("duration_s", t ? m.duration_s : nan);
-  json.field("min_clearance_m", t ? m.min_clearance_m : nan);
+  json.field("min_clearance_m", t ? m.min_clearance_m : nan);  // the planner's ESDF
+  const bool e = t && exact != nullptr;
+  json.field("min_clearance_exact_m", e ? exact->min_clearance_exact_m : nan);
+  json.field("required_clearance_m", e ? exact->required_clearance_m : nan);
+  if (e) {
+    json.field("valid", result.ok() && exact->valid);
+  } else {
+    json.key("valid").null();
+  }
+  json.key("violations").begin_array();
+  if (e) {
+    for (const auto& v : exact->violations) json.value(v);
+  }
+  json.end_array();
   json.field("max_speed_mps", t ? m.max_speed_mps : nan);
   json.field("max_acc_mps2", t ? m.max_acc_mps2 : nan);
   json.field("max_yaw_rate_radps", t ? m.max_yaw_rate_radps : nan);
@@ -64,10 +77,11 @@ void write_plan_summary(JsonWriter& json, std::string_view planner, const PlanRe
   json.end_object();
 }
 
-std::string plan_summary_json(std::string_view planner, const PlanResult& result, const PerceptionMetrics* perception) {
+std::string plan_summary_json(std::string_view planner, const PlanResult& result, const PerceptionMetrics* perception,
+                              const ExactValidation* exact) {
   JsonWriter json;
   json.begin_object();
-  write_plan_summary(json, planner, result, perception);
+  write_plan_summary(json, planner, result, perception, exact);
   json.end_object();
   return json.str();
 }

@@ -14,13 +14,13 @@
 
 namespace apace {
 
-namespace {
-
 double thread_cpu_s() noexcept {
   timespec ts{};
   ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
+
+namespace {
 
 double peak_rss_mb() noexcept {
   rusage ru{};

@@ -31,6 +31,12 @@ struct CliArgs {
 // (exit_code 2) to the right stream.
 std::optional<CliArgs> parse_cli(int argc, char** argv, const CliSpec& spec, int* exit_code);
 
+// "a,b,,c" -> {"a", "b", "c"} (empty items dropped).
+std::vector<std::string> split_list(const std::string& list);
+// A whole decimal number in [lo, hi]; false for anything else.
+bool parse_count(const std::string& text, long long lo, long long hi, long long* out);
+bool parse_count(const std::string& text, int lo, int hi, int* out);
+
 // The project version string, e.g. "apace 0.1.0".
 const char* apace_version();
 

@@ -7,16 +7,19 @@
 #include "apace/app/json_writer.hpp"
 #include "apace/planner/perception_metrics.hpp"
 #include "apace/planner/planner.hpp"
+#include "apace/validation/exact_validation.hpp"
 
 namespace apace {
 
 struct Scenario;
 
 // Writes the summary's fields into an open JSON object.
-// perception may be null (no trajectory); then its fields are null.
+// perception and exact may be null (no trajectory, no exact geometry); then their fields are
+// null. `valid` is true only for an ok plan that passed the exact-geometry validation.
 void write_plan_summary(JsonWriter& json, std::string_view planner, const PlanResult& result,
-                        const PerceptionMetrics* perception);
-std::string plan_summary_json(std::string_view planner, const PlanResult& result, const PerceptionMetrics* perception);
+                        const PerceptionMetrics* perception, const ExactValidation* exact = nullptr);
+std::string plan_summary_json(std::string_view planner, const PlanResult& result, const PerceptionMetrics* perception,
+                              const ExactValidation* exact = nullptr);
 
 // Header: t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,ax_mps2,ay_mps2,az_mps2,yaw_rad,yaw_rate_radps
 Status write_trajectory_csv(const std::string& path, const Trajectory& traj, double rate_hz = 100.0);

@@ -17,6 +17,9 @@ struct Percentiles {
 // Nearest-rank percentiles; all zero for an empty input.
 Percentiles percentiles(std::vector<double> values);
 
+// This thread's CPU time in seconds.
+double thread_cpu_s() noexcept;
+
 struct StageSamples {
   std::string name;
   std::vector<double> time_ms;
