@@ -59,7 +59,7 @@ def main():
                         s=10, label=p)
     axes[2].axhline(0.3, color="r", linestyle="--", label="validation clearance")
     axes[2].plot([0, 1.5], [0, 1.5], color="grey", linewidth=0.8)
-    axes[2].set_xlabel("min clearance, planner's certified map figure [m]")
+    axes[2].set_xlabel("min clearance, planner's ESDF [m]")
     axes[2].set_ylabel("min clearance, exact geometry [m]")
     axes[2].legend()
     fig.tight_layout()

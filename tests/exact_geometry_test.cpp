@@ -2,6 +2,7 @@
 // (modules/validation): distances against brute force, and plans judged on what is there.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "apace/core/rng.hpp"
@@ -80,14 +81,16 @@ TEST(ExactGeometry, NearestIsTheClosestOfWallsAndBoxes) {
   EXPECT_LT(g.distance(b.center_m), 0.0);                 // inside the box
 }
 
-// A straight, constant-speed B-spline from a to b (control points on the line).
-Trajectory straight(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double speed, double yaw_rate = 0.0) {
-  const double dt = 0.1;
-  const int n = std::max(4, static_cast<int>(std::ceil((b - a).norm() / (speed * dt))) + 3);
+// From a to b at rest at both ends in duration_s (a smootherstep along the line: top speed
+// 1.875 |b - a| / T, top acceleration 5.77 |b - a| / T^2), the yaw turning at a constant rate.
+Trajectory straight(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double duration_s, double yaw_rate = 0.0) {
+  const double dt = 0.05;
+  const int n = static_cast<int>(std::ceil(duration_s / dt)) + 3;
   PositionSpline::ControlPoints ctrl(3, n);
   YawSpline::ControlPoints yaw(1, n);
   for (int i = 0; i < n; ++i) {
-    ctrl.col(i) = a + (b - a) * (static_cast<double>(i - 1) / (n - 3));
+    const double u = std::clamp(static_cast<double>(i - 1) / (n - 3), 0.0, 1.0);
+    ctrl.col(i) = a + (b - a) * (u * u * u * (10.0 - 15.0 * u + 6.0 * u * u));
     yaw(0, i) = yaw_rate * dt * i;
   }
   return {PositionSpline(ctrl, dt), YawSpline(yaw, dt)};
@@ -96,6 +99,8 @@ Trajectory straight(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double s
 PlanRequest request_for(const Trajectory& t) {
   PlanRequest r;
   r.start.position_m = t.position.position(0.0);
+  r.start.velocity_mps = t.position.velocity(0.0);
+  r.start.acceleration_mps2 = t.position.acceleration(0.0);
   r.goal_m = t.position.position(t.position.duration());
   return r;
 }
@@ -109,7 +114,7 @@ TEST(ExactValidation, CatchesAThinBoxTheCentreRasterizedEsdfMisses) {
   OccupancyGrid centres(s.world_min_m, s.world_max_m, s.resolution_m);
   centres.add_box(sheet.center_m, sheet.size_m, 0.0);
   const Esdf by_centres(centres);
-  const Trajectory through = straight({2.0, 3.0, 1.5}, {8.0, 3.0, 1.5}, 1.5);
+  const Trajectory through = straight({2.0, 3.0, 1.5}, {8.0, 3.0, 1.5}, 6.0);
   EXPECT_GT(measure_trajectory(through, by_centres, 0.01).min_clearance_m, 0.3);  // the centre map sees nothing
 
   ExactLimits limits;
@@ -133,17 +138,32 @@ TEST(ExactValidation, JudgesSpeedAccelerationAndYawRate) {
   const ExactGeometry g(room_with_box(far));
   ExactLimits limits;
   limits.v_max_mps = 2.0;
-  const Trajectory ok = straight({2.0, 2.0, 1.5}, {8.0, 2.0, 1.5}, 1.5, 0.5);
+  const Trajectory ok = straight({2.0, 2.0, 1.5}, {8.0, 2.0, 1.5}, 6.0, 0.5);
   const ExactValidation good = validate_exact(ok, g, limits, request_for(ok));
   EXPECT_TRUE(good.valid) << (good.violations.empty() ? "" : good.violations.front());
   EXPECT_NEAR(good.min_clearance_exact_m, 1.5, 1e-6);  // the floor and ceiling, 1.5 m away
+  EXPECT_NEAR(good.max_speed_mps, 1.875, 0.01);
 
   const Trajectory fast = straight({2.0, 2.0, 1.5}, {8.0, 2.0, 1.5}, 3.0);
   const ExactValidation too_fast = validate_exact(fast, g, limits, request_for(fast));
   EXPECT_FALSE(too_fast.valid);
-  EXPECT_NEAR(too_fast.max_speed_mps, 3.0, 0.05);
+  EXPECT_NEAR(too_fast.max_speed_mps, 1.875 * 6.0 / 3.0, 0.05);
 
-  const Trajectory spinning = straight({2.0, 2.0, 1.5}, {8.0, 2.0, 1.5}, 1.5, 3.0);
+  const Trajectory jerky = straight({2.0, 2.0, 1.5}, {3.0, 2.0, 1.5}, 1.2);  // 1.56 m/s, 4 m/s^2
+  const ExactValidation too_hard = validate_exact(jerky, g, limits, request_for(jerky));
+  EXPECT_FALSE(too_hard.valid);
+  EXPECT_LT(too_hard.max_speed_mps, limits.v_max_mps);
+  ASSERT_EQ(too_hard.violations.size(), 1u);
+  EXPECT_NE(too_hard.violations.front().find("acceleration"), std::string::npos);
+
+  PlanRequest elsewhere = request_for(ok);
+  elsewhere.start.velocity_mps = Eigen::Vector3d(1.0, 0.0, 0.0);  // a mid-flight start the plan ignores
+  const ExactValidation ignored = validate_exact(ok, g, limits, elsewhere);
+  EXPECT_FALSE(ignored.valid);
+  ASSERT_FALSE(ignored.violations.empty());
+  EXPECT_NE(ignored.violations.front().find("start state"), std::string::npos);
+
+  const Trajectory spinning = straight({2.0, 2.0, 1.5}, {8.0, 2.0, 1.5}, 6.0, 3.0);
   const ExactValidation spin = validate_exact(spinning, g, limits, request_for(spinning));
   EXPECT_FALSE(spin.valid);
   ASSERT_FALSE(spin.violations.empty());
@@ -155,10 +175,21 @@ TEST(ExactValidation, AStartNearAWallRelaxesTheClearanceAsThePlannerDoes) {
   far.center_m = Eigen::Vector3d(5.0, 5.5, 0.3);
   far.size_m = Eigen::Vector3d(0.5, 0.5, 0.5);
   const ExactGeometry g(room_with_box(far));
-  const Trajectory along_wall = straight({2.0, 0.2, 1.5}, {8.0, 0.2, 1.5}, 1.5);  // 0.2 m from the y = 0 wall
-  const ExactValidation v = validate_exact(along_wall, g, ExactLimits{}, request_for(along_wall));
-  EXPECT_NEAR(v.required_clearance_m, 0.18, 1e-9);
-  EXPECT_TRUE(v.valid);
+  // 0.35 m from the y = 0 wall, then 0.3 m: the start relaxes 0.4 m to 0.9 x (0.35 - 0.173).
+  const Trajectory along_wall = straight({2.0, 0.35, 1.5}, {8.0, 0.3, 1.5}, 6.0);
+  ExactLimits limits;
+  limits.min_clearance_m = 0.4;
+  const ExactValidation v = validate_exact(along_wall, g, limits, request_for(along_wall));
+  EXPECT_NEAR(v.required_clearance_m, 0.9 * (0.3 - std::sqrt(3.0) * 0.1), 1e-6);  // the goal is the nearer end
+  EXPECT_TRUE(v.valid) << (v.violations.empty() ? "" : v.violations.front());
+  limits.map_resolution_m = 0.02;  // a finer map relaxes less: 0.9 x (0.3 - 0.035) = 0.239 < 0.3 still
+  EXPECT_TRUE(validate_exact(along_wall, g, limits, request_for(along_wall)).valid);
+  const Trajectory closer = straight({2.0, 0.35, 1.5}, {8.0, 0.05, 1.5}, 6.0);  // ends 5 cm from the wall
+  const ExactValidation c = validate_exact(closer, g, limits, request_for(closer));
+  EXPECT_NEAR(c.required_clearance_m, 0.9 * (0.05 - std::sqrt(3.0) * 0.02), 1e-6);
+  EXPECT_TRUE(c.valid);
+  limits.map_resolution_m = 0.1;  // 5 cm is within the map's error: no clearance can be asked, contact still fails
+  EXPECT_EQ(validate_exact(closer, g, limits, request_for(closer)).required_clearance_m, 0.0);
 }
 
 }  // namespace

@@ -340,8 +340,12 @@ TEST(OccupancyGridCovering, OccupiedDistanceMatchesBruteForceOverCubes) {
 TEST(EsdfCertifiedDistance, NeverClaimsMoreClearanceThanTheBoxesLeave) {
   Rng rng(13);
   int near_checked = 0;
+  // The declared world is not a whole number of voxels: the grid snaps up to 4.0 x 4.0 x 2.0
+  // and must still certify against the declared walls (close_beyond).
+  const Eigen::Vector3d declared(3.96, 3.93, 1.97);
   for (int trial = 0; trial < 10; ++trial) {
-    OccupancyGrid g(Eigen::Vector3d::Zero(), Eigen::Vector3d(4, 4, 2), 0.1);
+    OccupancyGrid g(Eigen::Vector3d::Zero(), declared, 0.1);
+    g.close_beyond(declared);
     std::vector<RandomBox> boxes;
     for (int b = 0; b < 3; ++b) {
       boxes.push_back(random_box(rng));
@@ -349,20 +353,20 @@ TEST(EsdfCertifiedDistance, NeverClaimsMoreClearanceThanTheBoxesLeave) {
     }
     const Esdf esdf(g);
     for (int i = 0; i < 3000; ++i) {
-      const Eigen::Vector3d p(rng.uniform(0.3, 3.7), rng.uniform(0.3, 3.7), rng.uniform(0.3, 1.7));
-      double truth = std::min((p - g.min_m()).minCoeff(), (g.max_m() - p).minCoeff());
+      const Eigen::Vector3d p(rng.uniform(0.1, 3.9), rng.uniform(0.1, 3.9), rng.uniform(0.1, 1.9));
+      double truth = std::min((p - g.min_m()).minCoeff(), (declared - p).minCoeff());
       for (const RandomBox& b : boxes) truth = std::min(truth, box_distance(b.c, b.size, b.yaw, p));
       for (const double needed : {0.1, 0.3, 0.5}) {
         const double cert = esdf.certified_distance(p, needed);
         if (cert >= needed) {
           ASSERT_GE(truth, needed) << "trial " << trial << " needed " << needed;
         }
-        if (truth < needed + 0.3) ++near_checked;
+        if (cert >= needed && truth < needed + esdf.error_bound_m()) ++near_checked;
       }
       EXPECT_LE(esdf.certified_distance(p, 0.3), esdf.distance(p) + 1e-12);
     }
   }
-  EXPECT_GT(near_checked, 1000);  // the property was tested where it matters
+  EXPECT_GT(near_checked, 500);  // certificates given where the map alone could not tell
 }
 
 }  // namespace

@@ -23,7 +23,9 @@ TEST(WorldSuite, EveryOkPlanIsValidOnTheExactGeometryAndRunsAreReproducible) {
   const auto rows = run_world_suite(o);
   ASSERT_TRUE(rows) << rows.error().message;
   ASSERT_EQ(rows->size(), all_families().size() * 3 * 2);
+  int planned = 0;
   for (const SuiteRow& r : *rows) {
+    planned += r.planned ? 1 : 0;
     if (r.planned) {
       EXPECT_TRUE(r.valid) << r.planner << " " << r.world_file << ": " << r.violations.front();
     }
@@ -31,10 +33,12 @@ TEST(WorldSuite, EveryOkPlanIsValidOnTheExactGeometryAndRunsAreReproducible) {
       EXPECT_GE(r.min_clearance_exact_m, o.config.validation.min_clearance_m);
     }
   }
-  // Iteration budgets only: the same worlds give the same plans (times aside), here for one
-  // family run again on its own.
+  EXPECT_GE(planned, static_cast<int>(rows->size()) / 4);  // the property was exercised
+  // Iteration budgets only: the same worlds give the same plans (times aside), here for two
+  // families run again on their own, two worlds at a time.
   SuiteOptions again = o;
-  again.families = {WorldFamily::kBoxPiles};
+  again.families = {WorldFamily::kBoxPiles, WorldFamily::kTexturelessPanels};
+  again.jobs = 2;
   const auto rerun = run_world_suite(again);
   ASSERT_TRUE(rerun);
   for (const SuiteRow& b : *rerun) {

@@ -21,7 +21,8 @@ if(TARGET apace_planner)
   apace_warnings(apace_profile)
 
   # The world suite (apace-suite): generated worlds, every planner, exact-geometry validity.
-  add_library(apace_world_suite STATIC src/world_suite_run.cpp src/world_suite_report.cpp)
+  add_library(apace_world_suite STATIC src/world_suite_run.cpp src/world_suite_report.cpp
+    src/world_suite_tables.cpp)
   add_library(apace::world_suite ALIAS apace_world_suite)
   target_include_directories(apace_world_suite PUBLIC include)
   target_link_libraries(apace_world_suite PUBLIC apace_profile apace::worlds apace::validation apace::planner

@@ -44,7 +44,8 @@ void write_plan_summary(JsonWriter& json, std::string_view planner, const PlanRe
   const double nan = std::nan("");
   json.field("length_m", t ? m.length_m : nan);
   json.field("duration_s", t ? m.duration_s : nan);
-  json.field("min_clearance_m", t ? m.min_clearance_m : nan);  // the planner's ESDF
+  json.field("min_clearance_m", t ? m.min_esdf_m : nan);  // the planner's ESDF
+  json.field("min_clearance_certified_m", t ? m.min_clearance_m : nan);  // what its validation judged
   const bool e = t && exact != nullptr;
   json.field("min_clearance_exact_m", e ? exact->min_clearance_exact_m : nan);
   json.field("required_clearance_m", e ? exact->required_clearance_m : nan);

@@ -260,8 +260,7 @@ double Esdf::distance(const Eigen::Vector3d& p_m) const noexcept {
 
 double Esdf::error_bound_m() const noexcept { return std::sqrt(3.0) * grid_.resolution_m(); }
 
-double Esdf::certified_distance(const Eigen::Vector3d& p_m, double needed_m) const noexcept {
-  const double d = distance(p_m);
+double Esdf::certify(const Eigen::Vector3d& p_m, double d, double needed_m) const noexcept {
   const double bound = error_bound_m();
   if (d - bound >= needed_m) return d;
   if (d < 0.0) return d;

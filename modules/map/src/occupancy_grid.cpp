@@ -157,6 +157,15 @@ void OccupancyGrid::add_box_covering(const Eigen::Vector3d& center_m, const Eige
   }
 }
 
+void OccupancyGrid::close_beyond(const Eigen::Vector3d& declared_max_m) {
+  for (int a = 0; a < 3; ++a) {
+    if (!(declared_max_m[a] < max_m_[a] - 1e-9)) continue;
+    Eigen::Vector3d lo = min_m_, hi = max_m_;
+    lo[a] = declared_max_m[a];
+    add_box_covering(0.5 * (lo + hi), hi - lo, 0.0);
+  }
+}
+
 double OccupancyGrid::occupied_distance(const Eigen::Vector3d& p, double radius_m) const noexcept {
   if (!p.allFinite() || !inside_world(p)) return 0.0;
   double best = std::min({radius_m, (p - min_m_).minCoeff(), (max_m_ - p).minCoeff()});

@@ -10,6 +10,7 @@ namespace apace {
 Result<PlanningWorld> build_world(const Scenario& s) {
   OccupancyGrid grid(s.world_min_m, s.world_max_m, s.resolution_m);
   for (const BoxObstacle& box : s.obstacles) grid.add_box_covering(box.center_m, box.size_m, box.yaw_rad);
+  grid.close_beyond(s.world_max_m);
   PlanningWorld world;
   world.esdf = Esdf(grid);
   world.features_m = s.features;

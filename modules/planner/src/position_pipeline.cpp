@@ -70,6 +70,31 @@ bool PositionPipeline::yaw_valid(const TrajectoryMetrics& m) const {
   return m.finite && m.max_yaw_rate_radps <= world_->limits.yaw_rate_max_radps * (1.0 + config_.validation.limit_tolerance);
 }
 
+AStarConfig PositionPipeline::relax_clearances(const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+                                               PlanSummary& summary) {
+  // A start or goal closer to obstacles than the search clearance (a replan near a wall) is
+  // still plannable: search and validate with the clearance that point actually has.
+  const Esdf& esdf = world_->esdf;
+  AStarConfig astar = config_.frontend.astar;
+  const double near = std::min(esdf.distance(start), esdf.distance(goal));
+  if (near < astar.clearance_m) {
+    astar.clearance_m = std::max(0.0, 0.9 * near);
+    summary.warnings.push_back("start or goal is " + std::to_string(near) +
+                               " m from obstacles, closer than the search clearance; clearance relaxed to " +
+                               std::to_string(astar.clearance_m) + " m");
+  }
+  // Validation asks for the clearance on the map's cubes (certified_distance), so a start or
+  // goal relaxes it by its own certified distance.
+  const double c = config_.validation.min_clearance_m;
+  const double near_cert = std::min(esdf.certified_distance(start, c), esdf.certified_distance(goal, c));
+  required_clearance_m_ = std::min(c, 0.9 * std::max(0.0, near_cert));
+  if (astar.clearance_m != astar_clearance_m_) {  // passability is recomputed only on change
+    astar_.configure(esdf, astar);
+    astar_clearance_m_ = astar.clearance_m;
+  }
+  return astar;
+}
+
 bool PositionPipeline::run_frontend(const PlanRequest& request, const PlanClock& clock, PlanSummary& summary,
                                     Trajectory* traj) {
   const Stopwatch watch;
@@ -107,27 +132,7 @@ bool PositionPipeline::run_frontend(const PlanRequest& request, const PlanClock&
     return finish(false, "failed");
   }
 
-  // A start or goal closer to obstacles than the search clearance (a replan near a wall) is
-  // still plannable: search and validate with the clearance that point actually has.
-  const double d_start = esdf.distance(start);
-  const double d_goal = esdf.distance(goal);
-  AStarConfig astar = config_.frontend.astar;
-  const double near = std::min(d_start, d_goal);
-  if (near < astar.clearance_m) {
-    astar.clearance_m = std::max(0.0, 0.9 * near);
-    summary.warnings.push_back("start or goal is " + std::to_string(near) +
-                               " m from obstacles, closer than the search clearance; clearance relaxed to " +
-                               std::to_string(astar.clearance_m) + " m");
-  }
-  // Validation asks for the clearance on the map's cubes (certified_distance), so a start or
-  // goal relaxes it by its own certified distance.
-  const double c = config_.validation.min_clearance_m;
-  const double near_cert = std::min(esdf.certified_distance(start, c), esdf.certified_distance(goal, c));
-  required_clearance_m_ = std::min(c, 0.9 * near_cert);
-  if (astar.clearance_m != astar_clearance_m_) {  // passability is recomputed only on change
-    astar_.configure(esdf, astar);
-    astar_clearance_m_ = astar.clearance_m;
-  }
+  const AStarConfig astar = relax_clearances(start, goal, summary);
 
   AStarStats stats;
   const double search_time_s = clock.stage_budget_s(config_.frontend.max_time_s, 0.0);

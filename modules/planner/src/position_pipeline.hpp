@@ -35,6 +35,9 @@ class PositionPipeline {
 
  private:
   bool run_frontend(const PlanRequest& request, const PlanClock& clock, PlanSummary& summary, Trajectory* traj);
+  // The search clearance and the validation clearance for this start and goal (relaxed near
+  // obstacles, with a warning); reconfigures A* when its clearance changes.
+  AStarConfig relax_clearances(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanSummary& summary);
   const PlanningWorld* world_ = nullptr;
   PlannerConfig config_;
   AStarSearch astar_;

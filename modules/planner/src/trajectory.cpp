@@ -16,26 +16,30 @@ TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, d
   const bool has_yaw = !traj.yaw.empty();
   m.duration_s = duration;
   m.min_clearance_m = std::numeric_limits<double>::infinity();
+  m.min_esdf_m = std::numeric_limits<double>::infinity();
   const int steps = std::max(1, static_cast<int>(std::ceil(duration / sample_dt_s)));
   const double needed = required_clearance_m + kClearanceSlackM;
+  const auto clearance_sample = [&](const Eigen::Vector3d& q) {
+    const double d = esdf.distance(q);
+    m.min_esdf_m = std::min(m.min_esdf_m, d);
+    m.min_clearance_m = std::min(m.min_clearance_m, esdf.certify(q, d, needed));
+  };
   Eigen::Vector3d prev = traj.position.position(0.0);
   double prev_t = 0.0;
   for (int i = 0; i <= steps; ++i) {
     const double t = std::min(duration, i * sample_dt_s);
     const Eigen::Vector3d p = traj.position.position(t);
     // Clearance between the limit samples, where they lie more than a clearance step apart.
-    const int sub = p.allFinite() && prev.allFinite() ? static_cast<int>(std::ceil((p - prev).norm() / kClearanceStepM)) : 1;
-    for (int k = 1; k < std::min(sub, 10000); ++k) {
-      const double ts = prev_t + (t - prev_t) * k / sub;
-      m.min_clearance_m = std::min(m.min_clearance_m, esdf.certified_distance(traj.position.position(ts), needed));
-    }
+    const double chord = p.allFinite() && prev.allFinite() ? (p - prev).norm() : 0.0;
+    const int sub = static_cast<int>(std::min(10000.0, std::ceil(chord / kClearanceStepM)));
+    for (int k = 1; k < sub; ++k) clearance_sample(traj.position.position(prev_t + (t - prev_t) * k / sub));
     prev_t = t;
     const Eigen::Vector3d v = traj.position.velocity(t);
     const Eigen::Vector3d a = traj.position.acceleration(t);
     if (!p.allFinite() || !v.allFinite() || !a.allFinite()) m.finite = false;
     m.length_m += (p - prev).norm();
     prev = p;
-    m.min_clearance_m = std::min(m.min_clearance_m, esdf.certified_distance(p, needed));
+    clearance_sample(p);
     m.max_speed_mps = std::max(m.max_speed_mps, v.norm());
     m.max_acc_mps2 = std::max(m.max_acc_mps2, a.norm());
     if (has_yaw) {

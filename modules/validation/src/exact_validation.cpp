@@ -14,8 +14,9 @@ std::string fmt(double v) {
   return os.str();
 }
 
-// Clearance along the position spline, sampled so consecutive points are at most step_m apart
-// (the distance field is 1-Lipschitz, so the true minimum is within step_m / 2 of the figure).
+// Clearance along the position spline, sampled so consecutive points are at most step_m apart;
+// intervals around samples within step_m / 2 of the requirement are sampled again 40 times
+// finer (the distance field is 1-Lipschitz, so elsewhere the true minimum cannot fall below).
 void measure_clearance(const PositionSpline& pos, const ExactGeometry& geometry, double step_m, double v_bound_mps,
                        ExactValidation& out) {
   const double duration = pos.duration();
@@ -23,12 +24,11 @@ void measure_clearance(const PositionSpline& pos, const ExactGeometry& geometry,
   const int steps = std::max(1, static_cast<int>(std::ceil(duration / dt)));
   out.min_clearance_exact_m = std::numeric_limits<double>::infinity();
   int nearest = -1;
-  for (int i = 0; i <= steps; ++i) {
-    const double t = std::min(duration, i * dt);
+  const auto sample = [&](double t) {
     const Eigen::Vector3d p = pos.position(t);
     if (!p.allFinite()) {
       out.finite = false;
-      continue;
+      return std::numeric_limits<double>::infinity();
     }
     const NearestObstacle n = geometry.nearest(p);
     if (n.distance_m < out.min_clearance_exact_m) {
@@ -37,8 +37,31 @@ void measure_clearance(const PositionSpline& pos, const ExactGeometry& geometry,
       out.min_clearance_point_m = p;
       nearest = n.obstacle;
     }
+    return n.distance_m;
+  };
+  for (int i = 0; i <= steps; ++i) {
+    const double t = std::min(duration, i * dt);
+    if (sample(t) >= out.required_clearance_m + 0.5 * step_m) continue;
+    for (int k = -39; k < 40; ++k) sample(std::clamp(t + dt * k / 40.0, 0.0, duration));
   }
   out.nearest_obstacle = geometry.obstacle_name(nearest);
+}
+
+// The start state and the goal at rest, as the request asks.
+void check_ends(const Trajectory& traj, const PlanRequest& request, ExactValidation& out) {
+  const PositionSpline& pos = traj.position;
+  const double end = pos.duration();
+  const StartState& s = request.start;
+  if ((pos.position(0.0) - s.position_m).norm() > 1e-3 || (pos.velocity(0.0) - s.velocity_mps).norm() > 1e-2 ||
+      (pos.acceleration(0.0) - s.acceleration_mps2).norm() > 5e-2) {
+    out.violations.push_back("does not begin in the requested start state (position " +
+                             fmt((pos.position(0.0) - s.position_m).norm()) + " m, velocity " +
+                             fmt((pos.velocity(0.0) - s.velocity_mps).norm()) + " m/s off)");
+  }
+  if ((pos.position(end) - request.goal_m).norm() > 1e-2 || pos.velocity(end).norm() > 1e-2) {
+    out.violations.push_back("does not end at the goal at rest (" + fmt((pos.position(end) - request.goal_m).norm()) +
+                             " m off, " + fmt(pos.velocity(end).norm()) + " m/s)");
+  }
 }
 
 void measure_limits(const Trajectory& traj, double sample_dt_s, ExactValidation& out) {
@@ -71,6 +94,7 @@ ExactLimits exact_limits(const PlannerConfig& config, const Scenario& scenario) 
   l.yaw_rate_max_radps = scenario.yaw_rate_max_radps;
   l.limit_tolerance = config.validation.limit_tolerance;
   l.sample_dt_s = config.validation.sample_dt_s;
+  l.map_resolution_m = scenario.resolution_m;
   return l;
 }
 
@@ -78,7 +102,8 @@ ExactValidation validate_exact(const Trajectory& traj, const ExactGeometry& geom
                                const PlanRequest& request) {
   ExactValidation out;
   const double near = std::min(geometry.distance(request.start.position_m), geometry.distance(request.goal_m));
-  out.required_clearance_m = std::min(limits.min_clearance_m, 0.9 * near);
+  const double near_on_map = std::max(0.0, near - std::sqrt(3.0) * limits.map_resolution_m);
+  out.required_clearance_m = std::min(limits.min_clearance_m, 0.9 * near_on_map);
   if (traj.position.empty()) {
     out.finite = false;
     out.violations.push_back("no trajectory");
@@ -89,6 +114,7 @@ ExactValidation validate_exact(const Trajectory& traj, const ExactGeometry& geom
   measure_clearance(traj.position, geometry, limits.clearance_step_m, std::max(out.max_speed_mps, limits.v_max_mps * tol),
                     out);
   if (!out.finite) out.violations.push_back("non-finite values along the trajectory");
+  check_ends(traj, request, out);
   if (traj.yaw.empty()) out.violations.push_back("no yaw trajectory");
   if (out.min_clearance_exact_m < out.required_clearance_m) {
     const Eigen::Vector3d& p = out.min_clearance_point_m;

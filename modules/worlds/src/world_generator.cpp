@@ -40,6 +40,7 @@ Status check_config(const WorldGenConfig& c) {
 std::vector<Eigen::Vector3d> solvable_path(const Scenario& s, const ExactGeometry& exact, const WorldGenConfig& c) {
   OccupancyGrid grid(s.world_min_m, s.world_max_m, s.resolution_m);
   for (const BoxObstacle& b : s.obstacles) grid.add_box_covering(b.center_m, b.size_m, b.yaw_rad);
+  grid.close_beyond(s.world_max_m);
   const Esdf esdf(grid);
   AStarSearch astar;
   const double clearance = c.clearance_m + s.resolution_m;

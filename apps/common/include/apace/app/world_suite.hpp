@@ -54,6 +54,10 @@ struct SuiteRow {
 Result<std::vector<SuiteRow>> run_world_suite(const SuiteOptions& options,
                                               const std::function<void(const std::string&)>& progress = {});
 
+// "valid", "invalid_exact" (ok on the planner's map, invalid on the exact geometry) or the
+// planner's status.
+std::string suite_outcome(const SuiteRow& row);
+
 // One group of rows: a mode, a planner and a family ("all" for every family).
 struct SuiteGroup {
   std::string mode, planner, family;

@@ -29,7 +29,11 @@ class Esdf {
   // distances, then trilinear interpolation), else the exact distance to the cubes
   // (OccupancyGrid::occupied_distance). On a grid whose cubes cover the obstacles
   // (add_box_covering) that certifies the true clearance.
-  double certified_distance(const Eigen::Vector3d& p_m, double needed_m) const noexcept;
+  double certified_distance(const Eigen::Vector3d& p_m, double needed_m) const noexcept {
+    return certify(p_m, distance(p_m), needed_m);
+  }
+  // The same from an already computed distance(p_m).
+  double certify(const Eigen::Vector3d& p_m, double esdf_m, double needed_m) const noexcept;
   // The ESDF's worst overestimate of the distance to the occupied cubes: sqrt(3) x resolution.
   double error_bound_m() const noexcept;
   // Returns the distance and writes its gradient (unit-ish vector, metres per metre).

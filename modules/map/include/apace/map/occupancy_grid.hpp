@@ -24,6 +24,11 @@ class OccupancyGrid {
   // the planner's map uses (a depth map marks the voxels its points fall in, the same sense).
   void add_box_covering(const Eigen::Vector3d& center_m, const Eigen::Vector3d& size_m, double yaw_rad);
 
+  // The grid snaps its far corner up to whole voxels; this marks the voxels that reach beyond
+  // the declared world corner (the walls, floor and ceiling there), so the occupied cubes cover
+  // the outside of the declared world too.
+  void close_beyond(const Eigen::Vector3d& declared_max_m);
+
   // Exact distance from p to the nearest occupied voxel cube or the world box's walls, looked
   // for within radius_m (radius_m when nothing is closer); 0 when p is inside an occupied
   // cube or outside the world. Costs (2 radius / resolution + 1)^3 voxel tests.

@@ -19,6 +19,7 @@ struct TrajectoryMetrics {
   // clearance asked for), sampled at most kClearanceStepM apart: >= that clearance only if
   // the curve keeps it from every occupied voxel cube.
   double min_clearance_m = 0.0;
+  double min_esdf_m = 0.0;          // smallest raw ESDF distance along the curve (same samples)
   double max_speed_mps = 0.0;
   double max_acc_mps2 = 0.0;
   double max_yaw_rate_radps = 0.0;  // 0 when the trajectory has no yaw yet
@@ -26,10 +27,12 @@ struct TrajectoryMetrics {
 };
 
 // Clearance samples lie at most this far apart along the curve. Between two samples at
-// distance >= r from an obstacle the curve may come closer by at most step^2 / (8 r): below
-// kClearanceSlackM for r >= 0.1 m, which validation adds to the clearance it asks for.
+// distance >= r + slack from a union of convex solids (the occupied cubes) a straight chord
+// comes no closer than sqrt((r + slack)^2 - step^2 / 4) >= r for slack >= step^2 / (8 r):
+// kClearanceSlackM covers r >= 2 cm; the curve leaves its chord by at most a dt^2 / 8
+// (0.04 mm at 3.5 m/s^2 and 10 ms). Validation adds the slack to the clearance it asks for.
 inline constexpr double kClearanceStepM = 0.02;
-inline constexpr double kClearanceSlackM = 0.0005;
+inline constexpr double kClearanceSlackM = 0.0025;
 
 // Samples the trajectory every sample_dt_s (and at its end); clearance is certified against
 // required_clearance_m (0: only contact is certified).

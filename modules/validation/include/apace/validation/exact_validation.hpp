@@ -21,6 +21,7 @@ struct ExactLimits {
   double limit_tolerance = 0.02;  // relative slack on the three limits, as the planner's validation
   double sample_dt_s = 0.01;      // limits are sampled at this period
   double clearance_step_m = 0.005;  // clearance is sampled at most this far apart along the path
+  double map_resolution_m = 0.1;    // the planner's map (the scenario's resolution_m), for relaxation
 };
 
 // The limits a planner with `config` promises on `scenario`'s vehicle.
@@ -39,7 +40,10 @@ struct ExactValidation {
 };
 
 // A start or goal closer to an obstacle than min_clearance_m relaxes the required clearance
-// to 0.9 x that distance, as the planner does (a replan near a wall must be able to leave).
+// (a replan near a wall must be able to leave), as the planner does on its map: to 0.9 x the
+// distance less the map's worst error (sqrt(3) x resolution), which is the least the planner's
+// own relaxation can ask. Samples within half a step of the requirement are refined 40-fold.
+// The trajectory must also begin in the requested start state and end at the goal at rest.
 ExactValidation validate_exact(const Trajectory& trajectory, const ExactGeometry& geometry, const ExactLimits& limits,
                                const PlanRequest& request);
 
