@@ -33,8 +33,12 @@ void set_end_to_end(Rng& rng, Scenario& s) {
   const double w = s.world_max_m.y() - s.world_min_m.y();
   const double h = s.world_max_m.z();
   const double z_hi = std::max(1.0, std::min(2.0, h - 1.0));
-  s.start_position_m = Eigen::Vector3d(s.world_min_m.x() + 1.5, rng.uniform(-0.25 * w, 0.25 * w), rng.uniform(1.0, z_hi));
-  s.goal_position_m = Eigen::Vector3d(s.world_max_m.x() - 1.5, rng.uniform(-0.25 * w, 0.25 * w), rng.uniform(1.0, z_hi));
+  // One draw per statement: the order of evaluation of function arguments is unspecified, and
+  // would make the same seed give other worlds on another compiler or architecture.
+  const double y0 = rng.uniform(-0.25 * w, 0.25 * w), z0 = rng.uniform(1.0, z_hi);
+  const double y1 = rng.uniform(-0.25 * w, 0.25 * w), z1 = rng.uniform(1.0, z_hi);
+  s.start_position_m = Eigen::Vector3d(s.world_min_m.x() + 1.5, y0, z0);
+  s.goal_position_m = Eigen::Vector3d(s.world_max_m.x() - 1.5, y1, z1);
 }
 
 void draw_family(WorldFamily family, Rng& rng, const WorldGenConfig& config, Scenario& s) {

@@ -15,8 +15,9 @@ void draw_pillar_forest(Rng& rng, Scenario& s) {
   for (int i = 0; i < count; ++i) {
     const double side = rng.uniform(0.3, 0.8);
     const double x = rng.uniform(3.0, length - 3.0), y = rng.uniform(-0.5 * width + 0.5, 0.5 * width - 0.5);
-    add_floor_box(s, "pillar_" + std::to_string(i), x, y, side, side, height + 0.2, rng.uniform(0.0, M_PI_2),
-                  rich_or_none(rng, 0.7));
+    const double yaw = rng.uniform(0.0, M_PI_2);
+    const Texture texture = rich_or_none(rng, 0.7);
+    add_floor_box(s, "pillar_" + std::to_string(i), x, y, side, side, height + 0.2, yaw, texture);
   }
   set_end_to_end(rng, s);
 }
@@ -43,8 +44,10 @@ void scatter_boxes(Rng& rng, Scenario& s, int count, double min_m, double max_m,
   for (int i = 0; i < count; ++i) {
     const double sx = rng.uniform(min_m, max_m), sy = rng.uniform(min_m, max_m);
     const double h = rng.uniform(0.5, std::min(3.0, hi.z()));
-    add_floor_box(s, "box_" + std::to_string(i), rng.uniform(lo.x() + 3.5, hi.x() - 3.5),
-                  rng.uniform(lo.y() + 0.5, hi.y() - 0.5), sx, sy, h, rng.uniform(0.0, M_PI), rich_or_none(rng, rich_share));
+    const double x = rng.uniform(lo.x() + 3.5, hi.x() - 3.5), y = rng.uniform(lo.y() + 0.5, hi.y() - 0.5);
+    const double yaw = rng.uniform(0.0, M_PI);
+    const Texture texture = rich_or_none(rng, rich_share);
+    add_floor_box(s, "box_" + std::to_string(i), x, y, sx, sy, h, yaw, texture);
   }
 }
 
@@ -92,14 +95,17 @@ void draw_box_piles(Rng& rng, Scenario& s) {
     const Eigen::Vector3d c = a + (b - a) * rng.uniform(0.3, 0.7);
     const int boxes = 3 + static_cast<int>(rng.below(3));
     for (int i = 0; i < boxes; ++i) {
-      add_floor_box(s, "pile" + std::to_string(p) + "_" + std::to_string(i), c.x() + rng.uniform(-1.0, 1.0),
-                    c.y() + rng.uniform(-1.0, 1.0), rng.uniform(0.8, 1.6), rng.uniform(0.8, 1.6),
-                    rng.uniform(0.8, std::min(3.3, height - 0.5)), rng.uniform(0.0, 0.6), Texture::kRich);
+      const double dx = rng.uniform(-1.0, 1.0), dy = rng.uniform(-1.0, 1.0);
+      const double sx = rng.uniform(0.8, 1.6), sy = rng.uniform(0.8, 1.6);
+      const double h = rng.uniform(0.8, std::min(3.3, height - 0.5)), yaw = rng.uniform(0.0, 0.6);
+      add_floor_box(s, "pile" + std::to_string(p) + "_" + std::to_string(i), c.x() + dx, c.y() + dy, sx, sy, h, yaw,
+                    Texture::kRich);
     }
   }
   const Eigen::Vector3d g = a + (b - a) * rng.uniform(0.15, 0.3);
-  add_floor_box(s, "grid_box", g.x(), g.y() + (rng.uniform01() < 0.5 ? -1.0 : 1.0) * rng.uniform(1.0, 1.8), 1.2, 1.2,
-                1.8, 0.0, Texture::kGrid);
+  const double side = rng.uniform01() < 0.5 ? -1.0 : 1.0;
+  const double offset = side * rng.uniform(1.0, 1.8);
+  add_floor_box(s, "grid_box", g.x(), g.y() + offset, 1.2, 1.2, 1.8, 0.0, Texture::kGrid);
   const int small = 1 + static_cast<int>(rng.below(3));
   for (int i = 0; i < small; ++i) {
     const Eigen::Vector3d q = a + (b - a) * rng.uniform(0.6, 0.9);

@@ -50,9 +50,10 @@ void draw_rooms_doors(Rng& rng, Scenario& s) {
     const int items = static_cast<int>(rng.below(4));
     for (int i = 0; i < items; ++i) {
       const double sx = rng.uniform(0.5, 1.5), sy = rng.uniform(0.5, 1.5);
-      add_floor_box(s, "room" + std::to_string(r) + "_box_" + std::to_string(i), x + rng.uniform(1.5, len - 1.5),
-                    rng.uniform(-0.5 * width + 0.5, 0.5 * width - 0.5), sx, sy, rng.uniform(0.5, 2.0),
-                    rng.uniform(0.0, M_PI), rich_or_none(rng, 0.8));
+      const double bx = x + rng.uniform(1.5, len - 1.5), by = rng.uniform(-0.5 * width + 0.5, 0.5 * width - 0.5);
+      const double h = rng.uniform(0.5, 2.0), yaw = rng.uniform(0.0, M_PI);
+      const Texture texture = rich_or_none(rng, 0.8);
+      add_floor_box(s, "room" + std::to_string(r) + "_box_" + std::to_string(i), bx, by, sx, sy, h, yaw, texture);
     }
     x += len;
   }
@@ -74,8 +75,10 @@ void draw_warehouse(Rng& rng, Scenario& s) {
     while (x < length - 4.0) {
       const double len = std::min(rng.uniform(4.0, 8.0), length - 4.0 - x);
       if (len > 1.0) {
-        add_floor_box(s, "shelf_" + std::to_string(r) + "_" + std::to_string(seg++), x + 0.5 * len, y, len, depth,
-                      rng.uniform(2.5, height - 0.5), 0.0, rich_or_none(rng, 0.8));
+        const double h = rng.uniform(2.5, height - 0.5);
+        const Texture texture = rich_or_none(rng, 0.8);
+        add_floor_box(s, "shelf_" + std::to_string(r) + "_" + std::to_string(seg++), x + 0.5 * len, y, len, depth, h,
+                      0.0, texture);
       }
       x += len + rng.uniform(1.5, 2.5);
     }
@@ -87,8 +90,10 @@ void draw_warehouse(Rng& rng, Scenario& s) {
   int a1 = static_cast<int>(rng.below(static_cast<std::uint64_t>(aisles - 1)));
   if (a1 >= a0) ++a1;
   const double z_hi = std::min(2.5, height - 1.0);
-  s.start_position_m = Eigen::Vector3d(rng.uniform(5.0, 0.5 * length), aisle_y(a0), rng.uniform(1.0, z_hi));
-  s.goal_position_m = Eigen::Vector3d(rng.uniform(0.5 * length, length - 5.0), aisle_y(a1), rng.uniform(1.0, z_hi));
+  const double x0 = rng.uniform(5.0, 0.5 * length), z0 = rng.uniform(1.0, z_hi);
+  const double x1 = rng.uniform(0.5 * length, length - 5.0), z1 = rng.uniform(1.0, z_hi);
+  s.start_position_m = Eigen::Vector3d(x0, aisle_y(a0), z0);
+  s.goal_position_m = Eigen::Vector3d(x1, aisle_y(a1), z1);
 }
 
 }  // namespace apace::worlds_detail

@@ -68,7 +68,8 @@ void draw_start_motion(Rng& rng, const WorldGenConfig& c, const ExactGeometry& e
     const Eigen::Vector3d ahead = s.start_position_m + dir * (1.5 * stop_m + 0.5);
     if (segment_clearance(exact, s.start_position_m, ahead) >= c.clearance_m + 0.1) {
       s.start_velocity_mps = dir * speed;
-      const Eigen::Vector3d a(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-0.3, 0.3));
+      const double ax = rng.uniform(-1.0, 1.0), ay = rng.uniform(-1.0, 1.0), az = rng.uniform(-0.3, 0.3);
+      const Eigen::Vector3d a(ax, ay, az);
       s.start_acceleration_mps2 = a * (0.2 * s.a_max_mps2 / std::max(1.0, a.norm()));
       s.start_yaw_rad = std::atan2(dir.y(), dir.x()) + rng.uniform(-0.5, 0.5);
       return;
