@@ -62,8 +62,8 @@ Status PositionPipeline::add_extra_term(PositionCostTerm* term, double weight) {
 
 bool PositionPipeline::position_valid(const TrajectoryMetrics& m) const {
   const double tol = 1.0 + config_.validation.limit_tolerance;
-  return m.finite && m.min_clearance_m >= required_clearance_m_ + kClearanceSlackM && m.max_speed_mps <= world_->limits.v_max_mps * tol &&
-         m.max_acc_mps2 <= world_->limits.a_max_mps2 * tol;
+  return m.finite && m.min_clearance_m >= required_clearance_m_ + kClearanceSlackM &&
+         m.max_speed_mps <= world_->limits.v_max_mps * tol && m.max_acc_mps2 <= world_->limits.a_max_mps2 * tol;
 }
 
 bool PositionPipeline::yaw_valid(const TrajectoryMetrics& m) const {

@@ -6,6 +6,7 @@
 #include "apace/frontend/astar.hpp"
 #include "apace/frontend/initial_trajectory.hpp"
 #include "apace/map/esdf.hpp"
+#include "apace/planner/planning_world.hpp"
 #include "apace/scenario/exact_geometry.hpp"
 #include "families.hpp"
 
@@ -38,10 +39,10 @@ Status check_config(const WorldGenConfig& c) {
 // The A* path at the clearance plus one voxel (a voxel-centre path then keeps the exact
 // clearance too), shortcut; empty when there is none or it fails the exact check.
 std::vector<Eigen::Vector3d> solvable_path(const Scenario& s, const ExactGeometry& exact, const WorldGenConfig& c) {
-  OccupancyGrid grid(s.world_min_m, s.world_max_m, s.resolution_m);
-  for (const BoxObstacle& b : s.obstacles) grid.add_box_covering(b.center_m, b.size_m, b.yaw_rad);
-  grid.close_beyond(s.world_max_m);
-  const Esdf esdf(grid);
+  // The planners' own map of the world (build_world), so the check sees what they will see.
+  const auto world = build_world(s);
+  if (!world) return {};
+  const Esdf& esdf = world->esdf;
   AStarSearch astar;
   const double clearance = c.clearance_m + s.resolution_m;
   astar.configure(esdf, AStarConfig{clearance, 4'000'000, true, 1.0});
