@@ -219,6 +219,49 @@ TEST(PawYawOptimizer, YawRateWithinTheLimitAfterOptimization) {
   EXPECT_GT(restarted, 0);  // the weak penalty needed the stiffer re-runs at least once
 }
 
+// Every reading moves this clock on by a millisecond: time passes with the work done.
+class TickOnRead final : public MonotonicClock {
+ public:
+  double now_s() const noexcept override { return now += 0.001; }
+  mutable double now = 0.0;
+};
+
+TEST(PawYawOptimizer, RateRestartsShareOneTimeBudget) {
+  const ClusterScene scene;
+  Rng rng(9);
+  std::vector<Eigen::Vector3d> cloud = scene.landmarks;
+  for (int i = 0; i < 20; ++i) cloud.emplace_back(rng.uniform(-2, 22), rng.uniform(-6, 6), rng.uniform(0, 3));
+  const PawYawProblem problem{&scene.pos, cloud, 0.5, 0.0, 0.4};
+  const auto run = [&](double max_time_s) {
+    PawYawConfig cfg = small_config();
+    cfg.budget.max_evaluations = 80;
+    cfg.budget.max_time_s = max_time_s;
+    cfg.camera_rate_hz = 10.0;
+    cfg.w_rate = 1e2;  // weak: the stiffer re-runs are needed (see the test above)
+    PawYawOptimizer opt;
+    EXPECT_TRUE(opt.configure(60, cfg));
+    TickOnRead clock;
+    opt.set_clock(&clock);
+    YawSpline yaw;
+    auto r = opt.optimize(problem, &yaw);
+    EXPECT_TRUE(r);
+    return r ? *r : PawYawResult{};
+  };
+  const PawYawResult unlimited = run(0.0);
+  ASSERT_GT(unlimited.rate_restarts, 0);
+  // With a limit the clock is read once per evaluation: these re-runs would take > 0.2 s.
+  ASSERT_GT(unlimited.minimizer.evaluations, 200);
+  // The first run (80 evaluations) fits in 0.1 s; the re-run gets only what it leaves.
+  const PawYawResult limited = run(0.1);
+  EXPECT_GE(limited.rate_restarts, 1);
+  EXPECT_LE(limited.minimizer.time_s, 0.1 + 0.002);
+  EXPECT_LE(limited.minimizer.evaluations, 100);
+  EXPECT_EQ(limited.minimizer.reason, StopReason::kTimeBudget);
+  std::printf("ticking clock: unlimited %d evaluations over %d re-runs, limited to 0.1 s: %.3f s, %d over %d\n",
+              unlimited.minimizer.evaluations, unlimited.rate_restarts, limited.minimizer.time_s,
+              limited.minimizer.evaluations, limited.rate_restarts);
+}
+
 TEST(PawYawOptimizer, VelocityGuideFollowsTheHeading) {
   PositionSpline::ControlPoints q(3, 30);
   for (int i = 0; i < 30; ++i) q.col(i) = Eigen::Vector3d(1.0, 1.0, 0.0) * 0.3 * (i - 1) + Eigen::Vector3d(0, 0, 1);

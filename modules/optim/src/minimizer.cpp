@@ -6,7 +6,6 @@
 #include <cmath>
 #include <limits>
 
-#include "apace/core/stopwatch.hpp"
 
 namespace apace {
 
@@ -54,14 +53,27 @@ struct MinimizerCallback {
       std::copy(x, x + n, self->best_x_.begin());
     }
     // NLopt's maxeval counts every call; stopping ourselves also covers its line searches.
+    // The time budget is checked here too, on the injected clock (NLopt's maxtime reads the
+    // wall clock itself), after every evaluation as NLopt would.
     if (self->evaluations_ >= self->max_evaluations_) nlopt_force_stop(static_cast<nlopt_opt>(self->opt_));
+    if (self->out_of_time()) {
+      self->time_expired_ = true;
+      nlopt_force_stop(static_cast<nlopt_opt>(self->opt_));
+    }
     return f;
   }
 };
 
+void Minimizer::set_clock(const MonotonicClock* clock) noexcept { clock_ = clock != nullptr ? clock : &steady_clock(); }
+
+bool Minimizer::out_of_time() const noexcept {
+  return max_time_s_ > 0.0 && clock_->now_s() - start_s_ >= max_time_s_;
+}
+
 MinimizeResult Minimizer::minimize(Objective& objective, std::span<double> x, const MinimizerBudget& budget) {
   MinimizeResult result;
-  const Stopwatch clock;
+  start_s_ = clock_->now_s();
+  max_time_s_ = budget.max_time_s;
   const auto n = static_cast<unsigned>(x.size());
   if (n == 0 || budget.max_evaluations <= 0) return result;  // kSkipped
   if (n > best_x_.size()) {
@@ -72,6 +84,7 @@ MinimizeResult Minimizer::minimize(Objective& objective, std::span<double> x, co
   evaluations_ = 0;
   max_evaluations_ = budget.max_evaluations;
   numerical_trouble_ = false;
+  time_expired_ = false;
   best_f_ = std::numeric_limits<double>::infinity();
   std::copy(x.begin(), x.end(), best_x_.begin());
 
@@ -86,8 +99,10 @@ MinimizeResult Minimizer::minimize(Objective& objective, std::span<double> x, co
   double restart_f = best_f_;
   for (int restart = 0; restart <= kMaxRestarts; ++restart) {
     const int evals_left = max_evaluations_ - evaluations_;
-    const double time_left = budget.max_time_s > 0.0 ? budget.max_time_s - clock.elapsed_s() : 0.0;
-    if (evals_left <= 0 || (budget.max_time_s > 0.0 && time_left <= 0.0)) break;
+    if (evals_left <= 0 || time_expired_ || out_of_time()) {
+      time_expired_ = time_expired_ || (evals_left > 0);
+      break;
+    }
     nlopt_opt opt = nlopt_create(NLOPT_LD_LBFGS, n);
     if (opt == nullptr) {
       code = NLOPT_OUT_OF_MEMORY;
@@ -96,7 +111,6 @@ MinimizeResult Minimizer::minimize(Objective& objective, std::span<double> x, co
     opt_ = opt;
     nlopt_set_min_objective(opt, &MinimizerCallback::call, this);
     nlopt_set_maxeval(opt, evals_left + 1);
-    if (budget.max_time_s > 0.0) nlopt_set_maxtime(opt, time_left);
     if (budget.xtol_rel > 0.0) nlopt_set_xtol_rel(opt, budget.xtol_rel);
     if (budget.ftol_rel > 0.0) nlopt_set_ftol_rel(opt, budget.ftol_rel);
     if (budget.lbfgs_memory > 0) nlopt_set_vector_storage(opt, static_cast<unsigned>(budget.lbfgs_memory));
@@ -105,6 +119,7 @@ MinimizeResult Minimizer::minimize(Objective& objective, std::span<double> x, co
     code = nlopt_optimize(opt, x.data(), &f_final);
     nlopt_destroy(opt);
     opt_ = nullptr;
+    if (restart == 0) result.first_run_cost = best_f_;
     const bool stalled = code == NLOPT_FAILURE || code == NLOPT_ROUNDOFF_LIMITED;
     if (!stalled || numerical_trouble_) break;
     const bool gained = best_f_ < restart_f - 1e-12 * std::max(1.0, std::abs(restart_f));
@@ -117,15 +132,15 @@ MinimizeResult Minimizer::minimize(Objective& objective, std::span<double> x, co
   result.nlopt_code = static_cast<int>(code);
   result.evaluations = evaluations_;
   result.best_cost = best_f_;
-  result.time_s = clock.elapsed_s();
+  result.time_s = clock_->now_s() - start_s_;
   if (numerical_trouble_) {
     result.reason = StopReason::kNumerical;
+  } else if (time_expired_) {
+    result.reason = StopReason::kTimeBudget;
   } else if (code == NLOPT_FAILURE || code == NLOPT_ROUNDOFF_LIMITED) {
     result.reason = StopReason::kStalled;
   } else if (code == NLOPT_MAXEVAL_REACHED || (code == NLOPT_FORCED_STOP && evaluations_ >= max_evaluations_)) {
     result.reason = StopReason::kMaxIterations;
-  } else if (code == NLOPT_MAXTIME_REACHED) {
-    result.reason = StopReason::kTimeBudget;
   } else if (code > 0) {
     result.reason = StopReason::kConverged;
   } else {

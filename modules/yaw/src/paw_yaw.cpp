@@ -292,8 +292,13 @@ Result<PawYawResult> PawYawOptimizer::optimize(const PawYawProblem& problem, Yaw
   std::copy(init_.begin(), init_.begin() + kFixedStart, work_.begin());
   const std::span<const double> xi(work_.data(), n);
   FreeObjective objective(this);
+  const double total_time_s = config_.budget.max_time_s;
+  double spent_s = 0.0;
   for (int attempt = 0;; ++attempt) {
-    const MinimizeResult r = minimizer_.minimize(objective, x, config_.budget);
+    MinimizerBudget budget = config_.budget;
+    if (total_time_s > 0.0) budget.max_time_s = total_time_s - spent_s;
+    const MinimizeResult r = minimizer_.minimize(objective, x, budget);
+    spent_s += r.time_s;
     if (attempt == 0) result.minimizer = r;
     result.minimizer.reason = r.reason;
     result.minimizer.best_cost = r.best_cost;
@@ -309,6 +314,10 @@ Result<PawYawResult> PawYawOptimizer::optimize(const PawYawProblem& problem, Yaw
       result.max_rate_ctrl_radps = std::max(result.max_rate_ctrl_radps, std::abs(xi[i + 1] - xi[i]) / dt_);
     }
     if (result.max_rate_ctrl_radps <= rate_max_ || attempt >= config_.rate_restarts) break;
+    if (total_time_s > 0.0 && spent_s >= total_time_s) {
+      result.minimizer.reason = StopReason::kTimeBudget;
+      break;
+    }
     w_rate_ *= 10.0;
     ++result.rate_restarts;
   }

@@ -46,8 +46,8 @@
 // soft, and deliberately not stiff at first (a stiff one slows L-BFGS down a lot): if after a
 // run a rate control point still exceeds the true limit, the run is repeated from its result
 // with w_rate x 10 (penalty continuation), at most rate_restarts = 3 times. So one optimize()
-// uses at most budget.max_evaluations x (1 + rate_restarts) evaluations (and as many
-// budget.max_time_s when that is set).
+// uses at most budget.max_evaluations x (1 + rate_restarts) evaluations; budget.max_time_s,
+// when set, bounds the whole optimize(): the re-runs share it, each getting what is left.
 // Gradient: analytic, chained through the frames' basis weights. Solver: NLopt L-BFGS via
 // apace::Minimizer with config.budget (default 200 evaluations, no time limit). Initial guess:
 // the velocity-direction yaw (velocity_yaw_guide) at the knots, rate-limited, as control
@@ -146,6 +146,8 @@ class PawYawOptimizer {
 
   // set_problem() + L-BFGS from the initial guess. The result is in *spline.
   Result<PawYawResult> optimize(const PawYawProblem& problem, YawSpline* spline);
+  // The clock the time budget is measured on (Minimizer::set_clock).
+  void set_clock(const MonotonicClock* clock) noexcept { minimizer_.set_clock(clock); }
 
  private:
   class FreeObjective;
