@@ -71,7 +71,8 @@ int main(int argc, char** argv) {
   PerceptionMetrics perception;
   ExactValidation exact;
   if (result.has_trajectory) {
-    perception = measure_perception(result.trajectory, inputs->world->features_m, inputs->world->camera);
+    const GridLineOfSight line_of_sight(&inputs->world->esdf.grid());
+    perception = measure_perception(result.trajectory, inputs->world->features_m, inputs->world->camera, &line_of_sight);
     exact = validate_exact(result.trajectory, ExactGeometry(inputs->scenario), exact_limits(config, inputs->scenario),
                            request);
   }

@@ -43,17 +43,17 @@ validation:                 # a trajectory failing these is never returned as ok
   limit_tolerance: 0.02     # relative slack on speed, acceleration and yaw-rate limits
 
 apace:                      # the paper's method (--planner apace)
-  w_vc: 0.05                # lambda_vc: vertical covisibility f_vc (a sum over features)
-  w_para: 0.5               # lambda_para: parallax f_para
+  w_vc: 4.5                 # lambda_vc: vertical covisibility f_vc (a plan mean over features)
+  w_para: 45.0              # lambda_para: parallax f_para (a plan mean)
   a1: 10.0                  # f_vc potential gain [1/rad^2]
   a2: 20.0                  # f_para potential gain [1/rad^2]
   rho_max_deg: 10.0         # acceptable parallax between frames; rho_thr = rate * rho_max * dt
   feature_voxel_m: 0.5      # planning cloud: one feature per voxel
   position_max_evaluations: 150
-  max_features_per_pair: 512
+  max_features_per_pair: 64 # K: features per knot pair, stratified over voxels, weighted
   yaw_samples: 12           # yaw candidates per knot (raised so spacing <= yaw_rate_max * dt)
   w_guide: 0.5              # lambda1: pull to the searched yaw primitives
-  w_covisibility: 0.5       # lambda2: covisibility reward
+  w_covisibility: 13.0      # lambda2: covisibility reward (a plan mean)
   search_max_time_s: 0.05
   yaw_w_smooth: 1.0
   yaw_w_rate: 10.0

@@ -27,6 +27,7 @@ apace_test_if(apace_yaw paw_yaw_test SOURCES paw_yaw_test.cpp DEPS apace::yaw ap
 apace_test_if(apace_planner planner_test SOURCES planner_test.cpp DEPS apace::planner apace::scenario)
 apace_test_if(apace_planner plan_trace_test SOURCES plan_trace_test.cpp DEPS apace::planner apace::scenario)
 apace_test_if(apace_planner yaw_covisibility_test SOURCES yaw_covisibility_test.cpp DEPS apace::planner apace_test_support)
+apace_test_if(apace_planner perception_bounds_test SOURCES perception_bounds_test.cpp DEPS apace::planner apace_test_support)
 if(TARGET apace-plan)
   apace_test(apace_plan_test SOURCES apace_plan_test.cpp DEPS apace::planner LABELS integration)
   add_dependencies(apace_plan_test apace-plan)

@@ -36,7 +36,10 @@ Planned plan_with(const std::string& name, const Scenario& s, const PlannerConfi
     return out;
   }
   out.result = (*planner)->plan(request_for(s));
-  if (out.result.has_trajectory) out.perception = measure_perception(out.result.trajectory, world->features_m, world->camera);
+  const GridLineOfSight line_of_sight(&world->esdf.grid());
+  if (out.result.has_trajectory) {
+    out.perception = measure_perception(out.result.trajectory, world->features_m, world->camera, &line_of_sight);
+  }
   return out;
 }
 
@@ -106,6 +109,22 @@ TEST_F(PaperRoom, SameInputGivesBitIdenticalApacePlans) {
   EXPECT_TRUE((a.yaw.control_points().array() == b.yaw.control_points().array()).all());
 }
 
+TEST_F(PaperRoom, YawSamplesSetTheSearchResolution) {
+  PlannerConfig config = deterministic_config();
+  config.apace.yaw_samples = 48;
+  const Planned fine = plan_with("apace", *scenario_, config);
+  ASSERT_TRUE(fine.result.ok()) << fine.result.summary.message;
+  ASSERT_EQ(fine.result.summary.stages.size(), 4u);
+  // Edges scored: candidates^2 per knot pair. At 12 samples the rate limit raises the count
+  // to ceil(2 pi / (yaw_rate_max dt)); 48 is above that here, so it sets the count.
+  const int knots = fine.result.trajectory.position.num_knot_points();
+  const double step = scenario_->yaw_rate_max_radps * fine.result.trajectory.position.dt();
+  const int coarse_n = static_cast<int>(std::ceil(2.0 * M_PI / step - 1e-9));
+  ASSERT_LT(coarse_n, 48);
+  EXPECT_EQ(apace_->result.summary.stages[2].iterations, coarse_n * coarse_n * (knots - 2) + coarse_n);
+  EXPECT_EQ(fine.result.summary.stages[2].iterations, 48 * 48 * (knots - 2) + 48);
+}
+
 TEST(ApacePlanner, EmptyFeatureCloudGivesAValidTrajectoryWithAWarning) {
   auto s = load_scenario(kPaperRoom);
   ASSERT_TRUE(s);
@@ -142,6 +161,11 @@ TEST(PawPlanner, KeepsThePerceptionAgnosticPathAndRespectsTheYawRate) {
                pag.result.trajectory.position.control_points().array()).all());
   EXPECT_LE(paw.result.summary.metrics.max_yaw_rate_radps, s->yaw_rate_max_radps * 1.02);
   EXPECT_GT(paw.result.summary.stages.back().iterations, 0);
+  // The same down-sampled cloud as APACE's, not the raw one.
+  const Planned apace = plan_with("apace", *s, config);
+  EXPECT_EQ(paw.result.summary.planning_features, apace.result.summary.planning_features);
+  EXPECT_GT(paw.result.summary.planning_features, 0);
+  EXPECT_LT(paw.result.summary.planning_features, static_cast<int>(s->features.size()));
 }
 
 }  // namespace

@@ -1,3 +1,4 @@
+// StratifiedSubset: bounded, spread-out feature subsets with weights that count every candidate.
 // FeatureCloud: ball queries against brute force (radius, order, truncation), voxel
 // down-sampling (one point per occupied voxel, deterministic), empty clouds, non-finite
 // input, capacity and configuration errors, and no heap allocation while querying.
@@ -12,6 +13,7 @@
 
 #include "apace/core/rng.hpp"
 #include "apace/features/feature_cloud.hpp"
+#include "apace/features/stratified_subset.hpp"
 #include "support/alloc_counter.hpp"
 
 namespace apace {
@@ -277,6 +279,167 @@ TEST(FeatureCloud, QueryAllocatesNothing) {
   }
   EXPECT_EQ(counter.count(), 0u);
   EXPECT_GT(total, 0u);
+}
+
+// ---- StratifiedSubset -------------------------------------------------------------------
+
+std::vector<std::int32_t> all_ids(std::size_t n) {
+  std::vector<std::int32_t> ids(n);
+  for (std::size_t i = 0; i < n; ++i) ids[i] = static_cast<std::int32_t>(i);
+  return ids;
+}
+
+TEST(StratifiedSubset, WithRoomForAllEveryCandidateIsKeptWithWeightOne) {
+  Rng rng(3);
+  const auto pts = random_points(rng, 50, Eigen::Vector3d(-3, -3, -1), Eigen::Vector3d(3, 3, 1));
+  StratifiedSubset subset;
+  ASSERT_TRUE(subset.configure(100));
+  std::vector<std::int32_t> ids(64);
+  std::vector<double> w(64);
+  const auto cand = all_ids(pts.size());
+  ASSERT_EQ(subset.select(pts, cand, Eigen::Vector3d::Zero(), ids, w), 50u);
+  for (std::size_t k = 0; k < 50; ++k) {
+    EXPECT_EQ(ids[k], static_cast<std::int32_t>(k));
+    EXPECT_EQ(w[k], 1.0);
+  }
+}
+
+TEST(StratifiedSubset, SpreadsOverDirectionsInsteadOfTakingTheLowestIndices) {
+  // 1000 features in a tight cluster ahead, listed first, and 10 to the left: each inside
+  // one direction cell (azimuth pi/8 and 5 pi/8, elevation about 14 deg, cell centres).
+  Rng rng(4);
+  const auto cluster = [&](int n, double azimuth) {
+    const Eigen::Vector3d c = 3.5 * Eigen::Vector3d(std::cos(azimuth), std::sin(azimuth), 0.26);
+    return random_points(rng, n, c - Eigen::Vector3d::Constant(0.1), c + Eigen::Vector3d::Constant(0.1));
+  };
+  auto pts = cluster(1000, M_PI / 8.0);
+  const auto left = cluster(10, 5.0 * M_PI / 8.0);
+  pts.insert(pts.end(), left.begin(), left.end());
+  StratifiedSubset subset;
+  ASSERT_TRUE(subset.configure(pts.size()));
+  std::vector<std::int32_t> ids(20);
+  std::vector<double> w(20);
+  const auto cand = all_ids(pts.size());
+  ASSERT_EQ(subset.select(pts, cand, Eigen::Vector3d::Zero(), ids, w), 20u);
+  int from_left = 0, max_ahead = 0;
+  double total = 0.0;
+  for (std::size_t k = 0; k < 20; ++k) {
+    if (k > 0) {
+      EXPECT_LT(ids[k - 1], ids[k]);
+    }
+    total += w[k];
+    if (ids[k] >= 1000) {
+      ++from_left;
+    } else {
+      max_ahead = std::max(max_ahead, static_cast<int>(ids[k]));
+    }
+  }
+  EXPECT_GE(from_left, 5);    // the sparse direction is represented...
+  EXPECT_GT(max_ahead, 500);  // ...and the dense one by picks from all over, not its first ten
+  EXPECT_NEAR(total, 1010.0, 1e-9);  // the weights count every candidate once
+}
+
+// Weighted subset sums estimate the full sum of a smooth per-feature quantity.
+TEST(StratifiedSubset, WeightedSumsEstimateTheFullSum) {
+  Rng rng(5);
+  const auto pts = random_points(rng, 4000, Eigen::Vector3d(-5, -5, -2), Eigen::Vector3d(5, 5, 2));
+  const auto value = [](const Eigen::Vector3d& p) { return 1.0 + std::sin(p.x()) * std::cos(0.5 * p.y()) + 0.1 * p.z(); };
+  double full = 0.0;
+  for (const auto& p : pts) full += value(p);
+  StratifiedSubset subset;
+  ASSERT_TRUE(subset.configure(pts.size()));
+  std::vector<std::int32_t> ids(96);
+  std::vector<double> w(96);
+  const auto cand = all_ids(pts.size());
+  const std::size_t n = subset.select(pts, cand, Eigen::Vector3d(0.5, -0.2, 0.1), ids, w);
+  ASSERT_EQ(n, 96u);
+  double estimate = 0.0, weights = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    estimate += w[k] * value(pts[static_cast<std::size_t>(ids[k])]);
+    weights += w[k];
+  }
+  EXPECT_NEAR(weights, 4000.0, 1e-6);
+  EXPECT_NEAR(estimate / full, 1.0, 0.1);  // 96 random picks would have a standard error of ~5 %
+}
+
+class EvenIdsOnly final : public StratifiedSubset::Predicate {
+ public:
+  bool keep(std::int32_t id) const noexcept override { return id % 2 == 0; }
+};
+
+TEST(StratifiedSubset, APredicateKeepsOnlyPassingCandidatesAndRescalesTheWeights) {
+  Rng rng(6);
+  const auto pts = random_points(rng, 2000, Eigen::Vector3d(-5, -5, -2), Eigen::Vector3d(5, 5, 2));
+  StratifiedSubset subset;
+  ASSERT_TRUE(subset.configure(pts.size()));
+  std::vector<std::int32_t> ids(64);
+  std::vector<double> w(64);
+  const auto cand = all_ids(pts.size());
+  const EvenIdsOnly even;
+  const std::size_t n = subset.select(pts, cand, Eigen::Vector3d::Zero(), ids, w, &even);
+  ASSERT_EQ(n, 64u);
+  double weights = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    EXPECT_EQ(ids[k] % 2, 0);
+    weights += w[k];
+  }
+  EXPECT_NEAR(weights / 1000.0, 1.0, 0.25);  // estimates the 1000 kept ones
+  EXPECT_LT(subset.tested(), 400u);           // far fewer tests than candidates
+}
+
+TEST(StratifiedSubset, SelectAllocatesNothingAndIgnoresCandidatesBeyondCapacity) {
+  Rng rng(7);
+  const auto pts = random_points(rng, 300, Eigen::Vector3d(-5, -5, -2), Eigen::Vector3d(5, 5, 2));
+  StratifiedSubset subset;
+  ASSERT_TRUE(subset.configure(200));
+  std::vector<std::int32_t> ids(32);
+  std::vector<double> w(32);
+  const auto cand = all_ids(pts.size());
+  const EvenIdsOnly even;
+  const testing::AllocationCounter counter;
+  const std::size_t a = subset.select(pts, cand, Eigen::Vector3d::Zero(), ids, w);
+  const std::size_t b = subset.select(pts, cand, Eigen::Vector3d(1, 1, 0), ids, w, &even);
+  EXPECT_EQ(counter.count(), 0u);
+  EXPECT_EQ(a, 32u);
+  EXPECT_EQ(b, 32u);
+  EXPECT_EQ(subset.ignored(), 100u);
+  for (std::size_t k = 0; k < b; ++k) EXPECT_LT(ids[k], 200);
+}
+
+TEST(StratifiedSubset, CoversTheWholeRegionWhateverItsDensity) {
+  // A dense patch and a sparse rest: every 2 m block of the region keeps at least one pick.
+  Rng rng(8);
+  auto pts = random_points(rng, 3000, Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(1, 1, 1));
+  const auto rest = random_points(rng, 300, Eigen::Vector3d(-4, -4, -4), Eigen::Vector3d(4, 4, 4));
+  pts.insert(pts.end(), rest.begin(), rest.end());
+  StratifiedSubset subset;
+  ASSERT_TRUE(subset.configure(pts.size()));
+  std::vector<std::int32_t> ids(256);
+  std::vector<double> w(256);
+  const auto cand = all_ids(pts.size());
+  const std::size_t n = subset.select(pts, cand, Eigen::Vector3d::Zero(), ids, w);
+  ASSERT_EQ(n, 256u);
+  EXPECT_GE(subset.voxel_m(), 0.25);
+  const auto block = [](const Eigen::Vector3d& p) {
+    const Eigen::Vector3i b = ((p.array() + 4.0) / 2.0).floor().cast<int>().cwiseMin(3).cwiseMax(0);
+    return b.x() + 4 * (b.y() + 4 * b.z());
+  };
+  std::array<int, 64> have{}, picked{};
+  for (const auto& p : pts) ++have[static_cast<size_t>(block(p))];
+  for (std::size_t k = 0; k < n; ++k) ++picked[static_cast<size_t>(block(pts[static_cast<size_t>(ids[k])]))];
+  for (int b = 0; b < 64; ++b) {
+    if (have[static_cast<size_t>(b)] >= 3) EXPECT_GT(picked[static_cast<size_t>(b)], 0) << "block " << b;
+  }
+  // The dense patch (91 % of the candidates) gets far fewer than 91 % of the picks.
+  int dense = 0;
+  for (std::size_t k = 0; k < n; ++k) dense += ids[k] < 3000;
+  EXPECT_LT(dense, 160);
+}
+
+TEST(StratifiedSubset, RejectsABadVoxelEdge) {
+  StratifiedSubset subset;
+  EXPECT_FALSE(subset.configure(10, 0.0));
+  EXPECT_FALSE(subset.configure(10, std::numeric_limits<double>::quiet_NaN()));
 }
 
 }  // namespace

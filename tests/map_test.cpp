@@ -8,6 +8,7 @@
 
 #include "apace/core/rng.hpp"
 #include "apace/map/esdf.hpp"
+#include "apace/map/line_of_sight.hpp"
 #include "apace/map/occupancy_grid.hpp"
 
 namespace apace {
@@ -367,6 +368,62 @@ TEST(EsdfCertifiedDistance, NeverClaimsMoreClearanceThanTheBoxesLeave) {
     }
   }
   EXPECT_GT(near_checked, 500);  // certificates given where the map alone could not tell
+}
+
+// ---- line of sight ------------------------------------------------------------------------
+
+// A 10 x 10 x 4 m room at 0.1 m with a 0.3 m thick wall across x in [4.85, 5.15], y < 6.
+OccupancyGrid room_with_wall() {
+  OccupancyGrid grid(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(10, 10, 4), 0.1);
+  grid.add_box_covering(Eigen::Vector3d(5.0, 3.0, 2.0), Eigen::Vector3d(0.3, 6.0, 4.0), 0.0);
+  return grid;
+}
+
+TEST(GridLineOfSight, AWallHidesWhatIsBehindItAndNotWhatIsBesideIt) {
+  const OccupancyGrid grid = room_with_wall();
+  const GridLineOfSight los(&grid);
+  EXPECT_DOUBLE_EQ(los.end_margin_m(), 0.2);
+  const Eigen::Vector3d camera(2.0, 3.0, 1.5);
+  EXPECT_FALSE(los.clear(camera, Eigen::Vector3d(8.0, 3.0, 1.5)));  // behind the wall
+  EXPECT_FALSE(los.clear(camera, Eigen::Vector3d(8.0, 1.0, 2.5)));  // oblique, still through it
+  EXPECT_TRUE(los.clear(camera, Eigen::Vector3d(8.0, 9.5, 1.5)));   // past the wall's end (y 6.25 at x = 5)
+  EXPECT_TRUE(los.clear(camera, Eigen::Vector3d(3.5, 0.5, 0.5)));   // same side
+  // Symmetric, and the same along every axis direction.
+  EXPECT_FALSE(los.clear(Eigen::Vector3d(8.0, 3.0, 1.5), camera));
+  EXPECT_TRUE(los.clear(Eigen::Vector3d(8.0, 9.5, 1.5), camera));
+}
+
+TEST(GridLineOfSight, AFeatureOnTheFacingSurfaceIsVisible) {
+  const OccupancyGrid grid = room_with_wall();
+  const GridLineOfSight los(&grid);
+  Rng rng(11);
+  for (int i = 0; i < 200; ++i) {
+    // On the wall's near face (x = 4.85), seen from within 60 deg of its normal.
+    const Eigen::Vector3d f(4.85, rng.uniform(0.5, 5.5), rng.uniform(0.5, 3.5));
+    const double angle = rng.uniform(-1.0, 1.0), dist = rng.uniform(0.5, 4.0);
+    const Eigen::Vector3d camera = f + dist * Eigen::Vector3d(-std::cos(angle), std::sin(angle), 0.0);
+    if (!grid.inside_world(camera)) continue;
+    EXPECT_TRUE(los.clear(camera, f)) << f.transpose() << " from " << camera.transpose();
+    // The same point on the far face (x = 5.15) is hidden: the wall is between.
+    EXPECT_FALSE(los.clear(camera, Eigen::Vector3d(5.15, f.y(), f.z())));
+  }
+}
+
+TEST(GridLineOfSight, RoomWallsOccludeNothingInsideAndBadInputIsNeverClear) {
+  const OccupancyGrid grid(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(10, 10, 4), 0.1);
+  const GridLineOfSight los(&grid);
+  EXPECT_TRUE(los.clear(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(10.0, 9.0, 2.0)));  // a feature on a wall
+  EXPECT_TRUE(los.clear(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1.1, 1.0, 1.0)));   // within the margin
+  EXPECT_FALSE(los.clear(Eigen::Vector3d(-1, 1, 1), Eigen::Vector3d(2, 2, 2)));      // camera outside
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(los.clear(Eigen::Vector3d(nan, 1, 1), Eigen::Vector3d(2, 2, 2)));
+  EXPECT_FALSE(los.clear(Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(2, nan, 2)));
+  // A thin pillar: hidden only where the segment really crosses its voxels.
+  OccupancyGrid pillar(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(10, 10, 4), 0.1);
+  pillar.add_box_covering(Eigen::Vector3d(5.0, 5.0, 2.0), Eigen::Vector3d(0.2, 0.2, 4.0), 0.0);
+  const GridLineOfSight pillar_los(&pillar);
+  EXPECT_FALSE(pillar_los.clear(Eigen::Vector3d(2, 5, 1), Eigen::Vector3d(8, 5, 1)));
+  EXPECT_TRUE(pillar_los.clear(Eigen::Vector3d(2, 5.5, 1), Eigen::Vector3d(8, 5.5, 1)));
 }
 
 }  // namespace

@@ -149,27 +149,29 @@ TEST(PairFeatureSets, CapacityTruncationAndErrors) {
 
 TEST(VerticalCovisibilityCost, GradientMatchesFiniteDifferences) {
   Rng rng(43);
-  for (const bool average : {false, true}) {
+  for (const FeatureSum sum : {FeatureSum::kTotal, FeatureSum::kPairMean, FeatureSum::kPlanMean}) {
     for (int trial = 0; trial < 6; ++trial) {
       const auto pts = random_features(rng, 400, Eigen::Vector3d(-2, -4, -1), Eigen::Vector3d(8, 4, 5));
       const FeatureCloud cloud = cloud_of(pts);
       PerceptionCostConfig cfg;
-      cfg.average = average;
+      cfg.sum = sum;
+      cfg.max_features_per_pair = trial % 2 == 0 ? 512 : 40;  // whole and subsampled sets
       auto term = configured<VerticalCovisibilityCost>(&cloud, cfg);
       const auto q = random_ctrl(rng, 14, 0.5, 0.3);
       const double dt = 0.25;
       ASSERT_TRUE(term.prepare(q, dt));
       ASSERT_GT(term.feature_sets().total_features(), 100u);
       EXPECT_GT(eval_term(term, q, dt, nullptr), 0.0);
-      EXPECT_LT(gradient_error(term, q, dt), 1e-4) << "average " << average << " trial " << trial;
+      EXPECT_LT(gradient_error(term, q, dt), 1e-4) << "sum " << static_cast<int>(sum) << " trial " << trial;
     }
   }
 }
 
 // The straightforward per-pair definition of f_vc (theta1 by vertical_angle(), both knots'
 // angles recomputed for every pair), against which the shared per-knot evaluation is checked.
+// prepared_ctrl: the control points given to prepare() (kPlanMean's count is taken there).
 double reference_vc(const VerticalCovisibilityCost& term, const PerceptionCostConfig& cfg, const Eigen::Matrix3Xd& q,
-                    double dt, Eigen::Matrix3Xd* grad) {
+                    const Eigen::Matrix3Xd& prepared_ctrl, double dt, Eigen::Matrix3Xd* grad) {
   grad->setZero(3, q.cols());
   const PairFeatureSets& sets = term.feature_sets();
   const auto band = [&](double theta, double* dg) {
@@ -194,19 +196,34 @@ double reference_vc(const VerticalCovisibilityCost& term, const PerceptionCostCo
       gn[s].setZero();
     }
     double sum = 0.0;
-    for (const std::int32_t j : ids) {
-      const Eigen::Vector3d& f = sets.cloud()->points()[static_cast<std::size_t>(j)];
+    const auto sample = sets.weights(i);
+    for (std::size_t m = 0; m < ids.size(); ++m) {
+      const Eigen::Vector3d& f = sets.cloud()->points()[static_cast<std::size_t>(ids[m])];
       double g[2], dg[2];
       Eigen::Vector3d dn[2], db[2];
       for (int s = 0; s < 2; ++s) g[s] = band(vertical_angle(n1[s], f - p[s], &dn[s], &db[s]), &dg[s]);
-      sum += (1.0 + g[0]) * (1.0 + g[1]) - 1.0;
+      sum += sample[m] * ((1.0 + g[0]) * (1.0 + g[1]) - 1.0);
       for (int s = 0; s < 2; ++s) {
-        const double c = dg[s] * (1.0 + g[1 - s]);
+        const double c = sample[m] * dg[s] * (1.0 + g[1 - s]);
         gn[s] += c * dn[s];
         gp[s] -= c * db[s];
       }
     }
-    const double scale = cfg.average ? 1.0 / static_cast<double>(ids.size()) : 1.0;
+    double scale = 1.0;
+    if (cfg.sum != FeatureSum::kTotal) {
+      double pair_w = 0.0;
+      for (const double w : sample) pair_w += w;
+      // kPlanMean: the mean count of features within depth of both knots, brute force.
+      double support = 0.0;
+      const Eigen::Matrix3Xd& q0 = prepared_ctrl;
+      for (int k = 0; k < sets.num_pairs(); ++k) {
+        const Eigen::Vector3d a = q0.middleCols<3>(k) * wp, b = q0.middleCols<3>(k + 1) * wp;
+        for (const Eigen::Vector3d& f : sets.cloud()->points()) {
+          support += (f - a).norm() <= sets.depth_m() && (f - b).norm() <= sets.depth_m();
+        }
+      }
+      scale = cfg.sum == FeatureSum::kPairMean ? 1.0 / pair_w : sets.num_pairs() / support;
+    }
     cost += scale * sum;
     if (sum == 0.0) continue;
     for (int s = 0; s < 2; ++s) {
@@ -221,7 +238,7 @@ TEST(VerticalCovisibilityCost, SharedKnotEvaluationEqualsThePerPairDefinition) {
   Rng rng(49);
   int compared = 0;
   for (int trial = 0; trial < 12; ++trial) {
-    const bool average = trial % 2 == 1;
+    const FeatureSum sum = static_cast<FeatureSum>(trial % 3);
     const int n = 8 + 5 * trial;
     const auto q = random_ctrl(rng, n, 0.4, 0.3 + 0.05 * trial);
     const double dt = 0.1 + 0.02 * trial;
@@ -233,8 +250,8 @@ TEST(VerticalCovisibilityCost, SharedKnotEvaluationEqualsThePerPairDefinition) {
     pts.push_back(q.middleCols<3>(2) * knot_weights(0, dt));
     const FeatureCloud cloud = cloud_of(pts);
     PerceptionCostConfig cfg;
-    cfg.average = average;
-    cfg.max_features_per_pair = trial == 3 ? 20 : 512;  // also with truncated sets
+    cfg.sum = sum;
+    cfg.max_features_per_pair = trial % 4 == 3 ? 20 : 512;  // also with subsampled sets
     auto term = configured<VerticalCovisibilityCost>(&cloud, cfg);
     ASSERT_TRUE(term.prepare(q, dt));
     // The prepared control points, a moved iterate, and a shorter one (fewer pairs in q).
@@ -244,7 +261,7 @@ TEST(VerticalCovisibilityCost, SharedKnotEvaluationEqualsThePerPairDefinition) {
     for (const Eigen::Matrix3Xd* x : {&q, static_cast<const Eigen::Matrix3Xd*>(&moved), &shorter}) {
       Eigen::Matrix3Xd g, g_ref;
       const double f = eval_term(term, *x, dt, &g);
-      const double f_ref = reference_vc(term, cfg, *x, dt, &g_ref);
+      const double f_ref = reference_vc(term, cfg, *x, q, dt, &g_ref);
       ASSERT_GT(f_ref, 0.0);
       EXPECT_NEAR(f, f_ref, 1e-12 * f_ref) << "trial " << trial;
       const double scale = std::max(1e-300, g_ref.cwiseAbs().maxCoeff());
@@ -261,19 +278,20 @@ TEST(VerticalCovisibilityCost, SharedKnotEvaluationEqualsThePerPairDefinition) {
 
 TEST(ParallaxCost, GradientMatchesFiniteDifferences) {
   Rng rng(44);
-  for (const bool average : {false, true}) {
+  for (const FeatureSum sum : {FeatureSum::kTotal, FeatureSum::kPairMean, FeatureSum::kPlanMean}) {
     for (int trial = 0; trial < 6; ++trial) {
       // Features close to a fast path so that many parallax angles exceed rho_thr.
       const auto pts = random_features(rng, 400, Eigen::Vector3d(-1, -1.5, 0.5), Eigen::Vector3d(7, 1.5, 2.5));
       const FeatureCloud cloud = cloud_of(pts);
       PerceptionCostConfig cfg;
-      cfg.average = average;
+      cfg.sum = sum;
+      cfg.max_features_per_pair = trial % 2 == 0 ? 512 : 40;
       auto term = configured<ParallaxCost>(&cloud, cfg);
       const auto q = random_ctrl(rng, 14, 0.5, 0.3);
       const double dt = 0.05;  // rho_thr = 20 Hz * 10 deg * 0.05 s = 10 deg
       ASSERT_TRUE(term.prepare(q, dt));
       EXPECT_GT(eval_term(term, q, dt, nullptr), 0.0);
-      EXPECT_LT(gradient_error(term, q, dt), 1e-4) << "average " << average << " trial " << trial;
+      EXPECT_LT(gradient_error(term, q, dt), 1e-4) << "sum " << static_cast<int>(sum) << " trial " << trial;
     }
   }
 }

@@ -50,7 +50,8 @@ SuiteRow plan_row(Planner& planner, const PlanRequest& request, const GeneratedW
   row.min_clearance_exact_m = v.min_clearance_exact_m;
   row.violations = v.violations;
   row.valid = row.planned && v.valid;
-  const PerceptionMetrics p = measure_perception(r.trajectory, world.features_m, world.camera);
+  const GridLineOfSight line_of_sight(&world.esdf.grid());
+  const PerceptionMetrics p = measure_perception(r.trajectory, world.features_m, world.camera, &line_of_sight);
   row.mean_covisible = p.mean_covisible_features;
   row.min_covisible = p.min_covisible_features;
   row.max_parallax_deg = p.max_parallax_deg;

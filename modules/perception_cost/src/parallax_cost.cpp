@@ -11,6 +11,10 @@
 namespace apace {
 namespace {
 
+// The pair sets keep features within twice the radius inside which the parallax threshold
+// can be exceeded at the initial knots: the optimizer moves the knots while the sets stay.
+constexpr double kParallaxSafety = 2.0;
+
 // w = v1'(theta1) = sigmoid(k1' (sin theta1 - sin alpha1')) for a unit thrust axis n1 and
 // bearing b, with sin theta1 = |n1 x b| / |b| (0 for b = 0).
 double parallax_weight(double k1_para, double sin_alpha1_para, const Eigen::Vector3d& n1,
@@ -23,9 +27,12 @@ double parallax_weight(double k1_para, double sin_alpha1_para, const Eigen::Vect
 }  // namespace
 
 Status ParallaxCost::configure(const FeatureCloud* cloud, const VisibilityParams& params,
-                               const PerceptionCostConfig& cfg) {
+                               const PerceptionCostConfig& cfg, const LineOfSight* line_of_sight) {
   if (Status s = validate(cfg, params); !s) return s;
-  if (Status s = sets_.configure(cloud, params.depth_m, cfg.max_knots, cfg.max_features_per_pair); !s) return s;
+  if (Status s = sets_.configure(cloud, params.depth_m, cfg.max_knots, cfg.max_features_per_pair, line_of_sight); !s) {
+    return s;
+  }
+  sets_.restrict_to_parallax(cfg.camera_rate_hz * cfg.rho_max_rad, kParallaxSafety);
   cfg_ = cfg;
   prepare_error_ = ErrorCode::kNotConfigured;
   params_ = params;
@@ -75,6 +82,7 @@ double ParallaxCost::evaluate(const ControlPointsView& q, double dt, ControlGrad
     const std::span<const std::int32_t> ids = sets_.features(i);
     if (ids.empty()) continue;
     const double* frozen = weights_.data() + sets_.slot(i);
+    const double* sample = sets_.weights(i).data();
     const Eigen::Vector3d p0 = q.middleCols<3>(i) * w.pos;
     const Eigen::Vector3d p1 = q.middleCols<3>(i + 1) * w.pos;
     const Eigen::Vector3d n1 = cfg_.refresh_parallax_weights
@@ -92,7 +100,8 @@ double ParallaxCost::evaluate(const ControlPointsView& q, double dt, ControlGrad
       const double rho = parallax_angle(p0, p1, f, &d0, &d1);
       if (!(rho > thr)) continue;
       const double weight =
-          cfg_.refresh_parallax_weights ? parallax_weight(params_.k1_para, sin_alpha1_para_, n1, f - p0) : frozen[k];
+          sample[k] *
+          (cfg_.refresh_parallax_weights ? parallax_weight(params_.k1_para, sin_alpha1_para_, n1, f - p0) : frozen[k]);
       const double e = rho - thr;
       sum += weight * cfg_.a2 * e * e;
       const double c = weight * 2.0 * cfg_.a2 * e;  // d(w h) / d rho with w held constant
@@ -100,7 +109,7 @@ double ParallaxCost::evaluate(const ControlPointsView& q, double dt, ControlGrad
       gp1 += c * d1;
     }
     if (sum == 0.0) continue;
-    const double scale = cfg_.average ? 1.0 / static_cast<double>(ids.size()) : 1.0;
+    const double scale = sets_.pair_scale(i, cfg_.sum);
     cost += scale * sum;
     detail::scatter_point_gradient(grad, i, w, scale * gp0);
     detail::scatter_point_gradient(grad, i + 1, w, scale * gp1);

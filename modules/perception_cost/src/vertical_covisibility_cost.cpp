@@ -51,9 +51,11 @@ std::size_t to_size(std::int64_t v) noexcept { return static_cast<std::size_t>(v
 }  // namespace
 
 Status VerticalCovisibilityCost::configure(const FeatureCloud* cloud, const VisibilityParams& params,
-                                           const PerceptionCostConfig& cfg) {
+                                           const PerceptionCostConfig& cfg, const LineOfSight* line_of_sight) {
   if (Status s = validate(cfg, params); !s) return s;
-  if (Status s = sets_.configure(cloud, params.depth_m, cfg.max_knots, cfg.max_features_per_pair); !s) return s;
+  if (Status s = sets_.configure(cloud, params.depth_m, cfg.max_knots, cfg.max_features_per_pair, line_of_sight); !s) {
+    return s;
+  }
   cfg_ = cfg;
   prepare_error_ = ErrorCode::kNotConfigured;
   lower_ = params.alpha1_rad;                     // (pi - vfov) / 2
@@ -196,11 +198,12 @@ double VerticalCovisibilityCost::evaluate(const ControlPointsView& q, double dt,
     const double* g1 = s.g.data() + b1;
     const std::int32_t* pos0 = in_first_.data() + sets_.slot(i);
     const std::int32_t* pos1 = in_second_.data() + sets_.slot(i);
+    const double* wts = sets_.weights(i).data();
     double sum = 0.0;
     for (std::size_t m = 0; m < ids.size(); ++m) {
-      sum += (1.0 + g0[pos0[m]]) * (1.0 + g1[pos1[m]]) - 1.0;
+      sum += wts[m] * ((1.0 + g0[pos0[m]]) * (1.0 + g1[pos1[m]]) - 1.0);
     }
-    const double scale = cfg_.average ? 1.0 / static_cast<double>(ids.size()) : 1.0;
+    const double scale = sets_.pair_scale(i, cfg_.sum);
     cost += scale * sum;
     if (sum == 0.0) continue;
     const double* dg0 = s.dg.data() + b0;
@@ -209,8 +212,9 @@ double VerticalCovisibilityCost::evaluate(const ControlPointsView& q, double dt,
     double* c1 = s.coef.data() + b1;
     for (std::size_t m = 0; m < ids.size(); ++m) {
       const auto e0 = static_cast<std::size_t>(pos0[m]), e1 = static_cast<std::size_t>(pos1[m]);
-      c0[e0] += scale * (dg0[e0] * (1.0 + g1[e1]));  // dh / d theta1(i, j)
-      c1[e1] += scale * (dg1[e1] * (1.0 + g0[e0]));  // dh / d theta1(i+1, j)
+      const double sw = scale * wts[m];
+      c0[e0] += sw * (dg0[e0] * (1.0 + g1[e1]));  // dh / d theta1(i, j)
+      c1[e1] += sw * (dg1[e1] * (1.0 + g0[e0]));  // dh / d theta1(i+1, j)
     }
   }
 

@@ -6,6 +6,7 @@
 #include "apace/core/stopwatch.hpp"
 #include "apace/visibility/camera_axes.hpp"
 #include "plan_stages.hpp"
+#include "planning_cloud.hpp"
 
 namespace apace {
 
@@ -15,10 +16,7 @@ Status ApacePlanner::configure(const PlanningWorld* world, const PlannerConfig& 
   config_ = config;
   const ApaceConfig& ac = config.apace;
   params_ = VisibilityParams::from_fov(world->camera.hfov_rad, world->camera.vfov_rad, world->camera.depth_m);
-  FeatureCloudConfig fc;
-  fc.voxel_m = ac.feature_voxel_m;
-  fc.cell_m = std::max(0.5, world->camera.depth_m / 2.0);
-  auto cloud = FeatureCloud::build(world->features_m, fc);
+  auto cloud = build_planning_cloud(*world, config);
   if (!cloud) return Unexpected<Error>{cloud.error()};
   cloud_ = std::move(*cloud);
 
@@ -33,19 +31,24 @@ Status ApacePlanner::configure(const PlanningWorld* world, const PlannerConfig& 
   pc.rho_max_rad = ac.rho_max_deg * M_PI / 180.0;
   pc.max_knots = max_ctrl;
   pc.max_features_per_pair = ac.max_features_per_pair;
+  pc.sum = FeatureSum::kPlanMean;  // density invariant (pair_feature_sets.hpp)
+  line_of_sight_.emplace(&world->esdf.grid());
+  const LineOfSight* los = &*line_of_sight_;
   vc_.emplace();
   para_.emplace();
-  if (auto s = vc_->configure(&cloud_, params_, pc); !s) return s;
-  if (auto s = para_->configure(&cloud_, params_, pc); !s) return s;
+  if (auto s = vc_->configure(&cloud_, params_, pc, los); !s) return s;
+  if (auto s = para_->configure(&cloud_, params_, pc, los); !s) return s;
   if (auto s = pipeline_.add_extra_term(&*vc_, ac.w_vc); !s) return s;
   if (auto s = pipeline_.add_extra_term(&*para_, ac.w_para); !s) return s;
 
-  if (auto s = knots_.configure(&cloud_, params_, max_ctrl, ac.max_features_per_pair); !s) return s;
+  if (auto s = knots_.configure(&cloud_, params_, max_ctrl, ac.max_features_per_pair, los); !s) return s;
   if (auto s = covisibility_.configure(&knots_); !s) return s;
   // The search raises the candidate count until neighbours are one knot span's turn apart;
   // the knot span is only known per plan, so size for a generous maximum.
   const int max_candidates = std::max(ac.yaw_samples, 72) + 1;  // down to 5 deg spacing
-  if (auto s = search_.configure(max_ctrl, max_candidates); !s) return s;
+  YawSearchConfig search_config;
+  search_config.num_samples = ac.yaw_samples;
+  if (auto s = search_.configure(max_ctrl, max_candidates, search_config); !s) return s;
   v_now_.setZero(ac.max_features_per_pair, max_candidates);
   v_next_.setZero(ac.max_features_per_pair, max_candidates);
   v_scratch_.setZero(ac.max_features_per_pair, max_candidates);
@@ -131,6 +134,7 @@ bool ApacePlanner::search_yaw(const PlanRequest& request, const PlanClock& clock
       return nc;
     };
     const Eigen::Index rows = fill(v_now_, search_.candidates(i), i, 0);
+    v_now_.topLeftCorner(nf, rows).array().colwise() *= knots_.pair_weights(i).array();  // sample weights
     const Eigen::Index cols = fill(v_next_, search_.candidates(i + 1), i + 1, 1);
     search_.gain(i).topLeftCorner(rows, cols).noalias() =
         v_now_.topLeftCorner(nf, rows).transpose() * v_next_.topLeftCorner(nf, cols);

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "apace/features/feature_cloud.hpp"
+#include "apace/map/line_of_sight.hpp"
 #include "apace/perception_cost/parallax_cost.hpp"
 #include "apace/perception_cost/vertical_covisibility_cost.hpp"
 #include "apace/planner/planner.hpp"
@@ -29,6 +30,7 @@ class ApacePlanner final : public Planner {
   PlannerConfig config_;
   const PlanningWorld* world_ = nullptr;
   FeatureCloud cloud_;
+  std::optional<GridLineOfSight> line_of_sight_;  // occlusion on the world's occupancy grid
   VisibilityParams params_{};
   PositionPipeline pipeline_;
   std::optional<VerticalCovisibilityCost> vc_;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "apace/perception_cost/pair_feature_sets.hpp"
+
 namespace apace {
 
 namespace {
@@ -55,7 +57,7 @@ void horizontal_factor(const YawFactorConstants& k, const BearingsView& bearings
 }
 
 Status KnotPerception::configure(const FeatureCloud* cloud, const VisibilityParams& params, int max_knots,
-                                 int max_features_per_pair) {
+                                 int max_features_per_pair, const LineOfSight* line_of_sight) {
   if (cloud == nullptr || max_knots < 2 || max_features_per_pair < 1) {
     return make_error(ErrorCode::kInvalidArgument, "knot perception: bad configuration");
   }
@@ -63,6 +65,7 @@ Status KnotPerception::configure(const FeatureCloud* cloud, const VisibilityPara
   params_ = params;
   max_knots_ = max_knots;
   max_per_pair_ = max_features_per_pair;
+  line_of_sight_ = line_of_sight;
   const auto slots = static_cast<Eigen::Index>(max_knots) * max_features_per_pair;
   p_.assign(static_cast<size_t>(max_knots), Eigen::Vector3d::Zero());
   n1_.assign(static_cast<size_t>(max_knots), Eigen::Vector3d::UnitZ());
@@ -71,46 +74,71 @@ Status KnotPerception::configure(const FeatureCloud* cloud, const VisibilityPara
     bearings_[side].setZero(3, slots);
     v1_[side].setZero(slots);
   }
+  weights_.setZero(slots);
   pair_count_.assign(static_cast<size_t>(max_knots), 0);
-  query_.assign(static_cast<size_t>(std::max<std::size_t>(cloud->size(), 1)), 0);
-  return {};
+  const std::size_t cloud_slots = std::max<std::size_t>(cloud->size(), 1);
+  query_.assign(cloud_slots, 0);
+  candidates_.assign(cloud_slots, 0);
+  sample_weights_.assign(static_cast<size_t>(max_features_per_pair), 0.0);
+  return subset_.configure(cloud_slots);
 }
 
 void KnotPerception::prepare(const PositionSpline& position) noexcept {
   num_knots_ = std::min(position.num_knot_points(), max_knots_);
   truncated_ = 0;
+  mean_pair_weight_ = 0.0;
   for (int k = 0; k < num_knots_; ++k) {
     p_[k] = position.knot(k, 0);
     n1_[k] = thrust_axis(position.knot(k, 2));
   }
+  const std::span<const Eigen::Vector3d> pts = cloud_->points();
   const double depth = params_.depth_m;
   const double depth2 = depth * depth;
   for (int k = 0; k + 1 < num_knots_; ++k) {
-    int& count = pair_count_[k];
-    count = 0;
     const Eigen::Vector3d mid = 0.5 * (p_[k] + p_[k + 1]);
     const std::size_t found = cloud_->query_sphere(mid, depth, query_);
     const CameraAxes a0 = camera_axes(n1_[k], 0.0), a1 = camera_axes(n1_[k + 1], 0.0);  // v1 ignores yaw
+    std::size_t nc = 0;
     for (std::size_t q = 0; q < found; ++q) {
-      const Eigen::Vector3d& f = cloud_->points()[static_cast<size_t>(query_[q])];
-      const Eigen::Vector3d b0 = f - p_[k], b1 = f - p_[k + 1];
-      if (b0.squaredNorm() > depth2 || b1.squaredNorm() > depth2) continue;
+      const Eigen::Vector3d& f = pts[static_cast<size_t>(query_[q])];
+      if ((f - p_[k]).squaredNorm() > depth2 || (f - p_[k + 1]).squaredNorm() > depth2) continue;
       const double v1_0 = visibility_factors(params_, a0, p_[k], f).v1;
       const double v1_1 = visibility_factors(params_, a1, p_[k + 1], f).v1;
       if (v1_0 * v1_1 < kMinVerticalVisibility) continue;
-      if (count == max_per_pair_) {
-        ++truncated_;
-        break;
-      }
-      const auto s = static_cast<Eigen::Index>(slot(k)) + count;
+      candidates_[nc++] = query_[q];
+    }
+    truncated_ += nc > static_cast<std::size_t>(max_per_pair_) ? 1 : 0;
+    const VisibleFromBothKnots visible(line_of_sight_, pts, p_[k], p_[k + 1]);
+    const std::size_t kept = subset_.select(
+        pts, std::span<const std::int32_t>(candidates_.data(), nc), mid,
+        std::span<std::int32_t>(pairs_.data() + slot(k), static_cast<size_t>(max_per_pair_)), sample_weights_,
+        line_of_sight_ ? &visible : nullptr);
+    pair_count_[k] = static_cast<int>(kept);
+    for (std::size_t m = 0; m < kept; ++m) {
+      const auto s = static_cast<Eigen::Index>(slot(k) + m);
+      const Eigen::Vector3d& f = pts[static_cast<size_t>(pairs_[static_cast<size_t>(s)])];
+      const Eigen::Vector3d b0 = f - p_[k], b1 = f - p_[k + 1];
       const double n0 = b0.norm(), n1 = b1.norm();
       bearings_[0].col(s) = n0 > 1e-9 ? Eigen::Vector3d(b0 / n0) : Eigen::Vector3d::UnitX();
       bearings_[1].col(s) = n1 > 1e-9 ? Eigen::Vector3d(b1 / n1) : Eigen::Vector3d::UnitX();
-      v1_[0][s] = v1_0;
-      v1_[1][s] = v1_1;
-      pairs_[static_cast<size_t>(s)] = query_[q];
-      ++count;
+      v1_[0][s] = visibility_factors(params_, a0, p_[k], f).v1;
+      v1_[1][s] = visibility_factors(params_, a1, p_[k + 1], f).v1;
+      weights_[s] = sample_weights_[m];
     }
+  }
+  normalize_weights();
+}
+
+// Divides every sample weight by the mean weight sum per pair, so covisibility sums over
+// the pairs do not grow with the feature density.
+void KnotPerception::normalize_weights() noexcept {
+  const int pairs = std::max(num_knots_ - 1, 0);
+  double total = 0.0;
+  for (int k = 0; k < pairs; ++k) total += pair_weights(k).sum();
+  mean_pair_weight_ = pairs > 0 ? total / pairs : 0.0;
+  if (!(mean_pair_weight_ > 0.0)) return;
+  for (int k = 0; k < pairs; ++k) {
+    weights_.segment(static_cast<Eigen::Index>(slot(k)), pair_count_[k]) /= mean_pair_weight_;
   }
 }
 

@@ -4,6 +4,7 @@
 
 #include "apace/core/stopwatch.hpp"
 #include "plan_stages.hpp"
+#include "planning_cloud.hpp"
 
 namespace apace {
 
@@ -13,6 +14,9 @@ Status PawPlanner::configure(const PlanningWorld* world, const PlannerConfig& co
   config_ = config;
   config_.deadline_s = config.paw.deadline_s;
   if (auto s = pipeline_.configure(world, config_); !s) return s;
+  auto cloud = build_planning_cloud(*world, config);
+  if (!cloud) return Unexpected<Error>{cloud.error()};
+  cloud_ = std::move(*cloud);
   PawYawConfig yc = config.paw.optimizer;
   yc.fov.hfov_rad = world->camera.hfov_rad;
   yc.fov.vfov_rad = world->camera.vfov_rad;
@@ -30,10 +34,11 @@ PlanResult PawPlanner::plan(const PlanRequest& request) {
     summary.planning_time_s = clock.elapsed_s();
     return result;
   }
+  summary.planning_features = static_cast<int>(cloud_.size());
   const Stopwatch watch;
   StageSummary stage{"yaw", true, 0.0, 0, "failed"};
   trace(TraceEvent::kStageBegin, "yaw");
-  const PawYawProblem problem{&result.trajectory.position, world_->features_m, request.start_yaw_rad,
+  const PawYawProblem problem{&result.trajectory.position, cloud_.points(), request.start_yaw_rad,
                               request.start_yaw_rate_radps, world_->limits.yaw_rate_max_radps};
   MinimizerBudget budget = config_.paw.optimizer.budget;
   budget.max_time_s = clock.stage_budget_s(budget.max_time_s, 0.0);

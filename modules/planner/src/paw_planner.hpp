@@ -1,4 +1,5 @@
 #pragma once
+#include "apace/features/feature_cloud.hpp"
 #include "apace/planner/planner.hpp"
 #include "plan_clock.hpp"
 #include "position_pipeline.hpp"
@@ -7,7 +8,8 @@ namespace apace {
 
 // PAW: the perception-agnostic position trajectory of the shared pipeline (the same front end
 // and stage 1 as PAG, no perception terms), kept fixed; the yaw is optimized for covisibility
-// of consecutive camera frames over all features (modules/yaw/README.md, "PAW").
+// of consecutive camera frames over all features of the planning cloud, the down-sampled
+// cloud APACE plans over (modules/yaw/README.md, "PAW").
 class PawPlanner final : public Planner {
  public:
   Status configure(const PlanningWorld* world, const PlannerConfig& config);
@@ -18,6 +20,7 @@ class PawPlanner final : public Planner {
   PlannerConfig config_;
   const PlanningWorld* world_ = nullptr;
   PositionPipeline pipeline_;
+  FeatureCloud cloud_;
   PawYawOptimizer yaw_;
 };
 

@@ -11,7 +11,7 @@
 namespace apace {
 
 PerceptionMetrics measure_perception(const Trajectory& traj, std::span<const Eigen::Vector3d> features,
-                                     const CameraModel& camera) {
+                                     const CameraModel& camera, const LineOfSight* line_of_sight) {
   PerceptionMetrics m;
   if (traj.position.empty() || !(camera.rate_hz > 0.0)) return m;
   const double duration = traj.duration_s();
@@ -26,10 +26,14 @@ PerceptionMetrics measure_perception(const Trajectory& traj, std::span<const Eig
     const double yaw = traj.yaw.empty() ? 0.0 : traj.yaw.position(t)[0];
     return Frame{traj.position.position(t), camera_axes(thrust_axis(traj.position.acceleration(t)), yaw)};
   };
+  const auto seen = [&](const Frame& fr, const Eigen::Vector3d& f) {
+    return in_frustum(fr.axes, fr.p, f, camera.hfov_rad, camera.vfov_rad, camera.depth_m) &&
+           (line_of_sight == nullptr || line_of_sight->clear(fr.p, f));
+  };
   std::vector<std::uint8_t> seen_prev(features.size()), seen_now(features.size());
   Frame prev = frame_at(0);
   for (size_t j = 0; j < features.size(); ++j) {
-    seen_prev[j] = in_frustum(prev.axes, prev.p, features[j], camera.hfov_rad, camera.vfov_rad, camera.depth_m);
+    seen_prev[j] = seen(prev, features[j]);
   }
   m.min_covisible_features = m.frames > 1 ? std::numeric_limits<int>::max() : 0;
   double sum = 0.0;
@@ -37,7 +41,7 @@ PerceptionMetrics measure_perception(const Trajectory& traj, std::span<const Eig
     const Frame now = frame_at(k);
     int covisible = 0;
     for (size_t j = 0; j < features.size(); ++j) {
-      seen_now[j] = in_frustum(now.axes, now.p, features[j], camera.hfov_rad, camera.vfov_rad, camera.depth_m);
+      seen_now[j] = seen(now, features[j]);
       if (!(seen_now[j] && seen_prev[j])) continue;
       ++covisible;
       const double rho = parallax_angle(prev.p, now.p, features[j], nullptr, nullptr);

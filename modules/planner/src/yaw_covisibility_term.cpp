@@ -40,6 +40,7 @@ void YawCovisibilityTerm::fix_constants(std::span<const double> yaw) noexcept {
     const auto v1_1 = kp.pair_v1(i, 1);
     const auto b0 = kp.pair_bearings(i, 0);
     const auto b1 = kp.pair_bearings(i, 1);
+    const auto sample = kp.pair_weights(i);
     const Eigen::Index base = static_cast<Eigen::Index>(i) * max_per_pair_;
     int kept = 0;
     for (int q = 0; q < n; ++q) {
@@ -47,7 +48,7 @@ void YawCovisibilityTerm::fix_constants(std::span<const double> yaw) noexcept {
       if (c < kMinWeight) continue;
       bearings_[0].col(base + kept) = b0.col(q);
       bearings_[1].col(base + kept) = b1.col(q);
-      c_[base + kept] = c;
+      c_[base + kept] = sample[q] * c;
       ++kept;
     }
     count_[static_cast<size_t>(i)] = kept;
@@ -100,9 +101,11 @@ double YawCovisibilityTerm::covisibility(std::span<const double> yaw) const noex
   for (int i = 0; i + 1 < kp.num_knots() && i + 1 < static_cast<int>(yaw.size()); ++i) {
     const CameraAxes a0 = camera_axes(kp.thrust(i), yaw[i]);
     const CameraAxes a1 = camera_axes(kp.thrust(i + 1), yaw[i + 1]);
-    for (const std::int32_t j : kp.pair_features(i)) {
-      const Eigen::Vector3d& f = kp.feature(j);
-      total += visibility_factors(kp.params(), a0, kp.knot_position(i), f).v() *
+    const std::span<const std::int32_t> ids = kp.pair_features(i);
+    const auto sample = kp.pair_weights(i);
+    for (std::size_t m = 0; m < ids.size(); ++m) {
+      const Eigen::Vector3d& f = kp.feature(ids[m]);
+      total += sample[static_cast<Eigen::Index>(m)] * visibility_factors(kp.params(), a0, kp.knot_position(i), f).v() *
                visibility_factors(kp.params(), a1, kp.knot_position(i + 1), f).v();
     }
   }

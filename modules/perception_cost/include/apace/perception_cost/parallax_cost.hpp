@@ -10,7 +10,11 @@
 // calls w a constant weight: no gradient flows through it. By default it is evaluated at
 // the iterate given to prepare() and frozen for the run (exact gradient of a fixed
 // function); PerceptionCostConfig::refresh_parallax_weights re-evaluates it at every call
-// instead. With PerceptionCostConfig::average the inner sum is a mean over J_i.
+// instead. J_i holds only the features near enough to the pair to see it under about rho_thr
+// (PairFeatureSets::restrict_to_parallax, with a safety factor 2: the far ones add nothing),
+// so f_para's sets are small. Every feature's term is also multiplied by its sample weight in
+// J_i (pair_feature_sets.hpp: J_i is a bounded, stratified subset); the
+// inner sums then add up as PerceptionCostConfig::sum says (FeatureSum).
 //
 // Usage as for VerticalCovisibilityCost: configure() once per map, prepare() before each
 // run, evaluate() const, noexcept, allocation-free, ADDING its gradient into grad.
@@ -28,7 +32,8 @@ class ParallaxCost final : public PositionCostTerm {
  public:
   // Allocates every buffer. The cloud must outlive the term. Uses params.k1_para,
   // params.alpha1_para_rad and params.depth_m.
-  Status configure(const FeatureCloud* cloud, const VisibilityParams& params, const PerceptionCostConfig& cfg);
+  Status configure(const FeatureCloud* cloud, const VisibilityParams& params, const PerceptionCostConfig& cfg,
+                   const LineOfSight* line_of_sight = nullptr);
   // Fixes J_i and the weights w_ij at this iterate. No allocation.
   Status prepare(const Eigen::Matrix3Xd& ctrl, double dt);
   // The same through the PositionCostTerm interface (PositionOptimizer::optimize calls it

@@ -8,8 +8,10 @@
 // where theta1(k, j) is the angle between the thrust axis n1(k) = thrust_axis(A_k) and the
 // bearing f_j - P_k, with knot points P_k = (Q_k + 4 Q_k+1 + Q_k+2) / 6 and knot
 // accelerations A_k = (Q_k - 2 Q_k+1 + Q_k+2) / dt^2, k = 0 .. N - 3. (The paper's text swaps
-// theta_max and theta_min; this is the intended band, see NOTES.md.) With
-// PerceptionCostConfig::average the inner sum is a mean over J_i.
+// theta_max and theta_min; this is the intended band, see NOTES.md.) Every feature's term is
+// multiplied by its sample weight in J_i (pair_feature_sets.hpp: J_i is a bounded,
+// stratified subset); the inner sums then add up as
+// PerceptionCostConfig::sum says (FeatureSum).
 //
 // Usage: configure() once per map, prepare() before each optimization run (fixes J_i, see
 // pair_feature_sets.hpp), then evaluate() any number of times: const, noexcept, no
@@ -36,7 +38,8 @@ class VerticalCovisibilityCost final : public PositionCostTerm {
  public:
   // Allocates every buffer. The cloud must outlive the term. Uses params.alpha1_rad and
   // params.depth_m. Errors: those of validate() and PairFeatureSets::configure().
-  Status configure(const FeatureCloud* cloud, const VisibilityParams& params, const PerceptionCostConfig& cfg);
+  Status configure(const FeatureCloud* cloud, const VisibilityParams& params, const PerceptionCostConfig& cfg,
+                   const LineOfSight* line_of_sight = nullptr);
   // Fixes J_i at this iterate. Errors: see PairFeatureSets::prepare(). No allocation.
   Status prepare(const Eigen::Matrix3Xd& ctrl, double dt);
   // The same through the PositionCostTerm interface (PositionOptimizer::optimize calls it

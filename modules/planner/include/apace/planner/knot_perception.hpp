@@ -2,7 +2,11 @@
 // The perception view of a position trajectory at its knots, shared by APACE's yaw search
 // and yaw optimization: knot positions, thrust axes, and for each pair of consecutive knots
 // the features within the camera depth of both that are vertically visible from both
-// (v1 v1' above a threshold; the rest cannot contribute to covisibility at any yaw).
+// (v1 v1' above a threshold; the rest cannot contribute to covisibility at any yaw) and,
+// with a line of sight, not occluded from either: at most max_features_per_pair of them,
+// stratified over directions with sample weights (features/stratified_subset.hpp), as the
+// stage-1 terms' pair sets are. Covisibility sums over a pair weigh each feature by its
+// sample weight, so they estimate the sums over all the pair's visible features.
 // Bearings are stored column-wise (3 x n per pair and side) so that the yaw-dependent
 // factors of all of a pair's features come from one matrix product and vectorized sigmoids.
 // configure() sizes everything; prepare() and the kernels below allocate nothing.
@@ -14,6 +18,8 @@
 #include "apace/bspline/uniform_bspline.hpp"
 #include "apace/core/error.hpp"
 #include "apace/features/feature_cloud.hpp"
+#include "apace/features/stratified_subset.hpp"
+#include "apace/map/line_of_sight.hpp"
 #include "apace/visibility/camera_axes.hpp"
 #include "apace/visibility/visibility_model.hpp"
 
@@ -48,7 +54,9 @@ void horizontal_factor(const YawFactorConstants& k, const BearingsView& bearings
 
 class KnotPerception {
  public:
-  Status configure(const FeatureCloud* cloud, const VisibilityParams& params, int max_knots, int max_features_per_pair);
+  // The cloud and the line of sight (optional) must outlive this object.
+  Status configure(const FeatureCloud* cloud, const VisibilityParams& params, int max_knots, int max_features_per_pair,
+                   const LineOfSight* line_of_sight = nullptr);
   void prepare(const PositionSpline& position) noexcept;
 
   int num_knots() const noexcept { return num_knots_; }
@@ -69,11 +77,21 @@ class KnotPerception {
   auto pair_v1(int k, int side) const noexcept {
     return v1_[side].segment(static_cast<Eigen::Index>(slot(k)), pair_count_[k]);
   }
+  // Weights of the pair's features (pair_size values): each one's sample weight divided by
+  // mean_pair_weight(), so that sums over all pairs estimate the plan's mean per pair and do
+  // not grow with the feature density.
+  auto pair_weights(int k) const noexcept {
+    return weights_.segment(static_cast<Eigen::Index>(slot(k)), pair_count_[k]);
+  }
   const VisibilityParams& params() const noexcept { return params_; }
-  int truncated_pairs() const noexcept { return truncated_; }
+  // The mean over the pairs of their sample-weight sums: the estimated number of visible
+  // features per knot pair.
+  double mean_pair_weight() const noexcept { return mean_pair_weight_; }
+  int truncated_pairs() const noexcept { return truncated_; }  // pairs with more than K candidates
   int max_features_per_pair() const noexcept { return max_per_pair_; }
 
  private:
+  void normalize_weights() noexcept;
   size_t slot(int k) const noexcept { return static_cast<size_t>(k) * static_cast<size_t>(max_per_pair_); }
 
   const FeatureCloud* cloud_ = nullptr;
@@ -82,12 +100,18 @@ class KnotPerception {
   int max_per_pair_ = 0;
   int num_knots_ = 0;
   int truncated_ = 0;
+  double mean_pair_weight_ = 0.0;
   std::vector<Eigen::Vector3d> p_, n1_;
   std::vector<std::int32_t> pairs_;      // max_knots x max_per_pair
   Eigen::Matrix3Xd bearings_[2];         // 3 x (max_knots x max_per_pair), per side
   Eigen::VectorXd v1_[2];                // max_knots x max_per_pair, per side
+  Eigen::VectorXd weights_;              // max_knots x max_per_pair
   std::vector<int> pair_count_;
   std::vector<std::int32_t> query_;      // scratch for sphere queries
+  std::vector<std::int32_t> candidates_;  // scratch: the query's features that pass the filters
+  std::vector<double> sample_weights_;    // scratch: max_per_pair
+  const LineOfSight* line_of_sight_ = nullptr;
+  StratifiedSubset subset_;
 };
 
 }  // namespace apace

@@ -58,17 +58,21 @@ struct PagYawConfig {
 // APACE (the paper's method): perception terms in stage 1, then yaw primitive search and
 // yaw optimization with covisibility.
 struct ApaceConfig {
-  double w_vc = 0.05;              // lambda_vc: vertical covisibility f_vc
-  double w_para = 0.5;             // lambda_para: parallax f_para
+  // The perception terms are plan means (FeatureSum::kPlanMean: divided by the mean count of
+  // features within depth per knot pair), so their weights do not depend on the density. The
+  // values are the former sum weights (0.05, 0.5, 0.5) times paper_room's mean count (91
+  // within depth, 26 visible at the knots), checked on the world suite (docs/PERFORMANCE.md).
+  double w_vc = 4.5;               // lambda_vc: vertical covisibility f_vc
+  double w_para = 45.0;            // lambda_para: parallax f_para
   double a1 = 10.0;                // f_vc potential
   double a2 = 20.0;                // f_para potential
   double rho_max_deg = 10.0;       // acceptable parallax between consecutive frames
   double feature_voxel_m = 0.5;    // the planning cloud is down-sampled to one feature per voxel
   int position_max_evaluations = 150;  // stage 1 with the perception terms
-  int max_features_per_pair = 512;
+  int max_features_per_pair = 64;  // K: at most this many features per knot pair, stratified
   int yaw_samples = 12;            // candidates per knot (raised so spacing <= rate * dt)
   double w_guide = 0.5;            // lambda1: pull towards the searched yaw primitives
-  double w_covisibility = 0.5;     // lambda2: covisibility reward in yaw optimization
+  double w_covisibility = 13.0;    // lambda2: covisibility reward (a plan mean) in yaw optimization
   double search_max_time_s = 0.05;
   YawOptimizerConfig yaw_optimizer{1.0, 0.5, 10.0, 0.95, MinimizerBudget{40, 0.03, 1e-6, 1e-8, 8}};
 };

@@ -1,8 +1,9 @@
 #pragma once
 // APACE's covisibility reward for yaw optimization: -sum_i mu(s_i, s_{i+1}) over consecutive
 // yaw knots, where by the decomposable model mu = sum_j c_ij v3(i) v3(i+1) and
-// c_ij = v1(i) v1(i+1) v2(i) v2(i+1) is held constant (the paper's decomposition), evaluated
-// at the searched yaw primitives. Only v3 is differentiated with respect to yaw.
+// c_ij = s_ij v1(i) v1(i+1) v2(i) v2(i+1) is held constant (the paper's decomposition, with
+// s_ij the feature's sample weight in the knot pair's bounded subset), evaluated at the
+// searched yaw primitives. Only v3 is differentiated with respect to yaw.
 // fix_constants() keeps, per pair, only the features whose c_ij can matter (>= kMinWeight),
 // packed column-wise; evaluate() then costs two small matrix-vector products per knot pair.
 #include <span>
