@@ -21,6 +21,7 @@ position:                   # stage 1: B-spline optimization (NLopt L-BFGS)
   feasibility_margin: 0.95
   max_reallocations: 3      # knot-span stretches when limits are still broken
   max_collision_boosts: 2   # retries with a 4x stiffer collision term when clearance is broken
+  max_clearance_stretches: 2 # then retries 1.3x slower while clearance is still broken
   max_evaluations: 300
   max_time_s: 0.05          # 0 = no time limit (deterministic replay)
   xtol_rel: 1.0e-5

@@ -48,6 +48,8 @@ apace_test_if(apace_validation exact_geometry_test SOURCES exact_geometry_test.c
 apace_test_if(apace_worlds worlds_test SOURCES worlds_test.cpp DEPS apace::worlds apace::scenario)
 # Never an ok plan that is invalid on the exact geometry, over 200 random worlds (20 under
 # sanitizers and qemu); label property.
+apace_test_if(apace_worlds clearance_repair_test SOURCES clearance_repair_test.cpp
+  DEPS apace::worlds apace::validation apace::planner apace_test_support)
 apace_test_if(apace_worlds world_property_test SOURCES world_property_test.cpp
   DEPS apace::worlds apace::validation apace::planner LABELS property TIMEOUT 600)
 if(TARGET apace_world_suite)

@@ -170,26 +170,52 @@ TEST(ExactValidation, JudgesSpeedAccelerationAndYawRate) {
   EXPECT_NE(spin.violations.back().find("yaw rate"), std::string::npos);
 }
 
-TEST(ExactValidation, AStartNearAWallRelaxesTheClearanceAsThePlannerDoes) {
+TEST(ExactValidation, AStartNearAWallRelaxesTheClearanceOnlyNearIt) {
   BoxObstacle far;
   far.center_m = Eigen::Vector3d(5.0, 5.5, 0.3);
   far.size_m = Eigen::Vector3d(0.5, 0.5, 0.5);
   const ExactGeometry g(room_with_box(far));
-  // 0.35 m from the y = 0 wall, then 0.3 m: the start relaxes 0.4 m to 0.9 x (0.35 - 0.173).
-  const Trajectory along_wall = straight({2.0, 0.35, 1.5}, {8.0, 0.3, 1.5}, 6.0);
   ExactLimits limits;
   limits.min_clearance_m = 0.4;
+  // Leaving the y = 0 wall straight out from 0.35 m: the start relaxes 0.4 m to
+  // 0.9 x (0.35 - 0.173) there, rising a metre per metre away, and the flight keeps that.
+  const Trajectory leaving = straight({2.0, 0.35, 1.5}, {2.0, 3.0, 1.5}, 4.0);
+  const ExactValidation l = validate_exact(leaving, g, limits, request_for(leaving));
+  EXPECT_NEAR(l.required_clearance_m, 0.9 * (0.35 - std::sqrt(3.0) * 0.1), 1e-4);
+  EXPECT_TRUE(l.valid) << (l.violations.empty() ? "" : l.violations.front());
+  // Arriving at a goal 5 cm from the wall, straight in, on a 2 cm map: relaxed near the goal.
+  limits.map_resolution_m = 0.02;
+  const Trajectory arriving = straight({2.0, 3.0, 1.5}, {2.0, 0.05, 1.5}, 4.0);
+  const ExactValidation a = validate_exact(arriving, g, limits, request_for(arriving));
+  EXPECT_NEAR(a.required_clearance_m, 0.9 * (0.05 - std::sqrt(3.0) * 0.02), 1e-4);
+  EXPECT_TRUE(a.valid) << (a.violations.empty() ? "" : a.violations.front());
+  // Flying along the wall at 0.3-0.35 m for 6 m: the relaxation of its ends does not reach
+  // the middle, where 0.4 m is asked.
+  limits.map_resolution_m = 0.1;
+  const Trajectory along_wall = straight({2.0, 0.35, 1.5}, {8.0, 0.3, 1.5}, 6.0);
   const ExactValidation v = validate_exact(along_wall, g, limits, request_for(along_wall));
   EXPECT_NEAR(v.required_clearance_m, 0.9 * (0.3 - std::sqrt(3.0) * 0.1), 1e-6);  // the goal is the nearer end
-  EXPECT_TRUE(v.valid) << (v.violations.empty() ? "" : v.violations.front());
-  limits.map_resolution_m = 0.02;  // a finer map relaxes less: 0.9 x (0.3 - 0.035) = 0.239 < 0.3 still
-  EXPECT_TRUE(validate_exact(along_wall, g, limits, request_for(along_wall)).valid);
-  const Trajectory closer = straight({2.0, 0.35, 1.5}, {8.0, 0.05, 1.5}, 6.0);  // ends 5 cm from the wall
-  const ExactValidation c = validate_exact(closer, g, limits, request_for(closer));
-  EXPECT_NEAR(c.required_clearance_m, 0.9 * (0.05 - std::sqrt(3.0) * 0.02), 1e-6);
-  EXPECT_TRUE(c.valid);
-  limits.map_resolution_m = 0.1;  // 5 cm is within the map's error: no clearance can be asked, contact still fails
+  EXPECT_FALSE(v.valid);
+  ASSERT_FALSE(v.violations.empty());
+  EXPECT_NE(v.violations.front().find("< 0.4 m"), std::string::npos) << v.violations.front();
+  EXPECT_LT(v.min_clearance_margin_m, -0.05);
+  // 5 cm is within the 10 cm map's error: no clearance can be asked at that end.
+  const Trajectory closer = straight({2.0, 3.0, 1.5}, {2.0, 0.05, 1.5}, 4.0);
   EXPECT_EQ(validate_exact(closer, g, limits, request_for(closer)).required_clearance_m, 0.0);
+}
+
+TEST(ClearanceRequirement, RelaxedOnlyNearTheEndsRisingAMetrePerMetre) {
+  const auto r = ClearanceRequirement::around(0.4, Eigen::Vector3d(0, 0, 0), 0.1, Eigen::Vector3d(10, 0, 0), 0.5);
+  EXPECT_TRUE(r.relaxed());
+  EXPECT_DOUBLE_EQ(r.lowest(), 0.1);
+  EXPECT_DOUBLE_EQ(r.at(Eigen::Vector3d(0, 0, 0)), 0.1);
+  EXPECT_DOUBLE_EQ(r.at(Eigen::Vector3d(0.2, 0, 0)), 0.1 + 0.2);
+  EXPECT_DOUBLE_EQ(r.at(Eigen::Vector3d(0, 0.5, 0)), 0.4);
+  EXPECT_DOUBLE_EQ(r.at(Eigen::Vector3d(10, 0, 0)), 0.4);  // the goal's 0.5 m is no relaxation
+  EXPECT_FALSE(ClearanceRequirement::everywhere(0.3).relaxed());
+  EXPECT_DOUBLE_EQ(ClearanceRequirement::everywhere(0.3).at(Eigen::Vector3d(1, 2, 3)), 0.3);
+  EXPECT_DOUBLE_EQ(ClearanceRequirement::around(0.4, Eigen::Vector3d::Zero(), -1.0, Eigen::Vector3d::Ones(), 1.0).lowest(),
+                   0.0);  // a floor is never negative
 }
 
 }  // namespace

@@ -232,6 +232,36 @@ TEST(AStar, ErrorCodes) {
   EXPECT_TRUE(path.empty());
 }
 
+TEST(AStar, ARelaxedStartOpensOnlyTheWayOutOfItsCorner) {
+  OccupancyGrid grid(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(4, 3, 2), 0.1);
+  const Esdf esdf(grid);
+  AStarSearch astar;
+  astar.configure(esdf, AStarConfig{0.4, 2'000'000});
+  std::vector<Eigen::Vector3d> path;
+  const Eigen::Vector3d start(2.0, 0.15, 1.0);  // 0.15 m from the y = 0 wall
+  const Eigen::Vector3d goal(2.0, 2.0, 1.0);
+  Status st = astar.search(start, goal, &path);
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().code, ErrorCode::kStartInCollision);
+
+  const auto relaxed = ClearanceRequirement::around(0.4, start, 0.9 * esdf.distance(start), goal, 1.0);
+  astar.relax(relaxed);
+  ASSERT_TRUE(astar.search(start, goal, &path)) << "relaxed near the start";
+  ASSERT_GE(path.size(), 2u);
+  for (const Eigen::Vector3d& p : path) {
+    // Every waypoint keeps the requirement at its place (voxel centres, up to half a diagonal).
+    EXPECT_GE(esdf.distance(p) + 0.5 * std::sqrt(3.0) * 0.1, relaxed.at(p)) << p.transpose();
+  }
+  // Along the wall the relaxation does not reach: a goal 0.15 m from the wall 1.5 m further on
+  // stays unreachable at 0.4 m.
+  st = astar.search(start, Eigen::Vector3d(3.5, 0.15, 1.0), &path);
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().code, ErrorCode::kGoalInCollision);
+  // relax() with no floors undoes it.
+  astar.relax(ClearanceRequirement::everywhere(0.4));
+  EXPECT_FALSE(astar.search(start, goal, &path));
+}
+
 TEST(AStar, RespectsTheExpansionBudget) {
   OccupancyGrid grid(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(12, 12, 3), 0.1);
   const Esdf esdf(grid);

@@ -296,6 +296,7 @@ TEST(PlannerConfig, ShippedConfigEqualsTheBuiltInDefaults) {
   EXPECT_DOUBLE_EQ(p.feasibility_margin, d.position.feasibility_margin);
   EXPECT_EQ(p.max_reallocations, d.position.max_reallocations);
   EXPECT_EQ(p.max_collision_boosts, d.position.max_collision_boosts);
+  EXPECT_EQ(p.max_clearance_stretches, d.position.max_clearance_stretches);
   expect_same_budget(p.budget, d.position.budget, "position");
   EXPECT_DOUBLE_EQ(c->pag_yaw.lookahead_s, d.pag_yaw.lookahead_s);
   EXPECT_DOUBLE_EQ(c->pag_yaw.optimizer.w_smooth, d.pag_yaw.optimizer.w_smooth);

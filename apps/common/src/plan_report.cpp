@@ -48,7 +48,8 @@ void write_plan_summary(JsonWriter& json, std::string_view planner, const PlanRe
   json.field("min_clearance_certified_m", t ? m.min_clearance_m : nan);  // what its validation judged
   const bool e = t && exact != nullptr;
   json.field("min_clearance_exact_m", e ? exact->min_clearance_exact_m : nan);
-  json.field("required_clearance_m", e ? exact->required_clearance_m : nan);
+  json.field("required_clearance_m", e ? exact->required_clearance_m : nan);  // the lowest asked anywhere
+  json.field("min_clearance_margin_exact_m", e ? exact->min_clearance_margin_m : nan);  // < 0: violated
   if (e) {
     json.field("valid", result.ok() && exact->valid);
   } else {

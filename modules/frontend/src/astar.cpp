@@ -62,6 +62,11 @@ void AStarSearch::configure(const Esdf& esdf, const AStarConfig& config) {
       }
     }
   }
+  // relax() opens at most a cube of (2 reach + 1)^3 voxels around each of two points.
+  const auto reach = static_cast<std::size_t>(std::ceil(config_.clearance_m / grid.resolution_m())) + 1;
+  opened_.clear();
+  opened_.reserve(2 * (2 * reach + 1) * (2 * reach + 1) * (2 * reach + 1));
+  requirement_ = ClearanceRequirement::everywhere(config_.clearance_m);
   const double res = grid.resolution_m();
   int s = 0;
   for (int dz = -1; dz <= 1; ++dz) {
@@ -78,6 +83,42 @@ void AStarSearch::configure(const Esdf& esdf, const AStarConfig& config) {
   esdf_ = &esdf;
 }
 
+void AStarSearch::relax(const ClearanceRequirement& requirement) noexcept {
+  for (const std::int32_t v : opened_) traversable_[static_cast<std::size_t>(v)] = 0;
+  opened_.clear();
+  requirement_ = requirement;
+  requirement_.clearance_m = config_.clearance_m;
+  if (esdf_ == nullptr) return;
+  const OccupancyGrid& grid = esdf_->grid();
+  const auto open_around = [&](const Eigen::Vector3d& p, double floor_m) {
+    if (!(floor_m < config_.clearance_m)) return;
+    const int reach = static_cast<int>(std::ceil((config_.clearance_m - floor_m) / grid.resolution_m()));
+    // Measured from the end's voxel centre, which A* starts from: its floor is at most 0.9 x
+    // that centre's distance (the centre may lie nearer the obstacle than the end itself), so
+    // the voxels straight away from the obstacle open.
+    const Eigen::Vector3i c = grid.index_of(p);
+    const Eigen::Vector3d c_m = grid.center_of(c);
+    if (grid.in_bounds(c)) floor_m = std::min(floor_m, 0.9 * std::max(0.0, esdf_->voxel_distance(c)));
+    for (int dz = -reach; dz <= reach; ++dz) {
+      for (int dy = -reach; dy <= reach; ++dy) {
+        for (int dx = -reach; dx <= reach; ++dx) {
+          const Eigen::Vector3i idx = c + Eigen::Vector3i(dx, dy, dz);
+          if (!grid.in_bounds(idx)) continue;
+          const auto v = static_cast<std::size_t>(grid.linear(idx));
+          if (traversable_[v] != 0 || opened_.size() == opened_.capacity()) continue;
+          const double need = std::min(config_.clearance_m, floor_m + (grid.center_of(idx) - c_m).norm());
+          if (esdf_->voxel_distance(idx) >= need) {
+            traversable_[v] = 1;
+            opened_.push_back(static_cast<std::int32_t>(v));
+          }
+        }
+      }
+    }
+  };
+  open_around(requirement_.start_m, requirement_.start_floor_m);
+  open_around(requirement_.goal_m, requirement_.goal_floor_m);
+}
+
 Status AStarSearch::search(const Eigen::Vector3d& start_m, const Eigen::Vector3d& goal_m,
                            std::vector<Eigen::Vector3d>* path, AStarStats* stats, double max_time_s) {
   if (path != nullptr) path->clear();
@@ -88,15 +129,16 @@ Status AStarSearch::search(const Eigen::Vector3d& start_m, const Eigen::Vector3d
     return make_error(ErrorCode::kNotConfigured, "A* search used before configure() with a non-empty map");
   }
   const OccupancyGrid& grid = esdf_->grid();
-  const double clearance = config_.clearance_m;
 
-  // Start and goal must be inside the world and at least the clearance from obstacles.
+  // Start and goal must be inside the world and at least the (relaxed) clearance from
+  // obstacles.
   const auto check = [&](const Eigen::Vector3d& p, const char* what, ErrorCode code) -> Status {
     if (!grid.inside_world(p)) {
       return make_error(code, std::string(what) + " " + format_point(p) + " is outside the world box " +
                                   format_point(grid.min_m()) + " - " + format_point(grid.max_m()));
     }
     const double d = esdf_->distance(p);
+    const double clearance = requirement_.at(p);
     if (d < clearance) {
       char buf[96];
       std::snprintf(buf, sizeof buf, " is %.3f m from the nearest obstacle, clearance %.3f m", d, clearance);
@@ -211,7 +253,7 @@ Status AStarSearch::search(const Eigen::Vector3d& start_m, const Eigen::Vector3d
   if (!found) {
     return make_error(ErrorCode::kUnreachable, "no collision-free grid path from " + format_point(start_m) +
                                                    " to " + format_point(goal_m) + " with clearance " +
-                                                   std::to_string(clearance) + " m");
+                                                   std::to_string(config_.clearance_m) + " m");
   }
 
   // Walk back from the goal: exact goal, interior voxel centres, exact start.
@@ -244,6 +286,11 @@ Status AStarSearch::search(const Eigen::Vector3d& start_m, const Eigen::Vector3d
 
 bool segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Esdf& esdf,
                    double clearance_m, double step_m) {
+  return segment_clear(a, b, esdf, ClearanceRequirement::everywhere(clearance_m), step_m);
+}
+
+bool segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Esdf& esdf,
+                   const ClearanceRequirement& requirement, double step_m) {
   if (!(step_m > 0.0) || !std::isfinite(step_m)) step_m = 0.5 * esdf.grid().resolution_m();
   const double len = (b - a).norm();
   if (!std::isfinite(len)) return false;
@@ -251,13 +298,19 @@ bool segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Esd
   const auto n = static_cast<std::int64_t>(std::min(steps, 1.0e8));
   for (std::int64_t q = 0; q <= n; ++q) {
     const double t = n == 0 ? 0.0 : static_cast<double>(q) / static_cast<double>(n);
-    if (!(esdf.distance(a + t * (b - a)) >= clearance_m)) return false;
+    const Eigen::Vector3d point = a + t * (b - a);
+    if (!(esdf.distance(point) >= requirement.at(point))) return false;
   }
   return true;
 }
 
 std::vector<Eigen::Vector3d> shortcut_path(const std::vector<Eigen::Vector3d>& path,
                                            const Esdf& esdf, double clearance_m) {
+  return shortcut_path(path, esdf, ClearanceRequirement::everywhere(clearance_m));
+}
+
+std::vector<Eigen::Vector3d> shortcut_path(const std::vector<Eigen::Vector3d>& path, const Esdf& esdf,
+                                           const ClearanceRequirement& requirement) {
   if (path.size() < 3) return path;
   const double step = 0.5 * esdf.grid().resolution_m();
   std::vector<Eigen::Vector3d> out;
@@ -268,7 +321,7 @@ std::vector<Eigen::Vector3d> shortcut_path(const std::vector<Eigen::Vector3d>& p
     // Farthest later point reachable by a clear straight segment; the next point otherwise.
     std::size_t next = cur + 1;
     for (std::size_t cand = path.size() - 1; cand > cur + 1; --cand) {
-      if (segment_clear(path[cur], path[cand], esdf, clearance_m, step)) {
+      if (segment_clear(path[cur], path[cand], esdf, requirement, step)) {
         next = cand;
         break;
       }

@@ -48,7 +48,7 @@ PlanResult PawPlanner::plan(const PlanRequest& request) {
     stage.iterations = r->minimizer.evaluations;
     stage.ended_by = std::string(stop_reason_name(r->minimizer.reason));
     ok = pipeline_.yaw_valid(measure_trajectory(result.trajectory, world_->esdf, config_.validation.sample_dt_s,
-                                                pipeline_.required_clearance_m()));
+                                                pipeline_.required_clearance()));
   } else {
     summary.warnings.push_back("PAW yaw: " + r.error().message);
   }

@@ -36,7 +36,7 @@ void run_yaw_stage(YawOptimizer& yaw, const YawProblem& problem, MinimizerBudget
       stage.iterations = r->evaluations;
       stage.ended_by = std::string(stop_reason_name(r->reason));
       ok = pipeline.yaw_valid(measure_trajectory(*traj, pipeline.world().esdf, pipeline.config().validation.sample_dt_s,
-                                                 pipeline.required_clearance_m()));
+                                                 pipeline.required_clearance()));
     }
   } else {
     stage.ran = false;
@@ -54,7 +54,7 @@ void run_yaw_stage(YawOptimizer& yaw, const YawProblem& problem, MinimizerBudget
 void finish_plan(const PositionPipeline& pipeline, const PlanClock& clock, PlanResult& result) {
   PlanSummary& summary = result.summary;
   summary.metrics = measure_trajectory(result.trajectory, pipeline.world().esdf, pipeline.config().validation.sample_dt_s,
-                                       pipeline.required_clearance_m());
+                                       pipeline.required_clearance());
   result.has_trajectory = pipeline.position_valid(summary.metrics) && pipeline.yaw_valid(summary.metrics);
   if (!result.has_trajectory) {
     summary.status = ErrorCode::kInfeasible;

@@ -47,6 +47,8 @@ Result<PlannerConfig> read(YamlDoc& doc) {
       pc.feasibility_margin = p->number_or("feasibility_margin", pc.feasibility_margin, 0.5, 1.0);
       pc.max_reallocations = static_cast<int>(p->number_or("max_reallocations", pc.max_reallocations, 0, 20));
       pc.max_collision_boosts = static_cast<int>(p->number_or("max_collision_boosts", pc.max_collision_boosts, 0, 20));
+      pc.max_clearance_stretches =
+          static_cast<int>(p->number_or("max_clearance_stretches", pc.max_clearance_stretches, 0, 20));
       read_budget(*p, pc.budget);
       p->finish();
     }

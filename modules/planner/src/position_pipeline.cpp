@@ -19,6 +19,7 @@ std::string fmt_point(const Eigen::Vector3d& p) {
 }
 
 constexpr int kCollisionTerm = 1;  // order of add_term in configure()
+constexpr double kClearanceStretch = 1.3;  // knot-span factor of a clearance repair
 
 std::string ended_by(const MinimizeResult& r, double budget_s, double own_limit_s) {
   if (r.reason == StopReason::kTimeBudget && own_limit_s > 0.0 && budget_s < own_limit_s) return "deadline";
@@ -31,7 +32,8 @@ std::string ended_by(const MinimizeResult& r, double budget_s, double own_limit_
 std::string PositionPipeline::describe(const TrajectoryMetrics& m) const {
   std::ostringstream os;
   os.precision(3);
-  os << "best: clearance " << m.min_clearance_m << " m of " << required_clearance_m_ << ", speed " << m.max_speed_mps
+  os << "best: clearance " << m.min_clearance_m << " m of " << required_.clearance_m
+     << (required_.relaxed() ? " (relaxed near the start or goal)" : "") << ", speed " << m.max_speed_mps
      << " of " << world_->limits.v_max_mps << " m/s, acceleration " << m.max_acc_mps2 << " of "
      << world_->limits.a_max_mps2 << " m/s^2" << (m.finite ? "" : ", non-finite");
   return os.str();
@@ -42,7 +44,6 @@ Status PositionPipeline::configure(const PlanningWorld* world, const PlannerConf
   world_ = world;
   config_ = config;
   astar_.configure(world->esdf, config.frontend.astar);
-  astar_clearance_m_ = config.frontend.astar.clearance_m;
   if (auto s = optimizer_.configure(config.frontend.initial.max_control_points); !s) return s;
   smoothness_.emplace();
   collision_.emplace(&world->esdf, config.position.clearance_m, config.position.samples_per_segment);
@@ -62,7 +63,7 @@ Status PositionPipeline::add_extra_term(PositionCostTerm* term, double weight) {
 
 bool PositionPipeline::position_valid(const TrajectoryMetrics& m) const {
   const double tol = 1.0 + config_.validation.limit_tolerance;
-  return m.finite && m.min_clearance_m >= required_clearance_m_ + kClearanceSlackM &&
+  return m.finite && m.min_clearance_margin_m >= kClearanceSlackM &&
          m.max_speed_mps <= world_->limits.v_max_mps * tol && m.max_acc_mps2 <= world_->limits.a_max_mps2 * tol;
 }
 
@@ -70,29 +71,27 @@ bool PositionPipeline::yaw_valid(const TrajectoryMetrics& m) const {
   return m.finite && m.max_yaw_rate_radps <= world_->limits.yaw_rate_max_radps * (1.0 + config_.validation.limit_tolerance);
 }
 
-AStarConfig PositionPipeline::relax_clearances(const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
-                                               PlanSummary& summary) {
+ClearanceRequirement PositionPipeline::relax_clearances(const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+                                                       PlanSummary& summary) {
   // A start or goal closer to obstacles than the search clearance (a replan near a wall) is
-  // still plannable: search and validate with the clearance that point actually has.
+  // still plannable: near that point the search and the validation ask only for the
+  // clearance it actually has, rising a metre per metre away from it (ClearanceRequirement).
   const Esdf& esdf = world_->esdf;
-  AStarConfig astar = config_.frontend.astar;
-  const double near = std::min(esdf.distance(start), esdf.distance(goal));
-  if (near < astar.clearance_m) {
-    astar.clearance_m = std::max(0.0, 0.9 * near);
-    summary.warnings.push_back("start or goal is " + std::to_string(near) +
+  const double cs = config_.frontend.astar.clearance_m;
+  const double ds = esdf.distance(start), dg = esdf.distance(goal);
+  const ClearanceRequirement search = ClearanceRequirement::around(cs, start, 0.9 * ds, goal, 0.9 * dg);
+  if (search.relaxed()) {
+    summary.warnings.push_back("start or goal is " + std::to_string(std::min(ds, dg)) +
                                " m from obstacles, closer than the search clearance; clearance relaxed to " +
-                               std::to_string(astar.clearance_m) + " m");
+                               std::to_string(search.lowest()) + " m near it");
   }
+  astar_.relax(search);
   // Validation asks for the clearance on the map's cubes (certified_distance), so a start or
   // goal relaxes it by its own certified distance.
   const double c = config_.validation.min_clearance_m;
-  const double near_cert = std::min(esdf.certified_distance(start, c), esdf.certified_distance(goal, c));
-  required_clearance_m_ = std::min(c, 0.9 * std::max(0.0, near_cert));
-  if (astar.clearance_m != astar_clearance_m_) {  // passability is recomputed only on change
-    astar_.configure(esdf, astar);
-    astar_clearance_m_ = astar.clearance_m;
-  }
-  return astar;
+  required_ = ClearanceRequirement::around(c, start, 0.9 * std::max(0.0, esdf.certified_distance(start, c)), goal,
+                                           0.9 * std::max(0.0, esdf.certified_distance(goal, c)));
+  return search;
 }
 
 bool PositionPipeline::run_frontend(const PlanRequest& request, const PlanClock& clock, PlanSummary& summary,
@@ -132,7 +131,7 @@ bool PositionPipeline::run_frontend(const PlanRequest& request, const PlanClock&
     return finish(false, "failed");
   }
 
-  const AStarConfig astar = relax_clearances(start, goal, summary);
+  const ClearanceRequirement search = relax_clearances(start, goal, summary);
 
   AStarStats stats;
   const double search_time_s = clock.stage_budget_s(config_.frontend.max_time_s, 0.0);
@@ -148,7 +147,7 @@ bool PositionPipeline::run_frontend(const PlanRequest& request, const PlanClock&
     summary.message = "deadline reached during the path search";
     return finish(false, "deadline");
   }
-  path_ = shortcut_path(path_, esdf, astar.clearance_m);
+  path_ = shortcut_path(path_, esdf, search);
   auto initial = initial_trajectory(path_, request.start, world_->limits.v_max_mps, world_->limits.a_max_mps2,
                                     config_.frontend.initial);
   if (!initial) {
@@ -164,7 +163,7 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
                            Trajectory* traj, bool optimize) {
   if (!run_frontend(request, clock, summary, traj)) return false;
   const double sample_dt = config_.validation.sample_dt_s;
-  const TrajectoryMetrics initial_metrics = measure_trajectory(*traj, world_->esdf, sample_dt, required_clearance_m_);
+  const TrajectoryMetrics initial_metrics = measure_trajectory(*traj, world_->esdf, sample_dt, required_);
   const bool initial_valid = position_valid(initial_metrics);
   const PositionSpline initial = traj->position;
 
@@ -179,9 +178,18 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
     double dt = traj->position.dt();
     // Each retry fixes what the last attempt broke: limits -> stretch time (same geometry,
     // slower) and re-anchor the start; clearance -> a stiffer collision term, continuing
-    // from where the last attempt ended.
-    int collision_boosts = 0;
-    const int max_attempts = pc.max_reallocations + pc.max_collision_boosts + 1;
+    // from where the last attempt ended; clearance still broken after the boosts -> stretch
+    // time too (a slower flight turns tighter within the same acceleration, so it can keep
+    // away from what the fast one had to cut).
+    int collision_boosts = 0, clearance_stretches = 0;
+    const int max_attempts = pc.max_reallocations + pc.max_collision_boosts + pc.max_clearance_stretches + 1;
+    const auto stretch = [&](double factor) {
+      dt *= factor;
+      Eigen::Matrix3d head;
+      start_control_points<3>(request.start.position_m, request.start.velocity_mps, request.start.acceleration_mps2,
+                              dt, &head);
+      ctrl.leftCols<3>() = head;
+    };
     for (int attempt = 0; attempt < max_attempts; ++attempt) {
       MinimizerBudget budget = pc.budget;
       budget.max_time_s = clock.stage_budget_s(pc.budget.max_time_s, reserve_s);
@@ -194,7 +202,7 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
       stage.iterations += r.evaluations;
       stage.ended_by = ended_by(r, budget.max_time_s, pc.budget.max_time_s);
       const Trajectory candidate{PositionSpline(ctrl, dt), {}};
-      const TrajectoryMetrics m = measure_trajectory(candidate, world_->esdf, sample_dt, required_clearance_m_);
+      const TrajectoryMetrics m = measure_trajectory(candidate, world_->esdf, sample_dt, required_);
       last = m;
       if (position_valid(m)) {
         traj->position = candidate.position;
@@ -212,15 +220,15 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
       const double ratio = std::max(speed_ratio, std::sqrt(acc_ratio));
       const bool limits_broken = speed_ratio > tol || acc_ratio > tol;
       if (limits_broken && summary.time_reallocations < pc.max_reallocations) {
-        dt *= std::min(ratio, 2.0) * 1.02;
-        Eigen::Matrix3d head;
-        start_control_points<3>(request.start.position_m, request.start.velocity_mps,
-                                request.start.acceleration_mps2, dt, &head);
-        ctrl.leftCols<3>() = head;
+        stretch(std::min(ratio, 2.0) * 1.02);
         ++summary.time_reallocations;
       } else if (!limits_broken && collision_boosts < pc.max_collision_boosts) {
         optimizer_.set_weight(kCollisionTerm, optimizer_.weight(kCollisionTerm) * 4.0);
         ++collision_boosts;
+      } else if (!limits_broken && clearance_stretches < pc.max_clearance_stretches) {
+        stretch(kClearanceStretch);
+        ++clearance_stretches;
+        ++summary.time_reallocations;
       } else {
         break;
       }

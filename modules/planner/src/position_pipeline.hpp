@@ -29,15 +29,17 @@ class PositionPipeline {
   const PlannerConfig& config() const { return config_; }
   const PlanningWorld& world() const { return *world_; }
   PositionOptimizer& optimizer() { return optimizer_; }
-  // Minimum clearance demanded of this plan (relaxed when the start itself is closer).
-  double required_clearance_m() const { return required_clearance_m_; }
+  // The clearance demanded of this plan (relaxed near a start or goal that is closer).
+  const ClearanceRequirement& required_clearance() const { return required_; }
   std::string describe(const TrajectoryMetrics& m) const;  // for messages
 
  private:
   bool run_frontend(const PlanRequest& request, const PlanClock& clock, PlanSummary& summary, Trajectory* traj);
-  // The search clearance and the validation clearance for this start and goal (relaxed near
-  // obstacles, with a warning); reconfigures A* when its clearance changes.
-  AStarConfig relax_clearances(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, PlanSummary& summary);
+  // The search requirement (returned; A* is relaxed to it) and the validation requirement
+  // (required_) for this start and goal: relaxed near either when it is closer to obstacles
+  // than the clearance, with a warning.
+  ClearanceRequirement relax_clearances(const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+                                        PlanSummary& summary);
   const PlanningWorld* world_ = nullptr;
   PlannerConfig config_;
   AStarSearch astar_;
@@ -46,8 +48,7 @@ class PositionPipeline {
   std::optional<CollisionCost> collision_;
   std::optional<FeasibilityCost> feasibility_;
   std::vector<Eigen::Vector3d> path_;
-  double required_clearance_m_ = 0.0;
-  double astar_clearance_m_ = -1.0;  // clearance the search is configured for
+  ClearanceRequirement required_;
 };
 
 }  // namespace apace

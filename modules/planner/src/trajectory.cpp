@@ -7,6 +7,11 @@ namespace apace {
 
 TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, double sample_dt_s,
                                      double required_clearance_m) {
+  return measure_trajectory(traj, esdf, sample_dt_s, ClearanceRequirement::everywhere(required_clearance_m));
+}
+
+TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, double sample_dt_s,
+                                     const ClearanceRequirement& requirement) {
   TrajectoryMetrics m;
   if (traj.position.empty()) {
     m.finite = false;
@@ -17,12 +22,15 @@ TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, d
   m.duration_s = duration;
   m.min_clearance_m = std::numeric_limits<double>::infinity();
   m.min_esdf_m = std::numeric_limits<double>::infinity();
+  m.min_clearance_margin_m = std::numeric_limits<double>::infinity();
   const int steps = std::max(1, static_cast<int>(std::ceil(duration / sample_dt_s)));
-  const double needed = required_clearance_m + kClearanceSlackM;
   const auto clearance_sample = [&](const Eigen::Vector3d& q) {
     const double d = esdf.distance(q);
+    const double required = requirement.at(q);
+    const double certified = esdf.certify(q, d, required + kClearanceSlackM);
     m.min_esdf_m = std::min(m.min_esdf_m, d);
-    m.min_clearance_m = std::min(m.min_clearance_m, esdf.certify(q, d, needed));
+    m.min_clearance_m = std::min(m.min_clearance_m, certified);
+    m.min_clearance_margin_m = std::min(m.min_clearance_margin_m, certified - required);
   };
   Eigen::Vector3d prev = traj.position.position(0.0);
   double prev_t = 0.0;
@@ -49,7 +57,7 @@ TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, d
       m.max_yaw_rate_radps = std::max(m.max_yaw_rate_radps, std::abs(rate));
     }
   }
-  if (!std::isfinite(m.min_clearance_m)) m.finite = false;
+  if (!std::isfinite(m.min_clearance_m) || !std::isfinite(m.min_clearance_margin_m)) m.finite = false;
   return m;
 }
 

@@ -16,13 +16,15 @@ std::string fmt(double v) {
 
 // Clearance along the position spline, sampled so consecutive points are at most step_m apart;
 // intervals around samples within step_m / 2 of the requirement are sampled again 40 times
-// finer (the distance field is 1-Lipschitz, so elsewhere the true minimum cannot fall below).
-void measure_clearance(const PositionSpline& pos, const ExactGeometry& geometry, double step_m, double v_bound_mps,
-                       ExactValidation& out) {
+// finer (the distance field is 1-Lipschitz, and the requirement too, so elsewhere the true
+// margin cannot fall below 0).
+void measure_clearance(const PositionSpline& pos, const ExactGeometry& geometry, const ClearanceRequirement& required,
+                       double step_m, double v_bound_mps, ExactValidation& out) {
   const double duration = pos.duration();
   const double dt = std::max(1e-5, step_m / std::max(v_bound_mps, 0.1));
   const int steps = std::max(1, static_cast<int>(std::ceil(duration / dt)));
   out.min_clearance_exact_m = std::numeric_limits<double>::infinity();
+  out.min_clearance_margin_m = std::numeric_limits<double>::infinity();
   int nearest = -1;
   const auto sample = [&](double t) {
     const Eigen::Vector3d p = pos.position(t);
@@ -31,17 +33,19 @@ void measure_clearance(const PositionSpline& pos, const ExactGeometry& geometry,
       return std::numeric_limits<double>::infinity();
     }
     const NearestObstacle n = geometry.nearest(p);
-    if (n.distance_m < out.min_clearance_exact_m) {
-      out.min_clearance_exact_m = n.distance_m;
+    const double margin = n.distance_m - required.at(p);
+    out.min_clearance_exact_m = std::min(out.min_clearance_exact_m, n.distance_m);
+    if (margin < out.min_clearance_margin_m) {
+      out.min_clearance_margin_m = margin;
       out.min_clearance_time_s = t;
       out.min_clearance_point_m = p;
       nearest = n.obstacle;
     }
-    return n.distance_m;
+    return margin;
   };
   for (int i = 0; i <= steps; ++i) {
     const double t = std::min(duration, i * dt);
-    if (sample(t) >= out.required_clearance_m + 0.5 * step_m) continue;
+    if (sample(t) >= step_m) continue;  // the margin moves at most 2 x the path's length
     for (int k = -39; k < 40; ++k) sample(std::clamp(t + dt * k / 40.0, 0.0, duration));
   }
   out.nearest_obstacle = geometry.obstacle_name(nearest);
@@ -101,9 +105,13 @@ ExactLimits exact_limits(const PlannerConfig& config, const Scenario& scenario) 
 ExactValidation validate_exact(const Trajectory& traj, const ExactGeometry& geometry, const ExactLimits& limits,
                                const PlanRequest& request) {
   ExactValidation out;
-  const double near = std::min(geometry.distance(request.start.position_m), geometry.distance(request.goal_m));
-  const double near_on_map = std::max(0.0, near - std::sqrt(3.0) * limits.map_resolution_m);
-  out.required_clearance_m = std::min(limits.min_clearance_m, 0.9 * near_on_map);
+  const auto floor_at = [&](const Eigen::Vector3d& p) {
+    return 0.9 * std::max(0.0, geometry.distance(p) - std::sqrt(3.0) * limits.map_resolution_m);
+  };
+  const ClearanceRequirement required =
+      ClearanceRequirement::around(limits.min_clearance_m, request.start.position_m, floor_at(request.start.position_m),
+                                   request.goal_m, floor_at(request.goal_m));
+  out.required_clearance_m = required.lowest();
   if (traj.position.empty()) {
     out.finite = false;
     out.violations.push_back("no trajectory");
@@ -111,14 +119,15 @@ ExactValidation validate_exact(const Trajectory& traj, const ExactGeometry& geom
   }
   const double tol = 1.0 + limits.limit_tolerance;
   measure_limits(traj, limits.sample_dt_s, out);
-  measure_clearance(traj.position, geometry, limits.clearance_step_m, std::max(out.max_speed_mps, limits.v_max_mps * tol),
-                    out);
+  measure_clearance(traj.position, geometry, required, limits.clearance_step_m,
+                    std::max(out.max_speed_mps, limits.v_max_mps * tol), out);
   if (!out.finite) out.violations.push_back("non-finite values along the trajectory");
   check_ends(traj, request, out);
   if (traj.yaw.empty()) out.violations.push_back("no yaw trajectory");
-  if (out.min_clearance_exact_m < out.required_clearance_m) {
+  if (out.min_clearance_margin_m < 0.0) {
     const Eigen::Vector3d& p = out.min_clearance_point_m;
-    out.violations.push_back("clearance " + fmt(out.min_clearance_exact_m) + " m < " + fmt(out.required_clearance_m) +
+    const double need = required.at(p);
+    out.violations.push_back("clearance " + fmt(need + out.min_clearance_margin_m) + " m < " + fmt(need) +
                              " m at t=" + fmt(out.min_clearance_time_s) + " s [" + fmt(p.x()) + ", " + fmt(p.y()) +
                              ", " + fmt(p.z()) + "] near " + out.nearest_obstacle);
   }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "apace/core/error.hpp"
+#include "apace/map/clearance_requirement.hpp"
 #include "apace/map/esdf.hpp"
 
 namespace apace {
@@ -35,6 +36,12 @@ struct AStarStats {
 class AStarSearch {
  public:
   void configure(const Esdf& esdf, const AStarConfig& config);  // keeps a pointer to esdf
+  // Relaxes the clearance near the requirement's start and goal until the next relax(): a
+  // voxel becomes traversable where its ESDF distance is >= requirement.at(its centre), and
+  // the start and goal checks ask requirement.at() (config.clearance_m is the requirement's
+  // clearance_m elsewhere). relax(everywhere(clearance)) undoes it. Allocates nothing after
+  // configure().
+  void relax(const ClearanceRequirement& requirement) noexcept;
   // Errors: kStartInCollision / kGoalInCollision (outside the world or closer than the
   // clearance), kUnreachable (no path, or the expansion budget ran out), kNotConfigured.
   // max_time_s > 0 bounds the search's wall time (checked every 256 expansions):
@@ -54,17 +61,25 @@ class AStarSearch {
   // Added by the implementation: traversability per voxel (ESDF >= clearance), computed in
   // configure(), and the 26 neighbour steps.
   std::vector<std::uint8_t> traversable_;
+  std::vector<std::int32_t> opened_;  // voxels made traversable by relax(), to undo
+  ClearanceRequirement requirement_;
   struct Step { int dx, dy, dz; std::int32_t dlin; float cost; };
   Step steps_[26] = {};
   Eigen::Vector3i size_ = Eigen::Vector3i::Zero();
 };
 
 // Removes intermediate waypoints while the straight segment between the kept ones stays at
-// least clearance_m from obstacles (checked at steps of half a voxel). Keeps the end points.
+// least the required clearance from obstacles (checked at steps of half a voxel). Keeps the
+// end points.
+std::vector<Eigen::Vector3d> shortcut_path(const std::vector<Eigen::Vector3d>& path, const Esdf& esdf,
+                                           const ClearanceRequirement& requirement);
 std::vector<Eigen::Vector3d> shortcut_path(const std::vector<Eigen::Vector3d>& path,
                                            const Esdf& esdf, double clearance_m);
 
-// True when every point of the segment a-b (sampled every step_m) has ESDF distance >= clearance_m.
+// True when every point q of the segment a-b (sampled every step_m) has ESDF distance >=
+// requirement.at(q) (or >= clearance_m).
+bool segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Esdf& esdf,
+                   const ClearanceRequirement& requirement, double step_m);
 bool segment_clear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Esdf& esdf,
                    double clearance_m, double step_m);
 

@@ -47,6 +47,7 @@ struct PositionStageConfig {
   double feasibility_margin = 0.95;   // velocity/acceleration control points held below margin * limit
   int max_reallocations = 3;          // knot-span stretches when limits are still broken
   int max_collision_boosts = 2;       // x4 collision weight retries when clearance is still broken
+  int max_clearance_stretches = 2;    // then x1.3 knot-span stretches while clearance is broken
   MinimizerBudget budget{300, 0.05, 1e-5, 1e-7, 8};
 };
 

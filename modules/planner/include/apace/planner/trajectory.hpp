@@ -2,6 +2,7 @@
 // A planned trajectory: position and yaw B-splines on the same knots, t = 0 at the start of
 // the plan; and the figures that decide whether it may be flown.
 #include "apace/bspline/uniform_bspline.hpp"
+#include "apace/map/clearance_requirement.hpp"
 #include "apace/map/esdf.hpp"
 
 namespace apace {
@@ -20,6 +21,9 @@ struct TrajectoryMetrics {
   // the curve keeps it from every occupied voxel cube.
   double min_clearance_m = 0.0;
   double min_esdf_m = 0.0;          // smallest raw ESDF distance along the curve (same samples)
+  // Smallest certified distance less the requirement at the same sample (the requirement
+  // may vary near a relaxed start or goal): >= kClearanceSlackM when the clearance holds.
+  double min_clearance_margin_m = 0.0;
   double max_speed_mps = 0.0;
   double max_acc_mps2 = 0.0;
   double max_yaw_rate_radps = 0.0;  // 0 when the trajectory has no yaw yet
@@ -35,7 +39,9 @@ inline constexpr double kClearanceStepM = 0.02;
 inline constexpr double kClearanceSlackM = 0.0025;
 
 // Samples the trajectory every sample_dt_s (and at its end); clearance is certified against
-// required_clearance_m (0: only contact is certified).
+// the requirement at each sample (required_clearance_m everywhere: 0 certifies contact only).
+TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, double sample_dt_s,
+                                     const ClearanceRequirement& requirement);
 TrajectoryMetrics measure_trajectory(const Trajectory& traj, const Esdf& esdf, double sample_dt_s,
                                      double required_clearance_m = 0.0);
 

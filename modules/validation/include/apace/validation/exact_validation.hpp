@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "apace/map/clearance_requirement.hpp"
 #include "apace/planner/planner.hpp"
 #include "apace/planner/trajectory.hpp"
 #include "apace/scenario/exact_geometry.hpp"
@@ -29,20 +30,24 @@ ExactLimits exact_limits(const PlannerConfig& config, const Scenario& scenario);
 
 struct ExactValidation {
   bool valid = false;
-  double required_clearance_m = 0.0;  // min_clearance_m, relaxed as the planner relaxes it
+  // The lowest clearance asked anywhere: min_clearance_m, or less near a relaxed start or goal.
+  double required_clearance_m = 0.0;
   double min_clearance_exact_m = 0.0;
+  // Least exact clearance less the requirement at the same point (< 0: violated), and where.
+  double min_clearance_margin_m = 0.0;
   double min_clearance_time_s = 0.0;
   Eigen::Vector3d min_clearance_point_m = Eigen::Vector3d::Zero();
-  std::string nearest_obstacle;       // at the point of least clearance
+  std::string nearest_obstacle;       // at the point of least margin
   double max_speed_mps = 0.0, max_acc_mps2 = 0.0, max_yaw_rate_radps = 0.0;
   bool finite = true;
   std::vector<std::string> violations;  // one line each, empty when valid
 };
 
 // A start or goal closer to an obstacle than min_clearance_m relaxes the required clearance
-// (a replan near a wall must be able to leave), as the planner does on its map: to 0.9 x the
-// distance less the map's worst error (sqrt(3) x resolution), which is the least the planner's
-// own relaxation can ask. Samples within half a step of the requirement are refined 40-fold.
+// near it (a replan near a wall must be able to leave), as the planner does on its map: to
+// 0.9 x the distance less the map's worst error (sqrt(3) x resolution), which is the least the
+// planner's own relaxation can ask, rising a metre per metre away from the point
+// (ClearanceRequirement). Samples within a step of the requirement are refined 40-fold.
 // The trajectory must also begin in the requested start state and end at the goal at rest.
 ExactValidation validate_exact(const Trajectory& trajectory, const ExactGeometry& geometry, const ExactLimits& limits,
                                const PlanRequest& request);
