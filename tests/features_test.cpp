@@ -372,19 +372,21 @@ TEST(StratifiedSubset, APredicateKeepsOnlyPassingCandidatesAndRescalesTheWeights
   const auto pts = random_points(rng, 2000, Eigen::Vector3d(-5, -5, -2), Eigen::Vector3d(5, 5, 2));
   StratifiedSubset subset;
   ASSERT_TRUE(subset.configure(pts.size()));
-  std::vector<std::int32_t> ids(64);
-  std::vector<double> w(64);
+  std::vector<std::int32_t> ids(256);
+  std::vector<double> w(256);
   const auto cand = all_ids(pts.size());
   const EvenIdsOnly even;
   const std::size_t n = subset.select(pts, cand, Eigen::Vector3d::Zero(), ids, w, &even);
-  ASSERT_EQ(n, 64u);
+  ASSERT_EQ(n, 256u);
   double weights = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     EXPECT_EQ(ids[k] % 2, 0);
     weights += w[k];
   }
-  EXPECT_NEAR(weights / 1000.0, 1.0, 0.25);  // estimates the 1000 kept ones
-  EXPECT_LT(subset.tested(), 400u);           // far fewer tests than candidates
+  // Estimates the 1000 kept ones; the kept fraction is estimated from the voxels' first
+  // picks, with a standard error of about 6 % here.
+  EXPECT_NEAR(weights / 1000.0, 1.0, 0.2);
+  EXPECT_LT(subset.tested(), 1000u);  // far fewer tests than candidates
 }
 
 TEST(StratifiedSubset, SelectAllocatesNothingAndIgnoresCandidatesBeyondCapacity) {
@@ -428,7 +430,9 @@ TEST(StratifiedSubset, CoversTheWholeRegionWhateverItsDensity) {
   for (const auto& p : pts) ++have[static_cast<size_t>(block(p))];
   for (std::size_t k = 0; k < n; ++k) ++picked[static_cast<size_t>(block(pts[static_cast<size_t>(ids[k])]))];
   for (int b = 0; b < 64; ++b) {
-    if (have[static_cast<size_t>(b)] >= 3) EXPECT_GT(picked[static_cast<size_t>(b)], 0) << "block " << b;
+    if (have[static_cast<size_t>(b)] >= 3) {
+      EXPECT_GT(picked[static_cast<size_t>(b)], 0) << "block " << b;
+    }
   }
   // The dense patch (91 % of the candidates) gets far fewer than 91 % of the picks.
   int dense = 0;

@@ -60,8 +60,12 @@ Status StratifiedSubset::configure(std::size_t max_candidates, double base_voxel
 std::size_t StratifiedSubset::assign_voxels(std::span<const Eigen::Vector3d> points,
                                             std::span<const std::int32_t> candidates, const Eigen::Vector3d& centre,
                                             double voxel_m) noexcept {
-  std::fill(table_keys_.begin(), table_keys_.end(), kEmpty);
-  const std::size_t mask = table_keys_.size() - 1;
+  // A table of twice the candidates (a power of two) is enough; only that part is cleared.
+  std::size_t used = 16;
+  while (used < 2 * candidates.size()) used *= 2;
+  used = std::min(used, table_keys_.size());
+  std::fill(table_keys_.begin(), table_keys_.begin() + static_cast<std::ptrdiff_t>(used), kEmpty);
+  const std::size_t mask = used - 1;
   std::size_t cells = 0;
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     const std::int64_t key = voxel_key(points[static_cast<std::size_t>(candidates[i])] - centre, voxel_m);
@@ -163,6 +167,12 @@ std::size_t StratifiedSubset::select(std::span<const Eigen::Vector3d> points, st
   if (budget == 0) return 0;
   voxel_m_ = base_voxel_m_;
   cells_ = assign_voxels(points, candidates, centre, voxel_m_);
+  if (cells_ > budget) {
+    // Features lie on surfaces, where the occupied voxels go as 1 / edge^2: jump to the edge
+    // that would fit, then grow in fine steps until it does (each step is a hashing pass).
+    voxel_m_ *= std::max(kGrowth, std::sqrt(static_cast<double>(cells_) / static_cast<double>(budget)));
+    cells_ = assign_voxels(points, candidates, centre, voxel_m_);
+  }
   for (int growth = 0; cells_ > budget && growth < kMaxGrowths; ++growth) {
     voxel_m_ *= kGrowth;
     cells_ = assign_voxels(points, candidates, centre, voxel_m_);

@@ -1,6 +1,7 @@
 #include "apace/map/line_of_sight.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 namespace apace {
@@ -18,8 +19,13 @@ bool GridLineOfSight::clear(const Eigen::Vector3d& from_m, const Eigen::Vector3d
   const double t_end = (length - margin_) / length;  // segment parameter where testing stops
   const double res = grid_->resolution_m();
   const Eigen::Vector3d& origin = grid_->min_m();
-  Eigen::Vector3i step;
-  Eigen::Vector3d t_max, t_delta;
+  // Walks linear voxel indices: out of the grid is occupied (the world's walls).
+  const Eigen::Vector3i& size = grid_->size();
+  const std::uint8_t* occ = grid_->data();
+  const std::int64_t stride[3] = {1, size.x(), static_cast<std::int64_t>(size.x()) * size.y()};
+  std::int64_t lin = grid_->linear(idx);
+  int step[3];
+  double t_max[3], t_delta[3];
   for (int a = 0; a < 3; ++a) {
     if (d[a] > 0.0) {
       step[a] = 1;
@@ -41,7 +47,9 @@ bool GridLineOfSight::clear(const Eigen::Vector3d& from_m, const Eigen::Vector3d
     if (t_max[2] < t_max[a]) a = 2;
     if (!(t_max[a] < t_end)) return true;  // the next voxel starts past the tested stretch
     idx[a] += step[a];
-    if (grid_->occupied(idx)) return false;
+    if (idx[a] < 0 || idx[a] >= size[a]) return false;
+    lin += step[a] * stride[a];
+    if (occ[lin] != 0) return false;
     t_max[a] += t_delta[a];
   }
 }

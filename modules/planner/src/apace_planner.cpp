@@ -68,17 +68,15 @@ PlanResult ApacePlanner::plan(const PlanRequest& request) {
   PlanSummary& summary = result.summary;
   const PlanTrace plan_trace("apace", summary);
   if (cloud_.empty()) summary.warnings.push_back("empty feature cloud: perception terms have nothing to see");
-  const double reserve = std::max(0.0, config_.apace.search_max_time_s) * 0.5 +
-                         std::max(0.0, config_.apace.yaw_optimizer.budget.max_time_s) * 0.5;
+  // Kept for the yaw stages: their whole budgets (the search stage also builds the knots'
+  // feature sets, and a late, starved search falls back to a perception-agnostic yaw).
+  const double reserve = std::max(0.0, config_.apace.search_max_time_s) +
+                         std::max(0.0, config_.apace.yaw_optimizer.budget.max_time_s);
   if (!pipeline_.run(request, clock, reserve, summary, &result.trajectory)) {
     summary.planning_time_s = clock.elapsed_s();
     return result;
   }
-  knots_.prepare(result.trajectory.position);
   summary.planning_features = static_cast<int>(cloud_.size());
-  double pair_features = 0.0;
-  for (int i = 0; i + 1 < knots_.num_knots(); ++i) pair_features += static_cast<double>(knots_.pair_features(i).size());
-  summary.mean_pair_features = knots_.num_knots() > 1 ? pair_features / (knots_.num_knots() - 1) : 0.0;
   if (!search_yaw(request, clock, summary, result.trajectory)) {
     // No searched primitives: fall back to the velocity-direction guide (PAG's).
     const double rate = world_->limits.yaw_rate_max_radps;
@@ -101,6 +99,12 @@ bool ApacePlanner::search_yaw(const PlanRequest& request, const PlanClock& clock
     record_stage(summary, stage);
     return ok;
   };
+  // The knots' feature sets serve the yaw optimization too, so they are built even when the
+  // search itself gets no time.
+  knots_.prepare(traj.position);
+  double pair_features = 0.0;
+  for (int i = 0; i + 1 < knots_.num_knots(); ++i) pair_features += static_cast<double>(knots_.pair_features(i).size());
+  summary.mean_pair_features = knots_.num_knots() > 1 ? pair_features / (knots_.num_knots() - 1) : 0.0;
   const double budget_s = clock.stage_budget_s(config_.apace.search_max_time_s, 0.0);
   if (budget_s <= 0.0) {
     summary.warnings.push_back("deadline left no time for the yaw search; using the velocity-direction yaw");

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "apace/perception_cost/pair_feature_sets.hpp"
 
 namespace apace {
 
@@ -83,6 +82,34 @@ Status KnotPerception::configure(const FeatureCloud* cloud, const VisibilityPara
   return subset_.configure(cloud_slots);
 }
 
+namespace {
+
+// A pair's feature counts when both knots see it vertically (v1 v1' above the threshold) and,
+// with a line of sight, unoccluded.
+class VisibleAtKnots final : public StratifiedSubset::Predicate {
+ public:
+  VisibleAtKnots(const VisibilityParams& params, const LineOfSight* los, std::span<const Eigen::Vector3d> pts,
+                 const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const CameraAxes& a0, const CameraAxes& a1)
+      : params_(params), los_(los), pts_(pts), p0_(p0), p1_(p1), a0_(a0), a1_(a1) {}
+  bool keep(std::int32_t id) const noexcept override {
+    const Eigen::Vector3d& f = pts_[static_cast<std::size_t>(id)];
+    const double v = visibility_factors(params_, a0_, p0_, f).v1 * visibility_factors(params_, a1_, p1_, f).v1;
+    if (v < kMinVerticalVisibility) return false;
+    return los_ == nullptr || (los_->clear(p0_, f) && los_->clear(p1_, f));
+  }
+
+ private:
+  const VisibilityParams& params_;
+  const LineOfSight* los_;
+  std::span<const Eigen::Vector3d> pts_;
+  const Eigen::Vector3d& p0_;
+  const Eigen::Vector3d& p1_;
+  const CameraAxes& a0_;
+  const CameraAxes& a1_;
+};
+
+}  // namespace
+
 void KnotPerception::prepare(const PositionSpline& position) noexcept {
   num_knots_ = std::min(position.num_knot_points(), max_knots_);
   truncated_ = 0;
@@ -102,17 +129,16 @@ void KnotPerception::prepare(const PositionSpline& position) noexcept {
     for (std::size_t q = 0; q < found; ++q) {
       const Eigen::Vector3d& f = pts[static_cast<size_t>(query_[q])];
       if ((f - p_[k]).squaredNorm() > depth2 || (f - p_[k + 1]).squaredNorm() > depth2) continue;
-      const double v1_0 = visibility_factors(params_, a0, p_[k], f).v1;
-      const double v1_1 = visibility_factors(params_, a1, p_[k + 1], f).v1;
-      if (v1_0 * v1_1 < kMinVerticalVisibility) continue;
       candidates_[nc++] = query_[q];
     }
     truncated_ += nc > static_cast<std::size_t>(max_per_pair_) ? 1 : 0;
-    const VisibleFromBothKnots visible(line_of_sight_, pts, p_[k], p_[k + 1]);
+    // The vertical-visibility filter and the line of sight are the subset's predicate, so
+    // only the candidates it tests pay for them (about K / kept fraction, not all).
+    const VisibleAtKnots visible(params_, line_of_sight_, pts, p_[k], p_[k + 1], a0, a1);
     const std::size_t kept = subset_.select(
         pts, std::span<const std::int32_t>(candidates_.data(), nc), mid,
         std::span<std::int32_t>(pairs_.data() + slot(k), static_cast<size_t>(max_per_pair_)), sample_weights_,
-        line_of_sight_ ? &visible : nullptr);
+        &visible);
     pair_count_[k] = static_cast<int>(kept);
     for (std::size_t m = 0; m < kept; ++m) {
       const auto s = static_cast<Eigen::Index>(slot(k) + m);

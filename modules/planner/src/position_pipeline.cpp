@@ -20,6 +20,7 @@ std::string fmt_point(const Eigen::Vector3d& p) {
 
 constexpr int kCollisionTerm = 1;  // order of add_term in configure()
 constexpr double kClearanceStretch = 1.3;  // knot-span factor of a clearance repair
+constexpr double kMinAttemptS = 0.005;
 
 std::string ended_by(const MinimizeResult& r, double budget_s, double own_limit_s) {
   if (r.reason == StopReason::kTimeBudget && own_limit_s > 0.0 && budget_s < own_limit_s) return "deadline";
@@ -193,7 +194,9 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
     for (int attempt = 0; attempt < max_attempts; ++attempt) {
       MinimizerBudget budget = pc.budget;
       budget.max_time_s = clock.stage_budget_s(pc.budget.max_time_s, reserve_s);
-      if (budget.max_time_s <= 0.0) {
+      // An attempt also prepares its terms and measures its result outside the minimizer's
+      // budget: not worth starting in a sliver of time.
+      if (budget.max_time_s < kMinAttemptS) {
         stage.ended_by = "deadline";
         break;
       }

@@ -4,8 +4,9 @@
 // of the sum over all candidates.
 //
 // Strata: cubic voxels of edge v, the centre c (the pair's midpoint) in the middle of one. v
-// starts at base_voxel_m and grows by 25 % steps until at most K voxels hold candidates, so
-// every occupied voxel is represented. Quotas: water-filling, so every occupied voxel gets a feature before
+// starts at base_voxel_m; when more than K voxels hold candidates it jumps by sqrt(voxels /
+// K) (features lie on surfaces) and then grows by 25 % steps until at most K voxels are
+// occupied, so every occupied voxel is represented. Quotas: water-filling, so every occupied voxel gets a feature before
 // any gets a second, and so on. Inside a voxel the candidates are ordered by distance from
 // the voxel's centre (ties by id) and the picks are evenly strided along that order, at the
 // middle of each stride: one pick is the feature of median distance. (The nearest one would
