@@ -9,10 +9,26 @@
 
 namespace apace {
 
-bool VisibleFromBothKnots::keep(std::int32_t id) const noexcept {
-  const Eigen::Vector3d& f = points_[static_cast<std::size_t>(id)];
-  return line_of_sight_->clear(p0_, f) && line_of_sight_->clear(p1_, f);
-}
+namespace {
+
+// The subset predicate of a knot pair: a feature both knots have a clear line of sight to.
+class VisibleFromBothKnots final : public StratifiedSubset::Predicate {
+ public:
+  VisibleFromBothKnots(const LineOfSight* line_of_sight, std::span<const Eigen::Vector3d> points,
+                       const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) noexcept
+      : line_of_sight_(line_of_sight), points_(points), p0_(p0), p1_(p1) {}
+  bool keep(std::int32_t id) const noexcept override {
+    const Eigen::Vector3d& f = points_[static_cast<std::size_t>(id)];
+    return line_of_sight_->clear(p0_, f) && line_of_sight_->clear(p1_, f);
+  }
+
+ private:
+  const LineOfSight* line_of_sight_;
+  std::span<const Eigen::Vector3d> points_;
+  Eigen::Vector3d p0_, p1_;
+};
+
+}  // namespace
 
 Status PairFeatureSets::configure(const FeatureCloud* cloud, double depth_m, int max_knots,
                                   int max_features_per_pair, const LineOfSight* line_of_sight) {
@@ -88,7 +104,7 @@ ErrorCode PairFeatureSets::try_prepare(const Eigen::Ref<const Eigen::Matrix3Xd>&
     const auto cap = static_cast<std::size_t>(max_per_pair_);
     const VisibleFromBothKnots visible(line_of_sight_, pts, p0, p1);
     const std::size_t kept =
-        subset_.select(pts, std::span<const std::int32_t>(candidates_.data(), nc), 0.5 * (p0 + p1),
+        subset_.select(pts, std::span<const std::int32_t>(candidates_.data(), nc), mid,
                        std::span<std::int32_t>(ids_.data() + slot(i), cap),
                        std::span<double>(weights_.data() + slot(i), cap), line_of_sight_ ? &visible : nullptr);
     double sum = 0.0;

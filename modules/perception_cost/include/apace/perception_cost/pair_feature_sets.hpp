@@ -32,20 +32,6 @@
 
 namespace apace {
 
-// The subset predicate of a knot pair: a feature both knots have a clear line of sight to.
-class VisibleFromBothKnots final : public StratifiedSubset::Predicate {
- public:
-  VisibleFromBothKnots(const LineOfSight* line_of_sight, std::span<const Eigen::Vector3d> points,
-                       const Eigen::Vector3d& p0, const Eigen::Vector3d& p1) noexcept
-      : line_of_sight_(line_of_sight), points_(points), p0_(p0), p1_(p1) {}
-  bool keep(std::int32_t id) const noexcept override;
-
- private:
-  const LineOfSight* line_of_sight_;
-  std::span<const Eigen::Vector3d> points_;
-  Eigen::Vector3d p0_, p1_;
-};
-
 class PairFeatureSets {
  public:
   // The cloud (and the line of sight, when given) must outlive this object (and any later
