@@ -89,7 +89,9 @@ TEST(LocalRelaxation, AStartBesideAWallRelaxesTheClearanceOnlyOnTheWayOut) {
     const ExactGeometry geometry(s);
     for (double time = 0.0; time <= t.duration_s(); time += 0.01) {
       const Eigen::Vector3d q = t.position.position(time);
-      if ((q - s.start_position_m).norm() > 0.35) EXPECT_GE(geometry.distance(q), 0.3) << planner << " t " << time;
+      if ((q - s.start_position_m).norm() > 0.35) {
+        EXPECT_GE(geometry.distance(q), 0.3) << planner << " t " << time;
+      }
     }
   }
 }

@@ -163,6 +163,9 @@ TEST(VerticalCovisibilityCost, GradientMatchesFiniteDifferences) {
       ASSERT_GT(term.feature_sets().total_features(), 100u);
       EXPECT_GT(eval_term(term, q, dt, nullptr), 0.0);
       EXPECT_LT(gradient_error(term, q, dt), 1e-4) << "sum " << static_cast<int>(sum) << " trial " << trial;
+      const auto d = testing::knot_span_derivative(term, q, dt);  // through the knots' thrust axes
+      EXPECT_LT(d.error(), 1e-4) << d.analytic << " vs " << d.numeric;
+      EXPECT_NE(d.numeric, 0.0);
     }
   }
 }
@@ -292,6 +295,9 @@ TEST(ParallaxCost, GradientMatchesFiniteDifferences) {
       ASSERT_TRUE(term.prepare(q, dt));
       EXPECT_GT(eval_term(term, q, dt, nullptr), 0.0);
       EXPECT_LT(gradient_error(term, q, dt), 1e-4) << "sum " << static_cast<int>(sum) << " trial " << trial;
+      const auto d = testing::knot_span_derivative(term, q, dt);  // through rho_thr = nu rho_max dt
+      EXPECT_LT(d.error(), 1e-4) << d.analytic << " vs " << d.numeric;
+      EXPECT_LT(d.analytic, 0.0) << "a longer span allows more parallax";
     }
   }
 }

@@ -97,6 +97,30 @@ TEST(PositionCostTerms, FeasibilityGradientMatchesAndIsZeroWithinLimits) {
   EXPECT_EQ(eval_term(term, slow, 0.2, nullptr), 0.0);
 }
 
+TEST(PositionCostTerms, KnotSpanDerivativesMatchFiniteDifferences) {
+  const Esdf esdf = make_box_world();
+  const SmoothnessCost smooth;
+  const CollisionCost collision(&esdf, 0.8, 4);
+  const FeasibilityCost feasibility(2.0, 2.5);
+  const TimeCost time;
+  Rng rng(11);
+  for (int trial = 0; trial < 5; ++trial) {
+    const auto q = random_ctrl(rng, 14, 0.6);
+    const double dt = 0.12 + 0.05 * trial;
+    for (const PositionCostTerm* term : {static_cast<const PositionCostTerm*>(&smooth),
+                                         static_cast<const PositionCostTerm*>(&collision),
+                                         static_cast<const PositionCostTerm*>(&feasibility),
+                                         static_cast<const PositionCostTerm*>(&time)}) {
+      const auto d = testing::knot_span_derivative(*term, q, dt);
+      EXPECT_LT(d.error(), 1e-5) << term->name() << " dt " << dt << ": " << d.analytic << " vs " << d.numeric;
+    }
+    EXPECT_LT(testing::knot_span_derivative(smooth, q, dt).analytic, 0.0) << "jerk falls as the flight slows";
+    EXPECT_GT(testing::knot_span_derivative(collision, q, dt).numeric, 0.0) << "the path must come near the box";
+  }
+  const auto d = testing::knot_span_derivative(time, random_ctrl(rng, 14, 0.0), 0.2);
+  EXPECT_DOUBLE_EQ(d.analytic, 11.0) << "(N - 3) segments";
+}
+
 class OptimizerFixture : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -110,6 +134,7 @@ class OptimizerFixture : public ::testing::Test {
   }
   Esdf esdf_;
   SmoothnessCost smooth_;
+  TimeCost time_;
   std::optional<CollisionCost> collision_;
   std::optional<FeasibilityCost> feasibility_;
   PositionOptimizer opt_;
@@ -130,6 +155,61 @@ TEST_F(OptimizerFixture, FreeObjectiveGradientMatchesFiniteDifferences) {
   EXPECT_LT(max_gradient_error(g, num, scale), 2e-3);
 }
 
+TEST_F(OptimizerFixture, VariableKnotSpanGradientMatchesFiniteDifferences) {
+  ASSERT_TRUE(opt_.add_term(&time_, 2.0));
+  opt_.set_variable_knot_span(true);
+  Rng rng(9);
+  for (int trial = 0; trial < 3; ++trial) {
+    const auto q = random_ctrl(rng, 20, 0.3);  // a start moving and accelerating
+    ASSERT_TRUE(opt_.bind(q, 0.3));
+    const int nfree = opt_.num_free_variables();
+    ASSERT_EQ(nfree, 3 * (20 - 6) + 1);
+    std::vector<double> x(q.data() + 9, q.data() + 9 + nfree - 1), g(static_cast<size_t>(nfree));
+    x.push_back(0.3 * (trial - 1));  // the span variable
+    opt_.objective().evaluate(x, g);
+    const auto f = [&](const std::vector<double>& v) { return opt_.objective().evaluate(v, {}); };
+    const auto num = numeric_gradient(f, x, 1e-6);
+    double scale = 1e-6;
+    for (double v : num) scale = std::max(scale, 1e-3 * std::abs(v));
+    EXPECT_LT(max_gradient_error(g, num, scale), 2e-3);
+    EXPECT_NEAR(g.back(), num.back(), 1e-4 * std::max(1.0, std::abs(num.back()))) << "d / d u";
+  }
+}
+
+TEST_F(OptimizerFixture, TimeTermSpeedsASlowFlightUpToTheLimitAndKeepsTheStartState) {
+  // A straight, obstacle-free flight at about 0.8 m/s (limit 0.95 * 2 m/s), already moving
+  // and accelerating at the start as a replan is.
+  const int n = 24;
+  Eigen::Matrix3Xd q(3, n);
+  const double dt = 0.5;
+  for (int i = 0; i < n; ++i) q.col(i) = Eigen::Vector3d(0.6 + 0.3 * std::min(i, n - 3), 3.3, 2.3);
+  Eigen::Matrix3d head;
+  const Eigen::Vector3d p0(0.6, 3.3, 2.3), v0(0.6, 0.05, 0.0), a0(0.2, 0.0, 0.1);
+  start_control_points<3>(p0, v0, a0, dt, &head);
+  q.leftCols<3>() = head;
+  ASSERT_TRUE(opt_.add_term(&time_, 5.0));
+  opt_.set_variable_knot_span(true);
+  Eigen::Matrix3Xd fixed = q;
+  const MinimizeResult r = opt_.optimize(fixed, dt, MinimizerBudget{400, 0.0, 1e-8, 1e-10, 0});
+  EXPECT_LT(r.best_cost, r.initial_cost);
+  const double fast_dt = opt_.optimized_dt();
+  EXPECT_LT(fast_dt, 0.8 * dt) << "the time term must shorten the knot span; " << stop_reason_name(r.reason);
+  const PositionSpline spline(fixed, fast_dt);
+  EXPECT_TRUE(spline.position(0.0).isApprox(p0, 1e-9));
+  EXPECT_TRUE(spline.velocity(0.0).isApprox(v0, 1e-9));
+  EXPECT_TRUE(spline.acceleration(0.0).isApprox(a0, 1e-8));
+  EXPECT_TRUE(fixed.rightCols<3>().isApprox(q.rightCols<3>()));
+  double vmax = 0.0;
+  for (double t = 0.0; t <= spline.duration(); t += 0.01) vmax = std::max(vmax, spline.velocity(t).norm());
+  EXPECT_GT(vmax, 0.8 * 0.95 * 2.0) << "near the limit where nothing else holds it back";
+  EXPECT_LT(vmax, 1.05 * 2.0);
+
+  opt_.set_variable_knot_span(false);
+  Eigen::Matrix3Xd kept = q;
+  opt_.optimize(kept, dt, MinimizerBudget{400, 0.0, 1e-8, 1e-10, 0});
+  EXPECT_EQ(opt_.optimized_dt(), dt) << "a fixed span stays";
+}
+
 TEST_F(OptimizerFixture, EvaluationAllocatesNothingAfterConfigure) {
   Rng rng(5);
   const auto q = random_ctrl(rng, 40, 0.3);
@@ -141,6 +221,14 @@ TEST_F(OptimizerFixture, EvaluationAllocatesNothingAfterConfigure) {
   for (int i = 0; i < 50; ++i) sum += opt_.objective().evaluate(x, g);
   EXPECT_EQ(counter.count(), 0u);
   EXPECT_GT(sum, 0.0);
+
+  opt_.set_variable_knot_span(true);
+  ASSERT_TRUE(opt_.bind(q, 0.3));
+  x.push_back(0.1);
+  g.push_back(0.0);
+  const testing::AllocationCounter variable_span;
+  for (int i = 0; i < 50; ++i) sum += opt_.objective().evaluate(x, g);
+  EXPECT_EQ(variable_span.count(), 0u);
 }
 
 TEST_F(OptimizerFixture, OptimizationPushesPathOutOfTheBoxAndKeepsEndsFixed) {

@@ -69,7 +69,8 @@ std::span<const double> ParallaxCost::weights(int pair) const noexcept {
   return {weights_.data() + sets_.slot(pair), ids.size()};
 }
 
-double ParallaxCost::evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept {
+double ParallaxCost::do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                                 double* grad_dt) const noexcept {
   if (!sets_.configured() || !(dt > 0.0)) return 0.0;
   const int pairs = std::min(sets_.num_pairs(), static_cast<int>(q.cols()) - kSplineDegree);
   const std::span<const Eigen::Vector3d> pts = sets_.cloud()->points();
@@ -77,7 +78,7 @@ double ParallaxCost::evaluate(const ControlPointsView& q, double dt, ControlGrad
   const double thr = threshold_rad(dt);
   const double cos_thr = std::cos(thr);
   if (!(thr < std::numbers::pi)) return 0.0;  // no angle exceeds pi
-  double cost = 0.0;
+  double cost = 0.0, d_thr = 0.0;  // d_thr: dcost / d rho_thr (the knots do not move with dt)
   for (int i = 0; i < pairs; ++i) {
     const std::span<const std::int32_t> ids = sets_.features(i);
     if (ids.empty()) continue;
@@ -88,7 +89,7 @@ double ParallaxCost::evaluate(const ControlPointsView& q, double dt, ControlGrad
     const Eigen::Vector3d n1 = cfg_.refresh_parallax_weights
                                    ? thrust_axis(q.middleCols<3>(i) * w.acc)
                                    : Eigen::Vector3d::UnitZ();  // unused with frozen weights
-    double sum = 0.0;
+    double sum = 0.0, csum = 0.0;
     Eigen::Vector3d gp0 = Eigen::Vector3d::Zero(), gp1 = Eigen::Vector3d::Zero();
     for (std::size_t k = 0; k < ids.size(); ++k) {
       const Eigen::Vector3d& f = pts[static_cast<std::size_t>(ids[k])];
@@ -107,13 +108,16 @@ double ParallaxCost::evaluate(const ControlPointsView& q, double dt, ControlGrad
       const double c = weight * 2.0 * cfg_.a2 * e;  // d(w h) / d rho with w held constant
       gp0 += c * d0;
       gp1 += c * d1;
+      csum += c;
     }
     if (sum == 0.0) continue;
     const double scale = sets_.pair_scale(i, cfg_.sum);
     cost += scale * sum;
+    d_thr -= scale * csum;
     detail::scatter_point_gradient(grad, i, w, scale * gp0);
     detail::scatter_point_gradient(grad, i + 1, w, scale * gp1);
   }
+  if (grad_dt != nullptr) *grad_dt += d_thr * cfg_.camera_rate_hz * cfg_.rho_max_rad;
   return cost;
 }
 

@@ -132,7 +132,8 @@ Status VerticalCovisibilityCost::prepare(const Eigen::Matrix3Xd& ctrl, double dt
 
 void VerticalCovisibilityCost::prepare(const ControlPointsView& q, double dt) noexcept { prepare_impl(q, dt); }
 
-double VerticalCovisibilityCost::evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept {
+double VerticalCovisibilityCost::do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                                             double* grad_dt) const noexcept {
   if (!sets_.configured() || !(dt > 0.0)) return 0.0;
   const int pairs = std::min(sets_.num_pairs(), static_cast<int>(q.cols()) - kSplineDegree);
   if (pairs <= 0) return 0.0;
@@ -218,7 +219,9 @@ double VerticalCovisibilityCost::evaluate(const ControlPointsView& q, double dt,
     }
   }
 
-  // 3. Per knot: the gradient w.r.t. P_k and n1(k) (b = f - P), scattered once.
+  // 3. Per knot: the gradient w.r.t. P_k and n1(k) (b = f - P), scattered once. With the
+  // control points fixed, P_k does not depend on dt and A_k ~ 1 / dt^2.
+  double d_dt = 0.0;
   for (int k = 0; k <= pairs; ++k) {
     const auto kk = static_cast<std::size_t>(k);
     const std::int32_t num_out = s.num_out[kk];
@@ -237,7 +240,9 @@ double VerticalCovisibilityCost::evaluate(const ControlPointsView& q, double dt,
     }
     const Eigen::Vector3d d_a = s.dn1_da[kk].transpose() * gn;
     for (int m = 0; m < 3; ++m) grad.col(k + m) += w.pos[m] * gp + w.acc[m] * d_a;
+    if (grad_dt != nullptr) d_dt += d_a.dot(q.middleCols<3>(k) * w.acc) * (-2.0 / dt);
   }
+  if (grad_dt != nullptr) *grad_dt += d_dt;
   return cost;
 }
 

@@ -1,16 +1,21 @@
 #include "apace/position_opt/cost_terms.hpp"
 
+#include <algorithm>
 #include <span>
 
 #include "apace/bspline/uniform_bspline.hpp"
 
 namespace apace {
 
-double SmoothnessCost::evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept {
-  return jerk_cost(std::span<const double>(q.data(), static_cast<size_t>(q.size())), 3, dt, grad.data());
+double SmoothnessCost::do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                                   double* grad_dt) const noexcept {
+  const double cost = jerk_cost(std::span<const double>(q.data(), static_cast<size_t>(q.size())), 3, dt, grad.data());
+  if (grad_dt != nullptr && dt > 0.0) *grad_dt += -5.0 * cost / dt;  // cost ~ 1 / dt^5
+  return cost;
 }
 
-double CollisionCost::evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept {
+double CollisionCost::do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                                  double* grad_dt) const noexcept {
   const int segments = static_cast<int>(q.cols()) - kSplineDegree;
   const double sample_dt = dt / samples_;
   double cost = 0.0;
@@ -41,20 +46,24 @@ double CollisionCost::evaluate(const ControlPointsView& q, double dt, ControlGra
       for (int i = 0; i < 3; ++i) grad.col(k + i) += w[i] * dc_dp;
     }
   }
+  if (grad_dt != nullptr && dt > 0.0) *grad_dt += cost / dt;  // the samples stay; their time step scales
   return cost;
 }
 
-double FeasibilityCost::evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept {
+double FeasibilityCost::do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                                    double* grad_dt) const noexcept {
   // Quadratic in the excess norm (not in the squared norms): a quartic penalty makes
   // L-BFGS's first line-search steps overshoot by orders of magnitude.
+  // With Q fixed, |V| ~ 1 / dt and |A| ~ 1 / dt^2: d(excess^2)/d(dt) = -2 excess k |X| / dt.
   const int n = static_cast<int>(q.cols());
-  double cost = 0.0;
+  double cost = 0.0, d_dt = 0.0;
   for (int i = 0; i + 1 < n; ++i) {
     const Eigen::Vector3d v = (q.col(i + 1) - q.col(i)) / dt;
     const double speed = v.norm();
     const double excess = speed - v_lim_;
     if (excess <= 0.0) continue;
     cost += excess * excess;
+    d_dt -= 2.0 * excess * speed / dt;
     const Eigen::Vector3d dv = (2.0 * excess / (speed * dt)) * v;  // d/dQ_{i+1}; minus for Q_i
     grad.col(i + 1) += dv;
     grad.col(i) -= dv;
@@ -66,12 +75,21 @@ double FeasibilityCost::evaluate(const ControlPointsView& q, double dt, ControlG
     const double excess = acc - a_lim_;
     if (excess <= 0.0) continue;
     cost += excess * excess;
+    d_dt -= 4.0 * excess * acc / dt;
     const Eigen::Vector3d da = (2.0 * excess / (acc * dt2)) * a;
     grad.col(i + 2) += da;
     grad.col(i + 1) -= 2.0 * da;
     grad.col(i) += da;
   }
+  if (grad_dt != nullptr) *grad_dt += d_dt;
   return cost;
+}
+
+double TimeCost::do_evaluate(const ControlPointsView& q, double dt, ControlGradView& /*grad*/,
+                             double* grad_dt) const noexcept {
+  const double segments = static_cast<double>(std::max<Eigen::Index>(0, q.cols() - kSplineDegree));
+  if (grad_dt != nullptr) *grad_dt += segments;
+  return segments * dt;
 }
 
 }  // namespace apace

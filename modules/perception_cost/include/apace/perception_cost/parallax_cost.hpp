@@ -5,13 +5,15 @@
 //   h(rho) = a2 (rho - rho_thr)^2 when rho > rho_thr, else 0,  rho_thr = nu rho_max dt,
 //   w_ij = v1'(theta1(i, j)) = sigmoid(k1' (sin theta1(i, j) - sin alpha1')),
 //
-// with nu = camera_rate_hz, dt the knot span of the evaluation and theta1(i, j) the vertical
+// with nu = camera_rate_hz, dt the knot span of the evaluation (rho_thr follows a free span,
+// and d f_para / d dt is what rho_thr's shift gives) and theta1(i, j) the vertical
 // angle at knot P_i (thrust axis from A_i), as in vertical_covisibility_cost.hpp. The paper
 // calls w a constant weight: no gradient flows through it. By default it is evaluated at
 // the iterate given to prepare() and frozen for the run (exact gradient of a fixed
 // function); PerceptionCostConfig::refresh_parallax_weights re-evaluates it at every call
 // instead. J_i holds only the features near enough to the pair to see it under about rho_thr
-// (PairFeatureSets::restrict_to_parallax, with a safety factor 2: the far ones add nothing),
+// (PairFeatureSets::restrict_to_parallax, with a safety factor 2: the far ones add nothing;
+// the factor also covers a knot span freed down to half the one prepared at),
 // so f_para's sets are small. Every feature's term is also multiplied by its sample weight in
 // J_i (pair_feature_sets.hpp: J_i is a bounded, stratified subset); the
 // inner sums then add up as PerceptionCostConfig::sum says (FeatureSum).
@@ -42,7 +44,6 @@ class ParallaxCost final : public PositionCostTerm {
   ErrorCode last_prepare_error() const noexcept { return prepare_error_; }
 
   std::string_view name() const noexcept override { return "parallax"; }
-  double evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept override;
 
   const PairFeatureSets& feature_sets() const noexcept { return sets_; }
   // The frozen weights of pair i, parallel to feature_sets().features(i).
@@ -51,6 +52,8 @@ class ParallaxCost final : public PositionCostTerm {
   double threshold_rad(double dt) const noexcept { return cfg_.camera_rate_hz * cfg_.rho_max_rad * dt; }
 
  private:
+  double do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                     double* grad_dt) const noexcept override;
   ErrorCode prepare_impl(const Eigen::Ref<const Eigen::Matrix3Xd>& ctrl, double dt) noexcept;
 
   PairFeatureSets sets_;

@@ -7,7 +7,8 @@
 //
 // where theta1(k, j) is the angle between the thrust axis n1(k) = thrust_axis(A_k) and the
 // bearing f_j - P_k, with knot points P_k = (Q_k + 4 Q_k+1 + Q_k+2) / 6 and knot
-// accelerations A_k = (Q_k - 2 Q_k+1 + Q_k+2) / dt^2, k = 0 .. N - 3. (The paper's text swaps
+// accelerations A_k = (Q_k - 2 Q_k+1 + Q_k+2) / dt^2, k = 0 .. N - 3 (so with a free knot
+// span, d f_vc / d dt comes through the thrust axes: A_k ~ 1 / dt^2). (The paper's text swaps
 // theta_max and theta_min; this is the intended band, see NOTES.md.) Every feature's term is
 // multiplied by its sample weight in J_i (pair_feature_sets.hpp: J_i is a bounded,
 // stratified subset); the inner sums then add up as
@@ -48,13 +49,14 @@ class VerticalCovisibilityCost final : public PositionCostTerm {
   ErrorCode last_prepare_error() const noexcept { return prepare_error_; }
 
   std::string_view name() const noexcept override { return "vertical_covisibility"; }
-  double evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept override;
 
   const PairFeatureSets& feature_sets() const noexcept { return sets_; }
   double lower_rad() const noexcept { return lower_; }
   double upper_rad() const noexcept { return upper_; }
 
  private:
+  double do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                     double* grad_dt) const noexcept override;
   ErrorCode prepare_impl(const Eigen::Ref<const Eigen::Matrix3Xd>& ctrl, double dt) noexcept;
 
   void build_knot_sets() noexcept;

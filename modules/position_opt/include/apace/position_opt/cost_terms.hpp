@@ -1,8 +1,10 @@
 #pragma once
-// Stage-1 cost functors over position control points Q (3 x N, column-major). Each term
-// returns its unweighted value and ADDS its gradient dCost/dQ into `grad` (all N columns;
-// the optimizer discards the fixed ones). Terms hold non-owning pointers to what they read
-// and never allocate while evaluating.
+// Stage-1 cost functors over position control points Q (3 x N, column-major) and the knot
+// span dt. Each term returns its unweighted value and ADDS its gradient dCost/dQ into `grad`
+// (all N columns; the optimizer discards the fixed ones) and, when `grad_dt` is given,
+// dCost/d(dt) with Q held fixed into *grad_dt (the optimizer adds the start control points'
+// own dependence on dt). Terms hold non-owning pointers to what they read and never allocate
+// while evaluating.
 #include <Eigen/Core>
 #include <string_view>
 
@@ -20,14 +22,24 @@ class PositionCostTerm {
   // Called once before each optimization run with its starting point, so a term can fix
   // what must stay constant during the run (APACE's feature sets). Must not allocate.
   virtual void prepare(const ControlPointsView& /*q*/, double /*dt*/) noexcept {}
-  virtual double evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept = 0;
+  double evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                  double* grad_dt = nullptr) const noexcept {
+    return do_evaluate(q, dt, grad, grad_dt);
+  }
+
+ private:
+  virtual double do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                             double* grad_dt) const noexcept = 0;
 };
 
 // Integral of the squared jerk (exact for cubic segments).
 class SmoothnessCost final : public PositionCostTerm {
  public:
   std::string_view name() const noexcept override { return "smoothness"; }
-  double evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept override;
+
+ private:
+  double do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                     double* grad_dt) const noexcept override;
 };
 
 // sum over curve samples of (clearance - d)^2 where the ESDF distance d < clearance, times
@@ -37,9 +49,10 @@ class CollisionCost final : public PositionCostTerm {
   CollisionCost(const Esdf* esdf, double clearance_m, int samples_per_segment)
       : esdf_(esdf), clearance_m_(clearance_m), samples_(samples_per_segment) {}
   std::string_view name() const noexcept override { return "collision"; }
-  double evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept override;
 
  private:
+  double do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                     double* grad_dt) const noexcept override;
   const Esdf* esdf_;
   double clearance_m_;
   int samples_;
@@ -51,11 +64,23 @@ class FeasibilityCost final : public PositionCostTerm {
  public:
   FeasibilityCost(double v_limit_mps, double a_limit_mps2) : v_lim_(v_limit_mps), a_lim_(a_limit_mps2) {}
   std::string_view name() const noexcept override { return "feasibility"; }
-  double evaluate(const ControlPointsView& q, double dt, ControlGradView& grad) const noexcept override;
 
  private:
+  double do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                     double* grad_dt) const noexcept override;
   double v_lim_;
   double a_lim_;
+};
+
+// The paper's agility term: the flight time (N - 3) dt of the spline. It depends on dt
+// alone, so it acts only when the knot span is a variable (PositionOptimizer).
+class TimeCost final : public PositionCostTerm {
+ public:
+  std::string_view name() const noexcept override { return "time"; }
+
+ private:
+  double do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
+                     double* grad_dt) const noexcept override;
 };
 
 }  // namespace apace
