@@ -16,6 +16,7 @@ position:                   # stage 1: B-spline optimization (NLopt L-BFGS)
   w_smooth: 1.0             # integral of squared jerk
   w_collision: 100.0        # (clearance - d)^2 below the clearance, per second of flight
   w_feasibility: 50.0       # velocity / acceleration control points beyond margin * limit
+  w_time: 5.0               # agility: flight time vs jerk, relative (see modules/README.md); 0 = fixed span
   clearance_m: 0.6
   samples_per_segment: 4
   feasibility_margin: 0.95

@@ -161,3 +161,5 @@ if(TARGET apace-hil)
   apace_test(hil_sim_test SOURCES hil_sim_test.cpp LABELS hil TIMEOUT 480 RUN_SERIAL)
   add_dependencies(hil_sim_test apace-hil)
 endif()
+apace_test_if(apace_worlds agility_term_test SOURCES agility_term_test.cpp
+  DEPS apace::worlds apace::validation apace::planner apace_test_support)

@@ -291,6 +291,7 @@ TEST(PlannerConfig, ShippedConfigEqualsTheBuiltInDefaults) {
   EXPECT_DOUBLE_EQ(p.w_smooth, d.position.w_smooth);
   EXPECT_DOUBLE_EQ(p.w_collision, d.position.w_collision);
   EXPECT_DOUBLE_EQ(p.w_feasibility, d.position.w_feasibility);
+  EXPECT_DOUBLE_EQ(p.w_time, d.position.w_time);
   EXPECT_DOUBLE_EQ(p.clearance_m, d.position.clearance_m);
   EXPECT_EQ(p.samples_per_segment, d.position.samples_per_segment);
   EXPECT_DOUBLE_EQ(p.feasibility_margin, d.position.feasibility_margin);

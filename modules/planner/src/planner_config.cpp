@@ -42,6 +42,7 @@ Result<PlannerConfig> read(YamlDoc& doc) {
       pc.w_smooth = p->number_or("w_smooth", pc.w_smooth, 0.0, 1e6);
       pc.w_collision = p->number_or("w_collision", pc.w_collision, 0.0, 1e9);
       pc.w_feasibility = p->number_or("w_feasibility", pc.w_feasibility, 0.0, 1e9);
+      pc.w_time = p->number_or("w_time", pc.w_time, 0.0, 1e9);
       pc.clearance_m = p->number_or("clearance_m", pc.clearance_m, 0.0, 5.0);
       pc.samples_per_segment = static_cast<int>(p->number_or("samples_per_segment", pc.samples_per_segment, 1, 64));
       pc.feasibility_margin = p->number_or("feasibility_margin", pc.feasibility_margin, 0.5, 1.0);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <sstream>
 
 #include "apace/core/stopwatch.hpp"
@@ -19,6 +20,8 @@ std::string fmt_point(const Eigen::Vector3d& p) {
 }
 
 constexpr int kCollisionTerm = 1;  // order of add_term in configure()
+constexpr int kTimeTerm = 3;
+constexpr int kFreeSpanShare = 3;  // the free-span pass has 1/3 of an attempt's evaluations
 constexpr double kClearanceStretch = 1.3;  // knot-span factor of a clearance repair
 constexpr double kMinAttemptS = 0.005;
 
@@ -29,6 +32,44 @@ std::string ended_by(const MinimizeResult& r, double budget_s, double own_limit_
 }
 
 }  // namespace
+
+double PositionPipeline::time_weight(const Eigen::Matrix3Xd& ctrl, double dt) const {
+  // Relative to the trajectory the span is freed at: at w_time = 1 its pace balances jerk
+  // (d/d log dt = -5 S) against time (d/d log dt = w T); w_time = k asks for about k^(1/6)
+  // times its pace where the limits allow it. So the same value means the same trade-off at
+  // 2 and at 6 m/s, over 10 or 100 m.
+  const auto& pc = config_.position;
+  if (!(pc.w_time > 0.0)) return 0.0;
+  const double jerk =
+      jerk_cost(std::span<const double>(ctrl.data(), static_cast<std::size_t>(ctrl.size())), 3, dt, nullptr);
+  const double duration = static_cast<double>(ctrl.cols() - kSplineDegree) * dt;
+  if (!(jerk > 0.0) || !(duration > 0.0)) return 0.0;
+  return pc.w_time * 5.0 * pc.w_smooth * jerk / duration;
+}
+
+bool PositionPipeline::free_span_pass(const PlanClock& clock, double reserve_s, StageSummary& stage,
+                                      Trajectory* traj) {
+  const auto& pc = config_.position;
+  MinimizerBudget budget = pc.budget;
+  budget.max_evaluations = std::max(1, pc.budget.max_evaluations / kFreeSpanShare);
+  budget.max_time_s = clock.stage_budget_s(pc.budget.max_time_s, reserve_s);
+  if (budget.max_time_s < kMinAttemptS) return false;
+  Eigen::Matrix3Xd ctrl = traj->position.control_points();
+  const double dt = traj->position.dt();
+  optimizer_.set_variable_knot_span(true);
+  optimizer_.set_weight(kTimeTerm, time_weight(ctrl, dt));
+  // The terms keep what they fixed at the start of the attempt that found this trajectory.
+  const MinimizeResult r = optimizer_.optimize(ctrl, dt, budget, /*prepare_terms=*/false);
+  const double span = optimizer_.optimized_dt();
+  optimizer_.set_variable_knot_span(false);
+  optimizer_.set_weight(kTimeTerm, 0.0);
+  stage.iterations += r.evaluations;
+  const Trajectory candidate{PositionSpline(ctrl, span), {}};
+  const TrajectoryMetrics m = measure_trajectory(candidate, world_->esdf, config_.validation.sample_dt_s, required_);
+  if (!position_valid(m) || !(candidate.position.duration() < traj->position.duration())) return false;
+  traj->position = candidate.position;
+  return true;
+}
 
 std::string PositionPipeline::describe(const TrajectoryMetrics& m) const {
   std::ostringstream os;
@@ -54,6 +95,8 @@ Status PositionPipeline::configure(const PlanningWorld* world, const PlannerConf
   if (auto s = optimizer_.add_term(&*smoothness_, config.position.w_smooth); !s) return s;
   if (auto s = optimizer_.add_term(&*collision_, config.position.w_collision); !s) return s;
   if (auto s = optimizer_.add_term(&*feasibility_, config.position.w_feasibility); !s) return s;
+  // Weighted per run (time_weight()): zero while the span is fixed.
+  if (auto s = optimizer_.add_term(&time_, 0.0); !s) return s;
   path_.reserve(4096);
   return {};
 }
@@ -181,7 +224,8 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
     // slower) and re-anchor the start; clearance -> a stiffer collision term, continuing
     // from where the last attempt ended; clearance still broken after the boosts -> stretch
     // time too (a slower flight turns tighter within the same acceleration, so it can keep
-    // away from what the fast one had to cut).
+    // away from what the fast one had to cut). A valid result then gets one pass with the
+    // knot span free (free_span_pass), kept when it is valid and faster.
     int collision_boosts = 0, clearance_stretches = 0;
     const int max_attempts = pc.max_reallocations + pc.max_collision_boosts + pc.max_clearance_stretches + 1;
     const auto stretch = [&](double factor) {
@@ -210,6 +254,7 @@ bool PositionPipeline::run(const PlanRequest& request, const PlanClock& clock, d
       if (position_valid(m)) {
         traj->position = candidate.position;
         optimized_valid = true;
+        if (pc.w_time > 0.0) free_span_pass(clock, reserve_s, stage, traj);
         break;
       }
       if (!m.finite) break;

@@ -34,6 +34,11 @@ class PositionPipeline {
   std::string describe(const TrajectoryMetrics& m) const;  // for messages
 
  private:
+  // Weight of the time term for a run freeing the span at ctrl, dt (see position.w_time).
+  double time_weight(const Eigen::Matrix3Xd& ctrl, double dt) const;
+  // The paper's time term on a valid trajectory: re-optimizes it with the knot span free and
+  // the time term on; replaces *traj (true) only with a valid, faster result.
+  bool free_span_pass(const PlanClock& clock, double reserve_s, StageSummary& stage, Trajectory* traj);
   bool run_frontend(const PlanRequest& request, const PlanClock& clock, PlanSummary& summary, Trajectory* traj);
   // The search requirement (returned; A* is relaxed to it) and the validation requirement
   // (required_) for this start and goal: relaxed near either when it is closer to obstacles
@@ -47,6 +52,7 @@ class PositionPipeline {
   std::optional<SmoothnessCost> smoothness_;
   std::optional<CollisionCost> collision_;
   std::optional<FeasibilityCost> feasibility_;
+  TimeCost time_;
   std::vector<Eigen::Vector3d> path_;
   ClearanceRequirement required_;
 };

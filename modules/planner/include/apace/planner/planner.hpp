@@ -42,6 +42,11 @@ struct PositionStageConfig {
   double w_smooth = 1.0;
   double w_collision = 100.0;
   double w_feasibility = 50.0;
+  // The paper's agility term: weight of the flight time, relative to the valid trajectory it
+  // is applied to (1: its pace balances jerk against time; k asks for about k^(1/6) x its
+  // pace). > 0 re-optimizes a valid result once with the knot span free (kept when valid and
+  // faster); 0 keeps the front end's span.
+  double w_time = 5.0;
   double clearance_m = 0.6;           // collision cost is zero beyond this distance
   int samples_per_segment = 4;
   double feasibility_margin = 0.95;   // velocity/acceleration control points held below margin * limit
