@@ -6,34 +6,17 @@
 #include <string>
 
 #include "apace/planner/planner.hpp"
-#include "apace/planner/planning_world.hpp"
 #include "apace/scenario/exact_geometry.hpp"
-#include "apace/validation/exact_validation.hpp"
 #include "apace/worlds/world_generator.hpp"
-#include "support/planner_configs.hpp"
+#include "support/plan_exact.hpp"
 
 namespace apace {
 namespace {
 
-struct Planned {
-  PlanResult result;
-  ExactValidation exact;
-};
+using Planned = testing::PlannedExact;
 
 Planned plan(const Scenario& s, const PlannerConfig& config, const std::string& planner = "pag") {
-  Planned out;
-  auto world = build_world(s);
-  EXPECT_TRUE(world);
-  if (!world) return out;
-  auto p = make_planner(planner, *world, config);
-  EXPECT_TRUE(p);
-  if (!p) return out;
-  const PlanRequest request = testing::request_for(s);
-  out.result = (*p)->plan(request);
-  if (out.result.has_trajectory) {
-    out.exact = validate_exact(out.result.trajectory, ExactGeometry(s), exact_limits(config, s), request);
-  }
-  return out;
+  return testing::plan_exact(s, config, planner);
 }
 
 TEST(ClearanceRepair, ASlalomCutPastAPillarIsFlownSlowerInstead) {

@@ -121,6 +121,24 @@ TEST(PositionCostTerms, KnotSpanDerivativesMatchFiniteDifferences) {
   EXPECT_DOUBLE_EQ(d.analytic, 11.0) << "(N - 3) segments";
 }
 
+// The objective's analytic gradient at x against central differences, and both at the end.
+struct ObjectiveGradient {
+  std::vector<double> analytic, numeric;
+  double error = 0.0;  // max_gradient_error with a 1e-3 relative floor
+};
+
+ObjectiveGradient objective_gradient(PositionOptimizer& opt, const std::vector<double>& x) {
+  ObjectiveGradient out;
+  out.analytic.assign(x.size(), 0.0);
+  opt.objective().evaluate(x, out.analytic);
+  const auto f = [&](const std::vector<double>& v) { return opt.objective().evaluate(v, {}); };
+  out.numeric = numeric_gradient(f, x, 1e-6);
+  double scale = 1e-6;
+  for (double v : out.numeric) scale = std::max(scale, 1e-3 * std::abs(v));
+  out.error = max_gradient_error(out.analytic, out.numeric, scale);
+  return out;
+}
+
 class OptimizerFixture : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -146,13 +164,8 @@ TEST_F(OptimizerFixture, FreeObjectiveGradientMatchesFiniteDifferences) {
   ASSERT_TRUE(opt_.bind(q, 0.3));
   const int nfree = opt_.num_free_variables();
   ASSERT_EQ(nfree, 3 * (20 - 6));
-  std::vector<double> x(q.data() + 9, q.data() + 9 + nfree), g(static_cast<size_t>(nfree));
-  opt_.objective().evaluate(x, g);
-  const auto f = [&](const std::vector<double>& v) { return opt_.objective().evaluate(v, {}); };
-  const auto num = numeric_gradient(f, x, 1e-6);
-  double scale = 1e-6;
-  for (double v : num) scale = std::max(scale, 1e-3 * std::abs(v));
-  EXPECT_LT(max_gradient_error(g, num, scale), 2e-3);
+  const std::vector<double> x(q.data() + 9, q.data() + 9 + nfree);
+  EXPECT_LT(objective_gradient(opt_, x).error, 2e-3);
 }
 
 TEST_F(OptimizerFixture, VariableKnotSpanGradientMatchesFiniteDifferences) {
@@ -164,15 +177,11 @@ TEST_F(OptimizerFixture, VariableKnotSpanGradientMatchesFiniteDifferences) {
     ASSERT_TRUE(opt_.bind(q, 0.3));
     const int nfree = opt_.num_free_variables();
     ASSERT_EQ(nfree, 3 * (20 - 6) + 1);
-    std::vector<double> x(q.data() + 9, q.data() + 9 + nfree - 1), g(static_cast<size_t>(nfree));
+    std::vector<double> x(q.data() + 9, q.data() + 9 + nfree - 1);
     x.push_back(0.3 * (trial - 1));  // the span variable
-    opt_.objective().evaluate(x, g);
-    const auto f = [&](const std::vector<double>& v) { return opt_.objective().evaluate(v, {}); };
-    const auto num = numeric_gradient(f, x, 1e-6);
-    double scale = 1e-6;
-    for (double v : num) scale = std::max(scale, 1e-3 * std::abs(v));
-    EXPECT_LT(max_gradient_error(g, num, scale), 2e-3);
-    EXPECT_NEAR(g.back(), num.back(), 1e-4 * std::max(1.0, std::abs(num.back()))) << "d / d u";
+    const ObjectiveGradient g = objective_gradient(opt_, x);
+    EXPECT_LT(g.error, 2e-3);
+    EXPECT_NEAR(g.analytic.back(), g.numeric.back(), 1e-4 * std::max(1.0, std::abs(g.numeric.back()))) << "d / d u";
   }
 }
 
