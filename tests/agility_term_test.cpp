@@ -31,10 +31,12 @@ PlannerConfig with_time_weight(double w) {
 TEST(AgilityTerm, FreeKnotSpanShortensTheFlightWithinTheLimitsAndNeverSlowsIt) {
   const std::pair<WorldFamily, std::uint64_t> worlds[] = {
       {WorldFamily::kBoxPiles, 3}, {WorldFamily::kRoomsDoors, 5}, {WorldFamily::kSlalom, 6}, {WorldFamily::kPillarForest, 1}};
+  int mid_flight = 0;
   for (const auto& [family, seed] : worlds) {
     const auto world = generate_world(family, seed);
     ASSERT_TRUE(world) << world.error().message;
     const Scenario& s = world->scenario;
+    mid_flight += s.start_velocity_mps.isZero(0.0) ? 0 : 1;
     for (const char* planner : {"pag", "apace"}) {
       const Planned fixed = plan(s, with_time_weight(0.0), planner);
       const Planned agile = plan(s, with_time_weight(5.0), planner);
@@ -56,6 +58,7 @@ TEST(AgilityTerm, FreeKnotSpanShortensTheFlightWithinTheLimitsAndNeverSlowsIt) {
       EXPECT_LT((p.acceleration(0.0) - start.acceleration_mps2).norm(), 1e-8);
     }
   }
+  EXPECT_GE(mid_flight, 1) << "the start-state checks need a start in mid-flight";
 }
 
 }  // namespace

@@ -354,6 +354,8 @@ TEST(PerceptionCost, PrepareAndEvaluateAllocateNothing) {
   const testing::AllocationCounter counter;
   const bool ok = vc.prepare(q, 0.1) && para.prepare(q, 0.1);
   for (int i = 0; i < 100; ++i) sum += vc.evaluate(qv, 0.1, gv) + para.evaluate(qv, 0.1, gv);
+  double grad_dt = 0.0;  // with the knot-span derivative, as a free span asks
+  for (int i = 0; i < 10; ++i) sum += vc.evaluate(qv, 0.1, gv, &grad_dt) + para.evaluate(qv, 0.1, gv, &grad_dt);
   vc.prepare(qv, 0.1);  // through the PositionCostTerm interface
   para.prepare(qv, 0.1);
   EXPECT_EQ(counter.count(), 0u);

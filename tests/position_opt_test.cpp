@@ -115,10 +115,27 @@ TEST(PositionCostTerms, KnotSpanDerivativesMatchFiniteDifferences) {
       EXPECT_LT(d.error(), 1e-5) << term->name() << " dt " << dt << ": " << d.analytic << " vs " << d.numeric;
     }
     EXPECT_LT(testing::knot_span_derivative(smooth, q, dt).analytic, 0.0) << "jerk falls as the flight slows";
+    EXPECT_LT(testing::knot_span_derivative(feasibility, q, dt).numeric, 0.0) << "the random spline breaks the limits";
     EXPECT_GT(testing::knot_span_derivative(collision, q, dt).numeric, 0.0) << "the path must come near the box";
   }
   const auto d = testing::knot_span_derivative(time, random_ctrl(rng, 14, 0.0), 0.2);
   EXPECT_DOUBLE_EQ(d.analytic, 11.0) << "(N - 3) segments";
+}
+
+TEST(PositionCostTerms, PreparedCollisionCostKeepsItsTimeStep) {
+  // With the span free, a faster pass by an obstacle must not lower the collision penalty.
+  const Esdf esdf = make_box_world();
+  Rng rng(12);
+  const auto q = random_ctrl(rng, 14, 0.6);
+  CollisionCost term(&esdf, 0.8, 4);
+  const double free = testing::eval_term(term, q, 0.1, nullptr);
+  ASSERT_GT(free, 0.0);
+  EXPECT_NEAR(testing::eval_term(term, q, 0.2, nullptr), 2.0 * free, 1e-12 * free) << "unprepared: ~ dt";
+  const ControlPointsView qv(q.data(), 3, q.cols());
+  term.prepare(qv, 0.2);
+  EXPECT_EQ(testing::eval_term(term, q, 0.1, nullptr), testing::eval_term(term, q, 0.2, nullptr));
+  EXPECT_EQ(testing::knot_span_derivative(term, q, 0.1).analytic, 0.0);
+  EXPECT_EQ(testing::knot_span_derivative(term, q, 0.1).numeric, 0.0);
 }
 
 // The objective's analytic gradient at x against central differences, and both at the end.
@@ -186,7 +203,7 @@ TEST_F(OptimizerFixture, VariableKnotSpanGradientMatchesFiniteDifferences) {
 }
 
 TEST_F(OptimizerFixture, TimeTermSpeedsASlowFlightUpToTheLimitAndKeepsTheStartState) {
-  // A straight, obstacle-free flight at about 0.8 m/s (limit 0.95 * 2 m/s), already moving
+  // A straight, obstacle-free flight at about 0.6 m/s (limit 0.95 * 2 m/s), already moving
   // and accelerating at the start as a replan is.
   const int n = 24;
   Eigen::Matrix3Xd q(3, n);
@@ -207,7 +224,6 @@ TEST_F(OptimizerFixture, TimeTermSpeedsASlowFlightUpToTheLimitAndKeepsTheStartSt
   EXPECT_TRUE(spline.position(0.0).isApprox(p0, 1e-9));
   EXPECT_TRUE(spline.velocity(0.0).isApprox(v0, 1e-9));
   EXPECT_TRUE(spline.acceleration(0.0).isApprox(a0, 1e-8));
-  EXPECT_TRUE(fixed.rightCols<3>().isApprox(q.rightCols<3>()));
   double vmax = 0.0;
   for (double t = 0.0; t <= spline.duration(); t += 0.01) vmax = std::max(vmax, spline.velocity(t).norm());
   EXPECT_GT(vmax, 0.8 * 0.95 * 2.0) << "near the limit where nothing else holds it back";
@@ -217,6 +233,11 @@ TEST_F(OptimizerFixture, TimeTermSpeedsASlowFlightUpToTheLimitAndKeepsTheStartSt
   Eigen::Matrix3Xd kept = q;
   opt_.optimize(kept, dt, MinimizerBudget{400, 0.0, 1e-8, 1e-10, 0});
   EXPECT_EQ(opt_.optimized_dt(), dt) << "a fixed span stays";
+  // ... and so do the start control points, bit for bit (not rebuilt from the start state).
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) EXPECT_EQ(kept(r, c), q(r, c)) << "column " << c;
+  }
+  EXPECT_FALSE(kept.middleCols(3, n - 6).isApprox(q.middleCols(3, n - 6))) << "the free points moved";
 }
 
 TEST_F(OptimizerFixture, EvaluationAllocatesNothingAfterConfigure) {

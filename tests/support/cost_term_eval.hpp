@@ -2,6 +2,7 @@
 // Evaluates a stage-1 cost term on a control-point matrix with a fresh zero gradient, and
 // its knot-span derivative against central differences.
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 
 #include "apace/position_opt/cost_terms.hpp"

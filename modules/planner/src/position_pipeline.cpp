@@ -21,7 +21,7 @@ std::string fmt_point(const Eigen::Vector3d& p) {
 
 constexpr int kCollisionTerm = 1;  // order of add_term in configure()
 constexpr int kTimeTerm = 3;
-constexpr int kFreeSpanShare = 3;  // the free-span pass has 1/3 of an attempt's evaluations
+constexpr int kFreeSpanShare = 3;  // the free-span pass has 1/3 of an attempt's evaluations and time
 constexpr double kClearanceStretch = 1.3;  // knot-span factor of a clearance repair
 constexpr double kMinAttemptS = 0.005;
 
@@ -52,12 +52,14 @@ bool PositionPipeline::free_span_pass(const PlanClock& clock, double reserve_s, 
   const auto& pc = config_.position;
   MinimizerBudget budget = pc.budget;
   budget.max_evaluations = std::max(1, pc.budget.max_evaluations / kFreeSpanShare);
-  budget.max_time_s = clock.stage_budget_s(pc.budget.max_time_s, reserve_s);
+  budget.max_time_s = clock.stage_budget_s(pc.budget.max_time_s / kFreeSpanShare, reserve_s);
   if (budget.max_time_s < kMinAttemptS) return false;
   Eigen::Matrix3Xd ctrl = traj->position.control_points();
   const double dt = traj->position.dt();
+  const double weight = time_weight(ctrl, dt);
+  if (!(weight > 0.0)) return false;  // without a time term a free span only grows
   optimizer_.set_variable_knot_span(true);
-  optimizer_.set_weight(kTimeTerm, time_weight(ctrl, dt));
+  optimizer_.set_weight(kTimeTerm, weight);
   // The terms keep what they fixed at the start of the attempt that found this trajectory.
   const MinimizeResult r = optimizer_.optimize(ctrl, dt, budget, /*prepare_terms=*/false);
   const double span = optimizer_.optimized_dt();

@@ -17,7 +17,8 @@ double SmoothnessCost::do_evaluate(const ControlPointsView& q, double dt, Contro
 double CollisionCost::do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
                                   double* grad_dt) const noexcept {
   const int segments = static_cast<int>(q.cols()) - kSplineDegree;
-  const double sample_dt = dt / samples_;
+  const bool held = prepared_dt_ > 0.0;
+  const double sample_dt = (held ? prepared_dt_ : dt) / samples_;
   double cost = 0.0;
   Eigen::Vector3d dgrad;
   for (int k = 0; k < segments; ++k) {
@@ -46,7 +47,7 @@ double CollisionCost::do_evaluate(const ControlPointsView& q, double dt, Control
       for (int i = 0; i < 3; ++i) grad.col(k + i) += w[i] * dc_dp;
     }
   }
-  if (grad_dt != nullptr && dt > 0.0) *grad_dt += cost / dt;  // the samples stay; their time step scales
+  if (grad_dt != nullptr && dt > 0.0 && !held) *grad_dt += cost / dt;  // the samples stay; their step scales
   return cost;
 }
 

@@ -12,9 +12,10 @@ namespace {
 constexpr int kFixedStart = 3;
 constexpr int kFixedEnd = 3;
 // The knot span's variable u maps to dt = dt0 exp(L tanh(u / L)): smooth, and bounded to
-// [dt0 / e^L, dt0 e^L] so that no line-search step overflows the jerk's 1 / dt^5 (an
-// unbounded log(dt) did, on L-BFGS's first step, which ended the run at its start).
-constexpr double kMaxLogRatio = 1.3862943611198906;  // ln 4
+// [dt0 / 2, 2 dt0] so that no line-search step overflows the jerk's 1 / dt^5 (an unbounded
+// log(dt) did, on L-BFGS's first step, which ended the run at its start) and the parallax
+// sets, fixed at dt0 with a safety factor, stay valid.
+constexpr double kMaxLogRatio = 0.69314718055994531;  // ln 2
 
 double log_ratio_of(double u) noexcept { return kMaxLogRatio * std::tanh(u / kMaxLogRatio); }
 }  // namespace
@@ -111,7 +112,7 @@ double PositionOptimizer::FreeObjective::evaluate(std::span<const double> x, std
   std::copy(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(num_ctrl), o.work_.begin() + 3 * kFixedStart);
   if (o.variable_dt_ && !o.set_knot_span(x[num_ctrl])) {
     std::fill(grad.begin(), grad.end(), 0.0);
-    return std::numeric_limits<double>::quiet_NaN();  // the minimizer's NaN guard rejects the step
+    return std::numeric_limits<double>::quiet_NaN();  // the minimizer's NaN guard ends the run at its best point
   }
   double grad_dt = 0.0;
   const double f = o.evaluate_full(o.grad_full_.data(), o.variable_dt_ ? &grad_dt : nullptr);

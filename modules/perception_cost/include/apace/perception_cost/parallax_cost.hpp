@@ -13,7 +13,8 @@
 // function); PerceptionCostConfig::refresh_parallax_weights re-evaluates it at every call
 // instead. J_i holds only the features near enough to the pair to see it under about rho_thr
 // (PairFeatureSets::restrict_to_parallax, with a safety factor 2: the far ones add nothing;
-// the factor also covers a knot span freed down to half the one prepared at),
+// the factor is shared by the knots' motion during a run and a span freed down to half the
+// one prepared at, PositionOptimizer's bound),
 // so f_para's sets are small. Every feature's term is also multiplied by its sample weight in
 // J_i (pair_feature_sets.hpp: J_i is a bounded, stratified subset); the
 // inner sums then add up as PerceptionCostConfig::sum says (FeatureSum).

@@ -43,12 +43,15 @@ class SmoothnessCost final : public PositionCostTerm {
 };
 
 // sum over curve samples of (clearance - d)^2 where the ESDF distance d < clearance, times
-// the sample's time step, so the value does not depend on how densely we sample.
+// the sample's time step, so the value does not depend on how densely we sample. The time
+// step is that of the span given to prepare() (the span given to evaluate() before any
+// prepare()): with the span free, flying past an obstacle faster must not lower its penalty.
 class CollisionCost final : public PositionCostTerm {
  public:
   CollisionCost(const Esdf* esdf, double clearance_m, int samples_per_segment)
       : esdf_(esdf), clearance_m_(clearance_m), samples_(samples_per_segment) {}
   std::string_view name() const noexcept override { return "collision"; }
+  void prepare(const ControlPointsView& /*q*/, double dt) noexcept override { prepared_dt_ = dt; }
 
  private:
   double do_evaluate(const ControlPointsView& q, double dt, ControlGradView& grad,
@@ -56,6 +59,7 @@ class CollisionCost final : public PositionCostTerm {
   const Esdf* esdf_;
   double clearance_m_;
   int samples_;
+  double prepared_dt_ = 0.0;  // 0: none yet
 };
 
 // Velocity and acceleration control points (whose convex hulls bound the curve's

@@ -3,7 +3,7 @@
 // cost terms. The first three control points encode the start state (position, velocity,
 // acceleration) and the last three the goal at rest; both are held fixed, so the start and
 // end constraints hold exactly. With set_variable_knot_span(true) the knot span dt is a
-// variable too, as in the paper (within [dt0 / 4, 4 dt0] of the span it starts from; the
+// variable too, as in the paper (within [dt0 / 2, 2 dt0] of the span it starts from; the
 // start control points follow dt so that they keep encoding the same start state). When the result
 // still breaks the velocity or acceleration limits, the planner re-allocates time (see
 // planner/README.md).
@@ -51,7 +51,8 @@ class PositionOptimizer {
   bool variable_knot_span() const noexcept { return variable_dt_; }
 
   // Optimizes ctrl (3 x N, N >= 7) in place, starting at knot span dt. The knot span of the
-  // result is optimized_dt() (dt itself when the span is fixed). prepare_terms = false keeps
+  // result is optimized_dt() (dt itself when the span is fixed; after a failed bind, the
+  // previous run's). prepare_terms = false keeps
   // what the terms fixed at the last run's start (a run continuing from where one ended).
   MinimizeResult optimize(Eigen::Matrix3Xd& ctrl, double dt, const MinimizerBudget& budget,
                           bool prepare_terms = true);
@@ -72,7 +73,7 @@ class PositionOptimizer {
   };
   // Prepares the objective for ctrl at dt (copies ctrl into the work buffer). The free
   // variables are the control points 3 .. N-4 (column-major) and, with a variable knot span,
-  // u last, where the span is dt exp(ln 4 tanh(u / ln 4)).
+  // u last, where the span is dt exp(ln 2 tanh(u / ln 2)).
   Status bind(const Eigen::Matrix3Xd& ctrl, double dt);
   FreeObjective& objective() noexcept { return objective_; }
   int num_free_variables() const noexcept { return 3 * (n_ - 6) + (variable_dt_ ? 1 : 0); }
