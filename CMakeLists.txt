@@ -30,6 +30,11 @@ find_package(OpenCV 4 QUIET COMPONENTS core imgproc video calib3d features2d img
 if(NOT OpenCV_FOUND)
   message(STATUS "OpenCV not found: modules/vio, hil/ and apace-eval are not built (scripts/install-deps)")
 endif()
+# The VO's sliding-window bundle adjustment (modules/vio).
+find_package(Ceres 2.1 QUIET)
+if(OpenCV_FOUND AND NOT Ceres_FOUND)
+  message(STATUS "Ceres not found: modules/vio, hil/ and apace-eval are not built (scripts/install-deps)")
+endif()
 
 if(APACE_BUILD_TESTS)
   enable_testing()

@@ -2,7 +2,7 @@
 // plans ONCE (PAW takes seconds per plan) and flies the plan --runs times; runs differ only by
 // their noise seeds (vehicle disturbance, image noise), never by hand-picked settings.
 //   apace-eval --scenario FILE [--planners pag,paw,apace] [--vmax 2,4] [--runs 10] [--seed S]
-//              [--texture-seeds T1,T2,..] [--exposure-ms E] [--out DIR] [--jobs N] [--config FILE]
+//              [--texture-seeds T1,T2,..] [--exposure-ms E] [--vo KIND] [--out DIR] [--jobs N] [--config FILE]
 //              [--no-plot]
 // Prints {"results": [...]} on stdout, progress on stderr. Exit 0 done, 1 a run could not be
 // simulated, 2 bad usage or input.
@@ -31,8 +31,8 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: apace-eval --scenario FILE [--planners pag,paw,apace] [--vmax 2,4] [--runs 10] [--seed S]\n"
-    "                  [--texture-seeds T1,T2,..] [--exposure-ms E] [--out DIR] [--jobs N] [--config FILE]\n"
-    "                  [--no-plot]\n"
+    "                  [--texture-seeds T1,T2,..] [--exposure-ms E] [--vo KIND] [--out DIR] [--jobs N]\n"
+    "                  [--config FILE] [--no-plot]\n"
     "  --scenario FILE     scenario YAML (see scenarios/README.md)\n"
     "  --planners LIST     comma-separated planners (default pag,paw,apace)\n"
     "  --vmax LIST         comma-separated top speeds in m/s (default: the scenario's v_max)\n"
@@ -42,6 +42,8 @@ constexpr const char* kUsage =
     "                      speed is flown --runs times per texture seed (same plan, same run seeds)\n"
     "  --texture-seed T    the same as --texture-seeds T\n"
     "  --exposure-ms E     motion blur: exposure time centred on each frame (default 0: none)\n"
+    "  --vo KIND           the estimator: prior (default: KLT guided and PnP gated by a constant-\n"
+    "                      velocity prior) or frame_to_map (the VO without a motion model)\n"
     "  --out DIR           write table.md, results.json, per-run CSVs and plots there\n"
     "  --jobs N            runs simulated in parallel (default 1)\n"
     "  --config FILE       planner parameters YAML (see config/planner.yaml); default: the built-in\n"
@@ -110,20 +112,20 @@ std::string markdown_table(const std::vector<Row>& rows, const std::string& scen
   md += std::to_string(runs) + " seeded runs per row; one plan per planner and speed; GE and RMSE over the runs that "
         "did not fail (mean ± sample std). Fail: goal error > 10 m or VO lost > 1 s in one stretch.\n\n";
   md += std::string("| top speed | method | ") + (seed_column ? "texture seed | " : "") +
-        "path (m) | plan time (s) | fail | GE (m) | RMSE (m) | wrong inliers | matched/frame | lost frames |\n";
-  md += std::string("|---|---|") + (seed_column ? "---|" : "") + "---|---|---|---|---|---|---|---|\n";
+        "path (m) | plan time (s) | fail | GE (m) | RMSE (m) | wrong inliers | matched/frame | lost frames | rejected jumps |\n";
+  md += std::string("|---|---|") + (seed_column ? "---|" : "") + "---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
     md += "| " + fmt(r.vmax, "%g") + " m/s | " + r.planner + " | " +
           (seed_column ? std::to_string(r.texture_seed) + " | " : std::string()) + fmt(r.length_m, "%.1f") + " | " +
           fmt(r.planning_time_s, "%.3f") + " | ";
     if (!r.planned) {
-      md += "plan failed (" + r.plan_status + ") | | | | | |\n";
+      md += "plan failed (" + r.plan_status + ") | | | | | | |\n";
       continue;
     }
     md += std::to_string(r.stats.fail) + "/" + std::to_string(r.stats.runs) + " | " + fmt(r.stats.ge_avg_m) + " ± " +
           fmt(r.stats.ge_std_m) + " | " + fmt(r.stats.rmse_avg_m) + " ± " + fmt(r.stats.rmse_std_m) + " | " +
           fmt(100.0 * r.stats.wrong_inlier_share, "%.1f %%") + " | " + fmt(r.stats.mean_matched, "%.0f") + " | " +
-          fmt(100.0 * r.stats.lost_share, "%.0f %%") + " |\n";
+          fmt(100.0 * r.stats.lost_share, "%.0f %%") + " | " + std::to_string(r.stats.rejected_jumps) + " |\n";
   }
   return md;
 }
@@ -152,7 +154,7 @@ int main(int argc, char** argv) {
   using namespace apace;
   const CliSpec spec{"apace-eval", kUsage,
                      {"--scenario", "--planners", "--vmax", "--runs", "--seed", "--texture-seed", "--texture-seeds",
-                      "--exposure-ms", "--out", "--jobs", "--config"},
+                      "--exposure-ms", "--out", "--jobs", "--config", "--vo"},
                      {"--no-plot"}};
   int code = 0;
   const auto args = parse_cli(argc, argv, spec, &code);
@@ -205,6 +207,12 @@ int main(int argc, char** argv) {
   }
   EvalConfig econfig;
   econfig.exposure_s = 1e-3 * exposure_ms;
+  const std::string vo_kind = args->get("--vo").value_or("prior");
+  if (vo_kind == "frame_to_map") {
+    econfig.vo.motion_prior = false;
+  } else if (vo_kind != "prior") {
+    return fail("--vo: 'prior' or 'frame_to_map', not '" + vo_kind + "'");
+  }
   if (!(econfig.exposure_s < 1.0 / scenario->camera.rate_hz)) return fail("--exposure-ms: longer than one camera frame");
 
   Stopwatch total;
@@ -264,7 +272,8 @@ int main(int argc, char** argv) {
             row.runs[k] = std::move(*r);
             const RunResult& rr = row.runs[k];
             std::cerr << "apace-eval: " << tag << " run " << k << ": rmse " << rr.rmse_m << " m, ge " << rr.goal_error_m
-                      << " m, max lost " << rr.max_lost_s << " s" << (rr.fail ? " FAIL (" + rr.fail_reason + ")" : "")
+                      << " m, max lost " << rr.max_lost_s << " s, rejected jumps " << rr.rejected_jumps
+                      << (rr.fail ? " FAIL (" + rr.fail_reason + ")" : "")
                       << ", render " << rr.render_s << " s, vo " << rr.vo_s << " s\n";
           }
         };
@@ -306,9 +315,11 @@ int main(int argc, char** argv) {
     }
     if (r.planned) {
       json.field("wrong_inlier_share", r.stats.wrong_inlier_share).field("mean_matched", r.stats.mean_matched);
-      json.field("lost_frame_share", r.stats.lost_share).field("eval_time_s", r.eval_time_s);
+      json.field("lost_frame_share", r.stats.lost_share).field("rejected_jumps", r.stats.rejected_jumps);
+      json.field("eval_time_s", r.eval_time_s);
     } else {
       json.key("wrong_inlier_share").null().key("mean_matched").null().key("lost_frame_share").null();
+      json.key("rejected_jumps").null();
       json.field("eval_time_s", 0.0);
     }
     json.end_object();
@@ -317,7 +328,7 @@ int main(int argc, char** argv) {
   json.key("texture_seeds").begin_array();
   for (const std::uint64_t t : texture_seeds) json.value(static_cast<long long>(t));
   json.end_array();
-  json.field("seed", static_cast<long long>(seed)).field("exposure_ms", exposure_ms);
+  json.field("seed", static_cast<long long>(seed)).field("exposure_ms", exposure_ms).field("vo", vo_kind);
   json.field("total_time_s", total.elapsed_s());
   json.end_object();
   std::string text = json.str();

@@ -112,6 +112,8 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
     smp.p_est = (fr->T_world_cam * T_lb).translation();
     smp.yaw_true_rad = std::atan2(st.R(1, 0), st.R(0, 0));
     smp.lost = fr->lost;
+    smp.rejected_jump = fr->rejected_jump;
+    res.rejected_jumps += fr->rejected_jump ? 1 : 0;
     smp.tracked = fr->tracked;
     smp.matched = fr->matched;
     // Tracks against the renderer's depth: true points of new tracks, then the inliers' check.
@@ -171,6 +173,7 @@ RunStatistics summarize_runs(const std::vector<RunResult>& runs) {
       rmse.push_back(r.rmse_m);
     }
     inl += r.inliers, wrong += r.wrong_inliers;
+    s.rejected_jumps += r.rejected_jumps;
     for (const RunSample& x : r.samples) matched += x.matched, lost += x.lost ? 1 : 0, ++frames;
   }
   const auto mean_std = [](const std::vector<double>& v, double* m, double* sd) {

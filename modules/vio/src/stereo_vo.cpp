@@ -61,6 +61,10 @@ Status StereoVoConfig::validate() const {
   if (min_inliers < 6) return bad("min_inliers must be >= 6");
   if (keyframe_min_matched < min_inliers) return bad("keyframe_min_matched must be >= min_inliers");
   if (!(max_step_m > 0)) return bad("max_step_m must be > 0");
+  if (!(prior.max_predict_s >= 0) || !(prior.gate_m > 0) || !(prior.gate_deg > 0) || !(prior.gate_growth_mps >= 0) ||
+      !(prior.gate_growth_dps >= 0)) {
+    return bad("prior: max_predict_s, gate_growth_* >= 0 and gate_m, gate_deg > 0 required");
+  }
   return {};
 }
 
@@ -68,6 +72,7 @@ Result<StereoVo> StereoVo::create(const StereoVoConfig& config) {
   if (auto s = config.validate(); !s) return make_error(s.error().code, s.error().message);
   StereoVo vo;
   vo.config_ = config;
+  vo.prior_ = MotionPrior(config.prior);
   return vo;
 }
 
@@ -156,6 +161,71 @@ int StereoVo::add_points(const cv::Mat& left, const cv::Mat& right, int max_new)
   return added;
 }
 
+// Tracks the map points previous -> current (starting where the prediction projects them, or
+// at their previous pixel), then current -> previous from the forward results; keeps the
+// points that pass the forward-backward check.
+void StereoVo::track(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted) {
+  const StereoVoConfig& c = config_;
+  if (points_.empty()) return;
+  const cv::Size win(c.klt_window_px, c.klt_window_px);
+  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  std::vector<cv::Point2f> p0, p1, pb;
+  const Eigen::Isometry3d T_cw = predicted.inverse();
+  for (const MapPoint& p : points_) {
+    p0.push_back(p.uv);
+    cv::Point2f guess = p.uv;
+    if (c.motion_prior) {
+      const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
+      if (pc.z() > c.min_depth_m) {
+        const cv::Point2f q(static_cast<float>(c.fx * pc.x() / pc.z() + c.cx), static_cast<float>(c.fy * pc.y() / pc.z() + c.cy));
+        if (inside(q, c.width_px, c.height_px, 0.0f)) guess = q;
+      }
+    }
+    p1.push_back(guess);
+  }
+  std::vector<unsigned char> st1, st2;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st1, err, win, c.klt_levels, term, cv::OPTFLOW_USE_INITIAL_FLOW);
+  cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, pb, st2, err, win, c.klt_levels, term);
+  std::vector<MapPoint> kept;
+  for (std::size_t i = 0; i < p0.size(); ++i) {
+    if (!st1[i] || !st2[i] || !inside(p1[i], c.width_px, c.height_px, 2.0f)) continue;
+    if (cv::norm(pb[i] - p0[i]) > c.max_fb_error_px) continue;
+    MapPoint m = points_[i];
+    m.uv = p1[i];
+    kept.push_back(m);
+  }
+  points_ = std::move(kept);
+}
+
+// PnP RANSAC selects the inliers; Levenberg-Marquardt on them from `start` gives the pose. A
+// map on one plane (a wall) has two PnP solutions that explain the pixels about equally, and
+// RANSAC's minimal fits sometimes return the far one; LM from the start stays in its basin.
+bool StereoVo::measure(const Eigen::Isometry3d& start, Eigen::Isometry3d* T, std::vector<int>* inliers) const {
+  const StereoVoConfig& c = config_;
+  std::vector<cv::Point3f> obj;
+  std::vector<cv::Point2f> img;
+  for (const MapPoint& p : points_) obj.push_back(p.world), img.push_back(p.uv);
+  cv::Mat rvec, tvec;
+  to_rvec_tvec(start, &rvec, &tvec);
+  const cv::Mat K = camera_matrix(c);
+  try {
+    const bool ok = cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, c.ransac_iterations,
+                                       static_cast<float>(c.ransac_reprojection_px), 0.99, *inliers, cv::SOLVEPNP_AP3P);
+    if (!ok || static_cast<int>(inliers->size()) < c.min_inliers) return false;
+    std::vector<cv::Point3f> oi;
+    std::vector<cv::Point2f> ii;
+    for (int k : *inliers) oi.push_back(obj[static_cast<std::size_t>(k)]), ii.push_back(img[static_cast<std::size_t>(k)]);
+    to_rvec_tvec(start, &rvec, &tvec);
+    cv::solvePnPRefineLM(oi, ii, K, cv::noArray(), rvec, tvec);
+  } catch (const cv::Exception&) {
+    return false;  // degenerate geometry: a failed measurement
+  }
+  if (!cv::checkRange(rvec) || !cv::checkRange(tvec)) return false;
+  *T = from_rvec_tvec(rvec, tvec);
+  return true;
+}
+
 Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, double t_s) {
   const StereoVoConfig& c = config_;
   if (!has_pose_) return make_error(ErrorCode::kNotConfigured, "stereo_vo: process before reset");
@@ -173,86 +243,44 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
   VoFrame out;
   out.t_s = t_s;
   for (MapPoint& p : points_) p.created = false;
-
-  const cv::Size win(c.klt_window_px, c.klt_window_px);
   std::vector<cv::Mat> pyramid;
-  cv::buildOpticalFlowPyramid(left, pyramid, win, c.klt_levels);
+  cv::buildOpticalFlowPyramid(left, pyramid, cv::Size(c.klt_window_px, c.klt_window_px), c.klt_levels);
 
   if (first_) {
     first_ = false;
+    prior_.reset(pose_, t_s);
     out.triangulated = add_points(left, right, c.max_features);
     out.keyframe = true;
     out.lost = out.triangulated < c.min_inliers;
   } else {
-    // Track previous -> current, then current -> previous from the forward results.
-    std::vector<cv::Point2f> p0, p1, pb;
-    for (const MapPoint& p : points_) p0.push_back(p.uv);
-    std::vector<unsigned char> st1, st2;
-    std::vector<float> err;
-    const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-    std::vector<MapPoint> kept;
-    if (!p0.empty()) {
-      cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st1, err, win, c.klt_levels, term);
-      cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, pb, st2, err, win, c.klt_levels, term);
-      for (std::size_t i = 0; i < p0.size(); ++i) {
-        if (!st1[i] || !st2[i] || !inside(p1[i], c.width_px, c.height_px, 2.0f)) continue;
-        if (cv::norm(pb[i] - p0[i]) > c.max_fb_error_px) continue;
-        MapPoint m = points_[i];
-        m.uv = p1[i];
-        kept.push_back(m);
-      }
-    }
-    points_ = std::move(kept);
+    const Eigen::Isometry3d predicted = c.motion_prior ? prior_.predict(t_s) : pose_;
+    track(pyramid, predicted);
     out.tracked = static_cast<int>(points_.size());
-
-    bool measured = false;
-    if (out.tracked >= c.min_inliers) {
-      std::vector<cv::Point3f> obj;
-      std::vector<cv::Point2f> img;
-      for (const MapPoint& p : points_) obj.push_back(p.world), img.push_back(p.uv);
-      cv::Mat rvec, tvec;
-      to_rvec_tvec(pose_, &rvec, &tvec);
-      std::vector<int> inliers;
-      const cv::Mat K = camera_matrix(c);
-      bool ok = false;
-      try {
-        ok = cv::solvePnPRansac(obj, img, K, cv::noArray(), rvec, tvec, false, c.ransac_iterations,
-                                static_cast<float>(c.ransac_reprojection_px), 0.99, inliers, cv::SOLVEPNP_AP3P);
-        if (ok && static_cast<int>(inliers.size()) >= c.min_inliers) {
-          // RANSAC selects the inliers; the pose is refined from the previous one. A map on
-          // one plane (a wall) has two PnP solutions that explain the pixels about equally,
-          // and RANSAC's minimal fits sometimes return the far one; Levenberg-Marquardt from
-          // the previous pose stays in the right basin.
-          std::vector<cv::Point3f> oi;
-          std::vector<cv::Point2f> ii;
-          for (int k : inliers) oi.push_back(obj[static_cast<std::size_t>(k)]), ii.push_back(img[static_cast<std::size_t>(k)]);
-          to_rvec_tvec(pose_, &rvec, &tvec);
-          cv::solvePnPRefineLM(oi, ii, K, cv::noArray(), rvec, tvec);
-        }
-      } catch (const cv::Exception&) {
-        ok = false;  // degenerate geometry: treated as a failed measurement
-      }
-      if (ok && static_cast<int>(inliers.size()) >= c.min_inliers && cv::checkRange(rvec) && cv::checkRange(tvec)) {
-        const Eigen::Isometry3d T = from_rvec_tvec(rvec, tvec);
-        if ((T.translation() - pose_.translation()).norm() <= c.max_step_m) {
-          measured = true;
-          pose_ = T;
-          std::vector<MapPoint> in;
-          for (int k : inliers) in.push_back(points_[static_cast<std::size_t>(k)]);
-          points_ = std::move(in);
-          out.matched = static_cast<int>(points_.size());
-        }
-      }
+    Eigen::Isometry3d T;
+    std::vector<int> inliers;
+    bool measured = out.tracked >= c.min_inliers && measure(predicted, &T, &inliers) &&
+                    (T.translation() - pose_.translation()).norm() <= c.max_step_m;
+    if (measured && c.motion_prior && !prior_.consistent(T, t_s)) {
+      measured = false;
+      out.rejected_jump = true;
     }
-    if (!measured) {
-      // Lost: hold the pose, drop the tracks, rebuild the map here at the held pose.
+    if (measured) {
+      pose_ = T;
+      prior_.measured(T, t_s);
+      std::vector<MapPoint> in;
+      for (int k : inliers) in.push_back(points_[static_cast<std::size_t>(k)]);
+      points_ = std::move(in);
+      out.matched = static_cast<int>(points_.size());
+      if (out.matched < c.keyframe_min_matched) {
+        out.triangulated = add_points(left, right, c.max_features - out.matched);
+        out.keyframe = out.triangulated > 0;
+      }
+    } else {
+      // Lost: take the prediction, drop the tracks, rebuild the map here at that pose.
       out.lost = true;
-      out.matched = 0;
+      pose_ = predicted;
       points_.clear();
       out.triangulated = add_points(left, right, c.max_features);
-      out.keyframe = out.triangulated > 0;
-    } else if (out.matched < c.keyframe_min_matched) {
-      out.triangulated = add_points(left, right, c.max_features - static_cast<int>(points_.size()));
       out.keyframe = out.triangulated > 0;
     }
   }

@@ -49,6 +49,7 @@ struct RunSample {
   Eigen::Vector3d p_est = Eigen::Vector3d::Zero();
   double yaw_true_rad = 0.0;
   bool lost = false;
+  bool rejected_jump = false;
   int tracked = 0;
   int matched = 0;
   int wrong_inliers = 0;
@@ -65,6 +66,7 @@ struct RunResult {
   std::string fail_reason;         // "goal_error", "lost", "" when not failed
   long long inliers = 0;           // PnP inlier tracks over all frames
   long long wrong_inliers = 0;
+  int rejected_jumps = 0;          // measured poses the VO's motion prior rejected
   double render_s = 0.0, vo_s = 0.0, sim_s = 0.0;  // wall time spent
   double wrong_inlier_share() const noexcept {
     return inliers > 0 ? static_cast<double>(wrong_inliers) / static_cast<double>(inliers) : 0.0;
@@ -85,6 +87,7 @@ struct RunStatistics {
   double wrong_inlier_share = 0.0;  // pooled over all runs (failed ones too)
   double mean_matched = 0.0;        // over all frames of all runs
   double lost_share = 0.0;          // lost frames / frames, all runs
+  int rejected_jumps = 0;           // summed over all runs
 };
 RunStatistics summarize_runs(const std::vector<RunResult>& runs);
 

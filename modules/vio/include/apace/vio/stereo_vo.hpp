@@ -17,11 +17,17 @@
 //   keyframes  when fewer than keyframe_min_matched points are matched, new corners are
 //              detected and triangulated at the current pose and added to the map
 //
+//   prior      (motion_prior) a constant-velocity prediction from the last measured poses
+//              (motion_prior.hpp): map points are projected at the predicted pose to start
+//              KLT there, the refinement starts from it, and a measured pose outside its
+//              gate is a rejected jump (counted, not used; the frame is lost)
+//
 // Lost-state policy (the same for every planner): a frame is LOST when its pose could not be
-// measured: fewer than min_inliers PnP inliers, a failed PnP, or a pose step above
-// max_step_m. A lost frame holds the last pose (no motion model), drops all tracks and
-// re-initialises the map from this frame's stereo pair at the held pose, so tracking resumes
-// as soon as texture returns; the error made while lost stays in the estimate.
+// measured: fewer than min_inliers PnP inliers, a failed PnP, a pose step above max_step_m,
+// or a jump rejected by the prior. A lost frame takes the prior's prediction (which holds
+// after prior.max_predict_s; without the prior: the last pose), drops all tracks and
+// re-initialises the map from this frame's stereo pair at that pose, so tracking resumes as
+// soon as texture returns; the error made while lost stays in the estimate.
 //
 // Camera frame: OpenCV optical frame (x right, y down, z forward); the right camera is
 // baseline_m along +x of the left one; pixel centres at integer coordinates.
@@ -35,6 +41,7 @@
 #include <opencv2/core.hpp>
 
 #include "apace/core/error.hpp"
+#include "apace/vio/motion_prior.hpp"
 
 namespace apace {
 
@@ -58,6 +65,8 @@ struct StereoVoConfig {
   int min_inliers = 15;            // fewer: the frame is lost
   int keyframe_min_matched = 100;  // fewer: detect and triangulate new points
   double max_step_m = 1.0;         // pose step between measured frames above this: lost
+  bool motion_prior = true;        // false: the frame-to-map VO without a motion model
+  MotionPriorConfig prior;
 
   Status validate() const;
 };
@@ -74,6 +83,7 @@ struct VoFrame {
   double t_s = 0.0;
   bool lost = false;
   bool keyframe = false;         // new map points were added in this frame
+  bool rejected_jump = false;    // the measured pose left the prior's gate (then lost)
   Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
   int tracked = 0;               // map points tracked into this frame
   int matched = 0;               // PnP inliers (0 when lost)
@@ -102,12 +112,16 @@ class StereoVo {
   };
   StereoVo() = default;
   int add_points(const cv::Mat& left, const cv::Mat& right, int max_new);
+  void track(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted);
+  // The measured pose and its inliers' indices into points_, or false.
+  bool measure(const Eigen::Isometry3d& start, Eigen::Isometry3d* T, std::vector<int>* inliers) const;
 
   StereoVoConfig config_;
   bool has_pose_ = false;
   bool first_ = true;
   double last_t_ = 0.0;
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
+  MotionPrior prior_;
   std::vector<MapPoint> points_;
   std::vector<cv::Mat> prev_pyramid_;
   std::int64_t next_id_ = 0;

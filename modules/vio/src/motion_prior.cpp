@@ -1,0 +1,63 @@
+// Constant-velocity motion prior (see motion_prior.hpp).
+#include "apace/vio/motion_prior.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace apace {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::Vector3d log_rotation(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+Eigen::Matrix3d exp_rotation(const Eigen::Vector3d& w) {
+  const double a = w.norm();
+  return a > 0 ? Eigen::AngleAxisd(a, w / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
+}
+
+}  // namespace
+
+void MotionPrior::reset(const Eigen::Isometry3d& T_world_cam, double t_s) {
+  last_ = T_world_cam;
+  t_last_ = t_s;
+  has_last_ = true;
+  has_velocity_ = false;
+  v_world_.setZero();
+  w_cam_.setZero();
+}
+
+void MotionPrior::measured(const Eigen::Isometry3d& T_world_cam, double t_s) {
+  const double dt = t_s - t_last_;
+  if (has_last_ && dt > 0) {
+    v_world_ = (T_world_cam.translation() - last_.translation()) / dt;
+    w_cam_ = log_rotation(last_.linear().transpose() * T_world_cam.linear()) / dt;
+    has_velocity_ = true;
+  }
+  last_ = T_world_cam;
+  t_last_ = t_s;
+  has_last_ = true;
+}
+
+Eigen::Isometry3d MotionPrior::predict(double t_s) const {
+  const double dt = std::clamp(t_s - t_last_, 0.0, config_.max_predict_s);
+  Eigen::Isometry3d T = last_;
+  if (!has_velocity_ || dt == 0) return T;
+  T.translation() += dt * v_world_;
+  T.linear() = last_.linear() * exp_rotation(dt * w_cam_);
+  return T;
+}
+
+bool MotionPrior::consistent(const Eigen::Isometry3d& T_world_cam, double t_s) const {
+  if (!has_velocity_) return true;
+  const Eigen::Isometry3d P = predict(t_s);
+  const double age = std::max(0.0, t_s - t_last_);
+  const double dp = (T_world_cam.translation() - P.translation()).norm();
+  const double da = Eigen::AngleAxisd(P.linear().transpose() * T_world_cam.linear()).angle() * 180.0 / kPi;
+  return dp <= config_.gate_m + config_.gate_growth_mps * age && da <= config_.gate_deg + config_.gate_growth_dps * age;
+}
+
+}  // namespace apace
