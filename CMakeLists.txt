@@ -32,6 +32,13 @@ if(NOT OpenCV_FOUND)
 endif()
 # The VO's sliding-window bundle adjustment (modules/vio).
 find_package(Ceres 2.1 QUIET)
+# Debian's Ceres package names LAPACK/BLAS by absolute path (/usr/lib/<triple>/liblapack.so);
+# under a cross toolchain that path is the host's, so it is moved into the sysroot.
+if(Ceres_FOUND AND CMAKE_CROSSCOMPILING AND APACE_SYSROOT)
+  get_target_property(_apace_ceres_libs Ceres::ceres INTERFACE_LINK_LIBRARIES)
+  list(TRANSFORM _apace_ceres_libs REPLACE "^/usr/" "${APACE_SYSROOT}/usr/")
+  set_target_properties(Ceres::ceres PROPERTIES INTERFACE_LINK_LIBRARIES "${_apace_ceres_libs}")
+endif()
 if(OpenCV_FOUND AND NOT Ceres_FOUND)
   message(STATUS "Ceres not found: modules/vio, hil/ and apace-eval are not built (scripts/install-deps)")
 endif()

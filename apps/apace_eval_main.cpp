@@ -42,8 +42,9 @@ constexpr const char* kUsage =
     "                      speed is flown --runs times per texture seed (same plan, same run seeds)\n"
     "  --texture-seed T    the same as --texture-seeds T\n"
     "  --exposure-ms E     motion blur: exposure time centred on each frame (default 0: none)\n"
-    "  --vo KIND           the estimator: prior (default: KLT guided and PnP gated by a constant-\n"
-    "                      velocity prior) or frame_to_map (the VO without a motion model)\n"
+    "  --vo KIND           the estimator: window (default: the motion prior and the sliding-window\n"
+    "                      bundle adjustment), prior (KLT guided and PnP gated by a constant-velocity\n"
+    "                      prior, no back end) or frame_to_map (neither: the VO of Table I's first runs)\n"
     "  --out DIR           write table.md, results.json, per-run CSVs and plots there\n"
     "  --jobs N            runs simulated in parallel (default 1)\n"
     "  --config FILE       planner parameters YAML (see config/planner.yaml); default: the built-in\n"
@@ -207,11 +208,14 @@ int main(int argc, char** argv) {
   }
   EvalConfig econfig;
   econfig.exposure_s = 1e-3 * exposure_ms;
-  const std::string vo_kind = args->get("--vo").value_or("prior");
+  const std::string vo_kind = args->get("--vo").value_or("window");
   if (vo_kind == "frame_to_map") {
     econfig.vo.motion_prior = false;
-  } else if (vo_kind != "prior") {
-    return fail("--vo: 'prior' or 'frame_to_map', not '" + vo_kind + "'");
+    econfig.vo.bundle_adjustment = false;
+  } else if (vo_kind == "prior") {
+    econfig.vo.bundle_adjustment = false;
+  } else if (vo_kind != "window") {
+    return fail("--vo: 'window', 'prior' or 'frame_to_map', not '" + vo_kind + "'");
   }
   if (!(econfig.exposure_s < 1.0 / scenario->camera.rate_hz)) return fail("--exposure-ms: longer than one camera frame");
 

@@ -1,9 +1,14 @@
 // modules/vio on rendered images: a straight flight past a rich wall keeps a small error, a
-// bare wall is reported lost, the same input gives the same output, bad input is an error.
+// bare wall is reported lost, a jump in the pictures is rejected and a blind stretch follows
+// the motion prior, the back end runs on keyframes, the same input gives the same output, bad
+// input is an error.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <map>
+#include <set>
 
 #include "apace/hil/renderer.hpp"
 #include "apace/vio/stereo_vo.hpp"
@@ -30,13 +35,24 @@ struct Flight {
   int lost = 0;
 };
 
+// What a flight feeds the VO besides the truth: frames whose images come from another body
+// pose (a jump in the pictures), frames with blank images, and the VO's configuration.
+struct FlightInput {
+  std::map<std::size_t, Eigen::Isometry3d> image_pose;
+  std::set<std::size_t> blank;
+  std::function<void(StereoVoConfig*)> configure;
+};
+
 // Renders the stereo pair at each body pose (noise seeded) and runs the VO from the true start.
-Flight fly(const Scenario& scene, const std::vector<Eigen::Isometry3d>& body, std::uint64_t seed) {
+Flight fly(const Scenario& scene, const std::vector<Eigen::Isometry3d>& body, std::uint64_t seed,
+           const FlightInput& in = {}) {
   const PinholeCamera cam = PinholeCamera::from_spec(scene.camera);
   const StereoRig rig;
   auto renderer = Renderer::create(scene, cam, RenderConfig{});
   EXPECT_TRUE(renderer.has_value());
-  auto vo = StereoVo::create(vo_config(cam, rig));
+  StereoVoConfig config = vo_config(cam, rig);
+  if (in.configure) in.configure(&config);
+  auto vo = StereoVo::create(config);
   EXPECT_TRUE(vo.has_value());
   Flight f;
   if (!renderer || !vo) return f;
@@ -45,8 +61,11 @@ Flight fly(const Scenario& scene, const std::vector<Eigen::Isometry3d>& body, st
   double sq = 0;
   for (std::size_t i = 0; i < body.size(); ++i) {
     cv::Mat l, r;
-    EXPECT_TRUE(renderer->render(body[i] * rig.T_body_left(), &noise, &l, nullptr).has_value());
-    EXPECT_TRUE(renderer->render(body[i] * rig.T_body_right(), &noise, &r, nullptr).has_value());
+    const auto moved = in.image_pose.find(i);
+    const Eigen::Isometry3d seen = moved == in.image_pose.end() ? body[i] : moved->second;
+    EXPECT_TRUE(renderer->render(seen * rig.T_body_left(), &noise, &l, nullptr).has_value());
+    EXPECT_TRUE(renderer->render(seen * rig.T_body_right(), &noise, &r, nullptr).has_value());
+    if (in.blank.count(i)) l.setTo(cv::Scalar(128)), r.setTo(cv::Scalar(128));
     auto fr = vo->process(l, r, 0.05 * static_cast<double>(i));
     EXPECT_TRUE(fr.has_value());
     if (!fr) return f;
@@ -103,6 +122,67 @@ TEST(StereoVo, TexturelessWallIsLost) {
   }
   // Held pose: the error is the distance flown while lost.
   EXPECT_NEAR((f.frames.back().T_world_cam.translation() - f.truth.back()).norm(), 1.9, 1e-6);
+}
+
+double error_at(const Flight& f, std::size_t i) { return (f.frames[i].T_world_cam.translation() - f.truth[i]).norm(); }
+
+// One frame's pictures taken 0.5 m to the side of the true pose (what a wrong-by-one-period
+// match on a repetitive texture does to PnP): the prior rejects the jump and counts it, the
+// estimate stays on the motion; without the prior the estimate takes the jump.
+TEST(StereoVo, AJumpInThePicturesIsRejectedAndCounted) {
+  std::vector<Eigen::Isometry3d> body = straight_flight();
+  FlightInput in;
+  Eigen::Isometry3d moved = body[30];
+  moved.translation() += Eigen::Vector3d(0.0, -0.5, 0.0);
+  in.image_pose[30] = moved;
+  const Flight f = fly(wall_scene(Texture::kRich), body, 3, in);
+  ASSERT_EQ(f.frames.size(), 60u);
+  int rejected = 0;
+  for (const VoFrame& fr : f.frames) rejected += fr.rejected_jump ? 1 : 0;
+  EXPECT_GE(rejected, 1);
+  EXPECT_TRUE(f.frames[30].rejected_jump);
+  EXPECT_TRUE(f.frames[30].lost);
+  EXPECT_LT(error_at(f, 30), 0.1);
+  EXPECT_LT(error_at(f, 59), 0.15);
+  in.configure = [](StereoVoConfig* c) { c->motion_prior = false, c->bundle_adjustment = false; };
+  const Flight old = fly(wall_scene(Texture::kRich), body, 3, in);
+  ASSERT_EQ(old.frames.size(), 60u);
+  EXPECT_FALSE(old.frames[30].rejected_jump);
+  EXPECT_GT(error_at(old, 30), 0.3);
+}
+
+// Ten blank frames mid-flight (0.5 s at 2 m/s): lost, the estimate follows the constant-
+// velocity prediction instead of freezing, and tracking resumes without a jump.
+TEST(StereoVo, ABlindStretchFollowsThePrediction) {
+  std::vector<Eigen::Isometry3d> body = straight_flight();
+  FlightInput in;
+  for (std::size_t i = 20; i < 30; ++i) in.blank.insert(i);
+  const Flight f = fly(wall_scene(Texture::kRich), body, 4, in);
+  ASSERT_EQ(f.frames.size(), 60u);
+  for (std::size_t i = 20; i < 30; ++i) EXPECT_TRUE(f.frames[i].lost) << i;
+  EXPECT_FALSE(f.frames[31].lost);
+  EXPECT_LT(error_at(f, 29), 0.15);  // a frozen pose would be 0.9 m behind
+  double max_step = 0;
+  for (std::size_t i = 30; i < 40; ++i) {
+    max_step = std::max(max_step, (f.frames[i].T_world_cam.translation() - f.frames[i - 1].T_world_cam.translation()).norm());
+  }
+  EXPECT_LT(max_step, 0.2);  // 0.1 m per frame flown
+}
+
+// The back end solves on keyframes, its result is applied and the flight stays accurate.
+TEST(StereoVo, TheBackEndSolvesWindowsOfKeyframes) {
+  const Flight f = fly(wall_scene(Texture::kRich), straight_flight(), 5);
+  ASSERT_EQ(f.frames.size(), 60u);
+  int solved = 0, applied = 0, max_window = 0;
+  for (const VoFrame& fr : f.frames) {
+    solved += fr.ba.residual_blocks > 0 ? 1 : 0;
+    applied += fr.ba_applied ? 1 : 0;
+    max_window = std::max(max_window, fr.ba.keyframes);
+  }
+  EXPECT_GE(solved, 10);  // every 4th frame at least
+  EXPECT_GE(applied, 10);
+  EXPECT_EQ(max_window, StereoVoConfig{}.ba.window_keyframes);
+  EXPECT_LT(f.rmse_m, 0.05);
 }
 
 TEST(StereoVo, SameInputSameOutput) {

@@ -42,6 +42,11 @@ void MotionPrior::measured(const Eigen::Isometry3d& T_world_cam, double t_s) {
   has_last_ = true;
 }
 
+void MotionPrior::correct(const Eigen::Isometry3d& delta) {
+  last_ = delta * last_;
+  v_world_ = delta.linear() * v_world_;
+}
+
 Eigen::Isometry3d MotionPrior::predict(double t_s) const {
   const double dt = std::clamp(t_s - t_last_, 0.0, config_.max_predict_s);
   Eigen::Isometry3d T = last_;

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
+#include <unordered_map>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -61,6 +63,8 @@ Status StereoVoConfig::validate() const {
   if (min_inliers < 6) return bad("min_inliers must be >= 6");
   if (keyframe_min_matched < min_inliers) return bad("keyframe_min_matched must be >= min_inliers");
   if (!(max_step_m > 0)) return bad("max_step_m must be > 0");
+  if (ba_keyframe_interval < 1) return bad("ba_keyframe_interval must be >= 1");
+  if (auto s = ba.validate(); !s) return bad(s.error().message);
   if (!(prior.max_predict_s >= 0) || !(prior.gate_m > 0) || !(prior.gate_deg > 0) || !(prior.gate_growth_mps >= 0) ||
       !(prior.gate_growth_dps >= 0)) {
     return bad("prior: max_predict_s, gate_growth_* >= 0 and gate_m, gate_deg > 0 required");
@@ -73,6 +77,11 @@ Result<StereoVo> StereoVo::create(const StereoVoConfig& config) {
   StereoVo vo;
   vo.config_ = config;
   vo.prior_ = MotionPrior(config.prior);
+  if (config.bundle_adjustment) {
+    auto ba = SlidingWindowBa::create(config.ba, {config.fx, config.fy, config.cx, config.cy, config.baseline_m});
+    if (!ba) return make_error(ba.error().code, "stereo_vo: " + ba.error().message);
+    vo.ba_.emplace(std::move(*ba));
+  }
   return vo;
 }
 
@@ -83,7 +92,35 @@ Status StereoVo::reset(const Eigen::Isometry3d& T_world_cam) {
   first_ = true;
   points_.clear();
   prev_pyramid_.clear();
+  if (ba_) ba_->clear();
+  frame_index_ = last_keyframe_ = 0;
   return {};
+}
+
+// Stereo: left -> right, then right -> left from the forward results; the right image's column
+// of each left pixel, NaN where the match fails a check (forward-backward, same row, depth range).
+std::vector<float> StereoVo::right_columns(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Point2f>& pl) const {
+  const StereoVoConfig& c = config_;
+  std::vector<float> out(pl.size(), std::numeric_limits<float>::quiet_NaN());
+  if (pl.empty()) return out;
+  const cv::Size win(c.klt_window_px, c.klt_window_px);
+  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  std::vector<cv::Point2f> pr, pb;
+  std::vector<unsigned char> st1, st2;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(left, right, pl, pr, st1, err, win, c.klt_levels, term);
+  cv::calcOpticalFlowPyrLK(right, left, pr, pb, st2, err, win, c.klt_levels, term);
+  for (std::size_t i = 0; i < pl.size(); ++i) {
+    if (!st1[i] || !st2[i]) continue;
+    if (cv::norm(pb[i] - pl[i]) > c.max_fb_error_px) continue;
+    if (std::abs(pr[i].y - pl[i].y) > c.max_stereo_dv_px) continue;
+    const double disparity = static_cast<double>(pl[i].x - pr[i].x);
+    if (!(disparity > 0)) continue;
+    const double z = c.fx * c.baseline_m / disparity;
+    if (z < c.min_depth_m || z > c.max_depth_m) continue;
+    out[i] = pr[i].x;
+  }
+  return out;
 }
 
 // Detects corners away from live tracks and triangulates them with the right image at the
@@ -134,28 +171,16 @@ int StereoVo::add_points(const cv::Mat& left, const cv::Mat& right, int max_new)
     mark(static_cast<float>(cd.x), static_cast<float>(cd.y));
   }
   if (pl.empty()) return 0;
-  // Stereo: left -> right, then right -> left from the forward results.
-  const cv::Size win(c.klt_window_px, c.klt_window_px);
-  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-  std::vector<cv::Point2f> pr, pb;
-  std::vector<unsigned char> st1, st2;
-  std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(left, right, pl, pr, st1, err, win, c.klt_levels, term);
-  cv::calcOpticalFlowPyrLK(right, left, pr, pb, st2, err, win, c.klt_levels, term);
+  const std::vector<float> ur = right_columns(left, right, pl);
   const Eigen::Isometry3d T = pose_;
   int added = 0;
   for (std::size_t i = 0; i < pl.size() && added < max_new; ++i) {
-    if (!st1[i] || !st2[i]) continue;
-    if (cv::norm(pb[i] - pl[i]) > c.max_fb_error_px) continue;
-    if (std::abs(pr[i].y - pl[i].y) > c.max_stereo_dv_px) continue;
-    const double disparity = static_cast<double>(pl[i].x - pr[i].x);
-    if (!(disparity > 0)) continue;
-    const double z = c.fx * c.baseline_m / disparity;
-    if (z < c.min_depth_m || z > c.max_depth_m) continue;
+    if (!std::isfinite(ur[i])) continue;
+    const double z = c.fx * c.baseline_m / static_cast<double>(pl[i].x - ur[i]);
     const Eigen::Vector3d pc((pl[i].x - c.cx) * z / c.fx, (pl[i].y - c.cy) * z / c.fy, z);
     const Eigen::Vector3d pw = T * pc;
     points_.push_back({next_id_++, pl[i], cv::Point3f(static_cast<float>(pw.x()), static_cast<float>(pw.y()),
-                                                      static_cast<float>(pw.z())), true});
+                                                      static_cast<float>(pw.z())), true, ur[i]});
     ++added;
   }
   return added;
@@ -226,6 +251,55 @@ bool StereoVo::measure(const Eigen::Isometry3d& start, Eigen::Isometry3d* T, std
   return true;
 }
 
+// A back-end result that moves the current pose by more than the prior's frame gate is not
+// applied (a window gone wrong must not teleport the estimate); the window is emptied.
+BaSummary StereoVo::adjust(const cv::Mat& left, const cv::Mat& right) {
+  std::vector<cv::Point2f> tracked;
+  for (const MapPoint& p : points_) tracked.push_back(p.uv);
+  const std::vector<float> ur = right_columns(left, right, tracked);
+  std::vector<BaObservation> obs;
+  std::unordered_map<std::int64_t, Eigen::Vector3d> initial;
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    const MapPoint& p = points_[i];
+    BaObservation o;
+    o.landmark_id = p.id;
+    o.uv_left = Eigen::Vector2d(p.uv.x, p.uv.y);
+    o.u_right = p.created ? static_cast<double>(p.u_right) : static_cast<double>(ur[i]);
+    obs.push_back(o);
+    initial.emplace(p.id, Eigen::Vector3d(p.world.x, p.world.y, p.world.z));
+  }
+  ba_->add_keyframe(frame_index_, pose_, obs, initial);
+  BaSummary s = ba_->solve();
+  Eigen::Isometry3d T_new;
+  if (!s.usable || s.landmarks == 0 || !ba_->keyframe_pose(frame_index_, &T_new) || !T_new.matrix().allFinite()) {
+    s.usable = false;
+    return s;
+  }
+  const Eigen::Isometry3d delta = T_new * pose_.inverse();
+  if (delta.translation().norm() > config_.prior.gate_m ||
+      Eigen::AngleAxisd(delta.linear()).angle() > config_.prior.gate_deg * 3.14159265358979323846 / 180.0) {
+    ba_->clear();
+    s.usable = false;
+    return s;
+  }
+  pose_ = T_new;
+  prior_.correct(delta);
+  // Tracks the window does not explain (a slid KLT track) are dropped here.
+  const Eigen::Isometry3d T_cw = pose_.inverse();
+  std::vector<MapPoint> kept;
+  for (MapPoint& p : points_) {
+    Eigen::Vector3d x;
+    if (ba_->landmark(p.id, &x)) p.world = cv::Point3f(static_cast<float>(x.x()), static_cast<float>(x.y()), static_cast<float>(x.z()));
+    const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
+    if (pc.z() <= 0) continue;
+    const double du = config_.fx * pc.x() / pc.z() + config_.cx - p.uv.x, dv = config_.fy * pc.y() / pc.z() + config_.cy - p.uv.y;
+    if (du * du + dv * dv <= config_.ransac_reprojection_px * config_.ransac_reprojection_px) kept.push_back(p);
+  }
+  s.culled = static_cast<int>(points_.size() - kept.size());
+  points_ = std::move(kept);
+  return s;
+}
+
 Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, double t_s) {
   const StereoVoConfig& c = config_;
   if (!has_pose_) return make_error(ErrorCode::kNotConfigured, "stereo_vo: process before reset");
@@ -243,6 +317,7 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
   VoFrame out;
   out.t_s = t_s;
   for (MapPoint& p : points_) p.created = false;
+  ++frame_index_;
   std::vector<cv::Mat> pyramid;
   cv::buildOpticalFlowPyramid(left, pyramid, cv::Size(c.klt_window_px, c.klt_window_px), c.klt_levels);
 
@@ -294,6 +369,13 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
     t.created = p.created;
     t.inlier = !p.created && !out.lost;
     out.tracks.push_back(t);
+  }
+  if (ba_ && out.lost) {
+    ba_->clear();
+  } else if (ba_ && (out.keyframe || frame_index_ - last_keyframe_ >= c.ba_keyframe_interval)) {
+    last_keyframe_ = frame_index_;
+    out.ba = adjust(left, right);
+    out.ba_applied = out.ba.usable;
   }
   prev_pyramid_ = std::move(pyramid);
   last_t_ = t_s;

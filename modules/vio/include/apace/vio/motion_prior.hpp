@@ -30,6 +30,10 @@ class MotionPrior {
   // A measured pose at time t_s (strictly after the last one).
   void measured(const Eigen::Isometry3d& T_world_cam, double t_s);
 
+  // The estimate was corrected by T_new = delta * T_old (the back end): the last pose and the
+  // velocity move with it.
+  void correct(const Eigen::Isometry3d& delta);
+
   Eigen::Isometry3d predict(double t_s) const;
   // Whether a measured pose at t_s is consistent with the prediction (always true until a
   // velocity is known: two measurements in a row).

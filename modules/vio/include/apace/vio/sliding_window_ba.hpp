@@ -50,6 +50,7 @@ struct BaSummary {
   double initial_cost = 0.0;
   double final_cost = 0.0;
   bool usable = false;          // Ceres reported a usable solution
+  int culled = 0;               // tracks the VO dropped after the solve (not the window's business)
 };
 
 class SlidingWindowBa {

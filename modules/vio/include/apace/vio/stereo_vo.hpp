@@ -21,6 +21,15 @@
 //              (motion_prior.hpp): map points are projected at the predicted pose to start
 //              KLT there, the refinement starts from it, and a measured pose outside its
 //              gate is a rejected jump (counted, not used; the frame is lost)
+//   back end   (bundle_adjustment) every keyframe (new points, or ba_keyframe_interval
+//              measured frames since the last one) enters a sliding-window bundle adjustment
+//              (sliding_window_ba.hpp) with its tracks' pixels and their right-image columns
+//              (stereo KLT again at every keyframe). It is solved after the frame's output is made and
+//              applied from the next frame on (a fixed one-frame lag, the same on every
+//              machine): map points move to their refined positions, the current pose and the
+//              prior follow the keyframe's correction, and tracks the window does not explain
+//              (beyond ransac_reprojection_px at the keyframe) are dropped. A lost frame
+//              empties the window.
 //
 // Lost-state policy (the same for every planner): a frame is LOST when its pose could not be
 // measured: fewer than min_inliers PnP inliers, a failed PnP, a pose step above max_step_m,
@@ -36,12 +45,14 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 #include "apace/core/error.hpp"
 #include "apace/vio/motion_prior.hpp"
+#include "apace/vio/sliding_window_ba.hpp"
 
 namespace apace {
 
@@ -67,6 +78,9 @@ struct StereoVoConfig {
   double max_step_m = 1.0;         // pose step between measured frames above this: lost
   bool motion_prior = true;        // false: the frame-to-map VO without a motion model
   MotionPriorConfig prior;
+  bool bundle_adjustment = true;   // false: no back end
+  int ba_keyframe_interval = 4;    // a measured frame this many frames after the last keyframe is one
+  BaConfig ba;
 
   Status validate() const;
 };
@@ -88,6 +102,8 @@ struct VoFrame {
   int tracked = 0;               // map points tracked into this frame
   int matched = 0;               // PnP inliers (0 when lost)
   int triangulated = 0;          // map points created in this frame
+  BaSummary ba;                  // the back end's solve after this frame (keyframes = 0: none)
+  bool ba_applied = false;       // its result moved the map and the pose (from the next frame on)
   std::vector<VoTrack> tracks;   // live tracks after this frame
 };
 
@@ -109,12 +125,16 @@ class StereoVo {
     cv::Point2f uv;
     cv::Point3f world;
     bool created;
+    float u_right;  // right-image column where the point was created (this frame only)
   };
   StereoVo() = default;
   int add_points(const cv::Mat& left, const cv::Mat& right, int max_new);
   void track(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted);
   // The measured pose and its inliers' indices into points_, or false.
   bool measure(const Eigen::Isometry3d& start, Eigen::Isometry3d* T, std::vector<int>* inliers) const;
+  std::vector<float> right_columns(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Point2f>& pl) const;
+  // Adds this frame to the window as a keyframe, solves, and applies the result.
+  BaSummary adjust(const cv::Mat& left, const cv::Mat& right);
 
   StereoVoConfig config_;
   bool has_pose_ = false;
@@ -122,6 +142,9 @@ class StereoVo {
   double last_t_ = 0.0;
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
   MotionPrior prior_;
+  std::optional<SlidingWindowBa> ba_;
+  std::int64_t frame_index_ = 0;
+  std::int64_t last_keyframe_ = 0;
   std::vector<MapPoint> points_;
   std::vector<cv::Mat> prev_pyramid_;
   std::int64_t next_id_ = 0;
