@@ -90,12 +90,12 @@ struct Row {
 };
 
 apace::Status write_run_csv(const std::string& path, const apace::RunResult& r) {
-  std::string out = "t_s,x_true_m,y_true_m,z_true_m,x_est_m,y_est_m,z_est_m,error_m,yaw_true_rad,lost,tracked,matched,wrong_inliers\n";
+  std::string out = "t_s,x_true_m,y_true_m,z_true_m,x_est_m,y_est_m,z_est_m,error_m,yaw_true_rad,lost,tracked,matched,wrong_inliers,initializing\n";
   char line[400];
   for (const auto& s : r.samples) {
-    std::snprintf(line, sizeof line, "%.3f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d\n", s.t_s, s.p_true.x(),
+    std::snprintf(line, sizeof line, "%.3f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d\n", s.t_s, s.p_true.x(),
                   s.p_true.y(), s.p_true.z(), s.p_est.x(), s.p_est.y(), s.p_est.z(), (s.p_est - s.p_true).norm(),
-                  s.yaw_true_rad, s.lost ? 1 : 0, s.tracked, s.matched, s.wrong_inliers);
+                  s.yaw_true_rad, s.lost ? 1 : 0, s.tracked, s.matched, s.wrong_inliers, s.initializing ? 1 : 0);
     out += line;
   }
   return apace::write_text_file(path, out);
@@ -113,20 +113,23 @@ std::string markdown_table(const std::vector<Row>& rows, const std::string& scen
   md += std::to_string(runs) + " seeded runs per row; one plan per planner and speed; GE and RMSE over the runs that "
         "did not fail (mean ± sample std). Fail: goal error > 10 m or VO lost > 1 s in one stretch.\n\n";
   md += std::string("| top speed | method | ") + (seed_column ? "texture seed | " : "") +
-        "path (m) | plan time (s) | fail | GE (m) | RMSE (m) | wrong inliers | matched/frame | lost frames | rejected jumps |\n";
-  md += std::string("|---|---|") + (seed_column ? "---|" : "") + "---|---|---|---|---|---|---|---|---|\n";
+        "path (m) | plan time (s) | fail | GE (m) | RMSE (m) | wrong inliers | matched/frame | lost frames | rejected jumps | RPE 1 / 5 / 10 m | VO ms/frame front / back |\n";
+  md += std::string("|---|---|") + (seed_column ? "---|" : "") + "---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
     md += "| " + fmt(r.vmax, "%g") + " m/s | " + r.planner + " | " +
           (seed_column ? std::to_string(r.texture_seed) + " | " : std::string()) + fmt(r.length_m, "%.1f") + " | " +
           fmt(r.planning_time_s, "%.3f") + " | ";
     if (!r.planned) {
-      md += "plan failed (" + r.plan_status + ") | | | | | | |\n";
+      md += "plan failed (" + r.plan_status + ") | | | | | | | | |\n";
       continue;
     }
     md += std::to_string(r.stats.fail) + "/" + std::to_string(r.stats.runs) + " | " + fmt(r.stats.ge_avg_m) + " ± " +
           fmt(r.stats.ge_std_m) + " | " + fmt(r.stats.rmse_avg_m) + " ± " + fmt(r.stats.rmse_std_m) + " | " +
           fmt(100.0 * r.stats.wrong_inlier_share, "%.1f %%") + " | " + fmt(r.stats.mean_matched, "%.0f") + " | " +
-          fmt(100.0 * r.stats.lost_share, "%.0f %%") + " | " + std::to_string(r.stats.rejected_jumps) + " |\n";
+          fmt(100.0 * r.stats.lost_share, "%.0f %%") + " | " + std::to_string(r.stats.rejected_jumps) + " | " +
+          fmt(100.0 * r.stats.rpe_1m, "%.1f") + " / " + fmt(100.0 * r.stats.rpe_5m, "%.1f") + " / " +
+          fmt(100.0 * r.stats.rpe_10m, "%.1f") + " % | " + fmt(r.stats.vo_front_ms, "%.1f") + " / " +
+          fmt(r.stats.vo_back_ms, "%.1f") + " |\n";
   }
   return md;
 }
@@ -276,7 +279,7 @@ int main(int argc, char** argv) {
             row.runs[k] = std::move(*r);
             const RunResult& rr = row.runs[k];
             std::cerr << "apace-eval: " << tag << " run " << k << ": rmse " << rr.rmse_m << " m, ge " << rr.goal_error_m
-                      << " m, max lost " << rr.max_lost_s << " s, rejected jumps " << rr.rejected_jumps
+                      << " m, max lost " << rr.max_lost_s << " s, rejected jumps " << rr.rejected_jumps << ", rpe 5 m " << 100.0 * rr.rpe_5m.mean_fraction << " %, init " << rr.init_s << " s"
                       << (rr.fail ? " FAIL (" + rr.fail_reason + ")" : "")
                       << ", render " << rr.render_s << " s, vo " << rr.vo_s << " s\n";
           }
@@ -320,10 +323,14 @@ int main(int argc, char** argv) {
     if (r.planned) {
       json.field("wrong_inlier_share", r.stats.wrong_inlier_share).field("mean_matched", r.stats.mean_matched);
       json.field("lost_frame_share", r.stats.lost_share).field("rejected_jumps", r.stats.rejected_jumps);
+      json.field("rpe_1m", r.stats.rpe_1m).field("rpe_5m", r.stats.rpe_5m).field("rpe_10m", r.stats.rpe_10m);
+      json.field("vo_front_ms_per_frame", r.stats.vo_front_ms).field("vo_back_ms_per_frame", r.stats.vo_back_ms);
+      json.field("vo_back_max_ms", r.stats.vo_back_max_ms).field("init_s", r.stats.init_s);
       json.field("eval_time_s", r.eval_time_s);
     } else {
       json.key("wrong_inlier_share").null().key("mean_matched").null().key("lost_frame_share").null();
-      json.key("rejected_jumps").null();
+      json.key("rejected_jumps").null().key("rpe_1m").null().key("rpe_5m").null().key("rpe_10m").null();
+      json.key("vo_front_ms_per_frame").null().key("vo_back_ms_per_frame").null().key("vo_back_max_ms").null();
       json.field("eval_time_s", 0.0);
     }
     json.end_object();

@@ -38,6 +38,8 @@ vio:
   calibration: camera_calibration.yaml    # visual: OpenCV calibration (intrinsics, stereo and body extrinsics)
   # directory: recordings/run1            # source directory: required there
   device: /dev/video0                     # source v4l2
+  estimator: window                       # visual: window (motion prior + sliding-window bundle adjustment, threaded
+                                          # in flight, inline under lock-step) | prior (no back end) | frame_to_map (neither)
 
 sim:                                      # apace-sim (simulated vehicle + rendered stereo camera)
   camera_rate_hz: 0.0                     # [0, 120] rendered pairs (and ground truth) per second; 0: the scenario's camera rate

@@ -32,7 +32,8 @@ endif()
 
 # Simulation and evaluation: renderer, vehicle, closed-loop evaluation (needs OpenCV).
 if(OpenCV_FOUND AND TARGET apace_planner AND TARGET apace_vio)
-  apace_library(hil SOURCES src/renderer.cpp src/textures.cpp src/vehicle.cpp src/evaluation.cpp
+  apace_library(hil SOURCES src/renderer.cpp src/textures.cpp src/vehicle.cpp src/imu_sim.cpp src/evaluation.cpp
+                src/relative_pose_error.cpp
     DEPS apace::vio apace::planner apace::scenario apace::visibility apace::core Threads::Threads ${OpenCV_LIBS})
 endif()
 # The renderer's per-pixel span and noise loops vectorise at -O3 (GCC's -O2 vectorises only

@@ -110,14 +110,18 @@ TEST(Evaluation, SameSeedSameMetricsAndRichSceneIsTracked) {
   EXPECT_LT(a->wrong_inlier_share(), 0.2);
 }
 
-TEST(Evaluation, BareSceneFailsAsLostAndStatisticsSkipFailures) {
+// A bare room gives the VO nothing to start a map from: every frame initializing, the run a
+// failure of its own kind (no estimate at all), and the statistics skip it.
+TEST(Evaluation, BareSceneNeverInitializesAndStatisticsSkipFailures) {
   const Scenario s = small_room(Texture::kNone);
   const Trajectory traj = plan(s);
   auto r = run_closed_loop(s, traj, EvalConfig{}, 1);
   ASSERT_TRUE(r.has_value()) << r.error().message;
   EXPECT_TRUE(r->fail);
-  EXPECT_EQ(r->fail_reason, "lost");
-  EXPECT_GT(r->max_lost_s, 1.0);
+  EXPECT_EQ(r->fail_reason, "never_initialized");
+  EXPECT_EQ(r->max_lost_s, 0.0);
+  EXPECT_NEAR(r->init_s, static_cast<double>(r->samples.size()) / s.camera.rate_hz, 1e-9);
+  EXPECT_TRUE(std::isnan(r->rmse_m));
   RunResult ok;
   ok.rmse_m = 0.2, ok.goal_error_m = 0.3;
   RunResult ok2 = ok;

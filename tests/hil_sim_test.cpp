@@ -2,10 +2,9 @@
 // APACE at 2 m/s: apace-sim (world + simulated autopilot on the Cyphal Unix virtual bus) ->
 // camera frames -> apace-vio -> apace-planner -> apace-setpoint -> Cyphal -> apace-sim,
 // recorded to MCAP, reported. Checked: exit 0 (the true vehicle reached the goal, nothing
-// crashed), the estimator passes the evaluation's fail rule, its RMSE is within the spread the
-// evaluation measured for APACE at 2 m/s in this room (docs/EVALUATION.md: 1.16 +- 0.13 m over
-// 10 runs of texture seed 1; 0.99-1.16 m over texture seeds), the report files exist and
-// report the deadline misses, and the setpoints reached the simulated autopilot over Cyphal.
+// crashed), the estimator passes the evaluation's fail rule with an RMSE of at most 0.3 m (one
+// flight, no retry), the report files exist and report the deadline misses, and the setpoints
+// reached the simulated autopilot over Cyphal.
 // One flight of ~10-15 s plus start-up and the report: about 1 min on an idle 2-core machine.
 // Also: a short recorded run replayed with `apace-hil replay` (~1 min).
 #include <gtest/gtest.h>
@@ -23,11 +22,10 @@
 namespace apace::rt::testing {
 namespace {
 
-// Upper bound on the RMSE: the evaluation's mean plus three of its run-to-run standard
-// deviations (1.16 + 3 x 0.13 m). One HIL flight is one draw, and its VO sees the frames in
-// real time (a slow step skips pairs), so it may sit anywhere in the evaluation's spread; a
-// smaller error than the evaluation's is no failure.
-constexpr double kMaxRmseM = 1.16 + 3 * 0.13;
+// Upper bound on the RMSE, the estimator issue's acceptance figure: with the motion prior and
+// the threaded sliding-window back end, `apace-hil sim --seed 1..20` (docs/EVALUATION.md)
+// stays well below it. One flight, no second chance.
+constexpr double kMaxRmseM = 0.3;
 
 double json_number(const std::string& text, const std::string& key) {
   const std::regex re("\"" + key + "\":(-?[0-9.eE+-]+)");
@@ -73,15 +71,11 @@ Flight fly(ProcessHarness& h, const std::string& out, int seed) {
   return f;
 }
 
-// One flight is one draw of a real-time run: when the machine starves the VO of frames, it can
-// lose track for a second (the evaluation's fail rule) even though the vehicle arrives. Seen
-// here on a loaded machine: 2 of 7 single flights (estimator lost 1.0 s, RMSE 2.0 m; the vehicle
-// at the goal). So one second flight with the next seed is allowed, and printed; two failing
-// flights fail the test. The test runs alone (RUN_SERIAL) so the suite does not starve it.
+// The test runs alone (RUN_SERIAL) so the suite does not starve it.
 TEST(HilSim, PaperRoomApaceAt2mpsReachesTheGoalWithEvaluationAccuracy) {
   ProcessHarness h;
-  std::string out = (h.dir() / "run").string();
-  Flight flight = fly(h, out, 1);
+  const std::string out = (h.dir() / "run").string();
+  const Flight flight = fly(h, out, 1);
   const double plan_p50_s = plan_time_p50_s(flight.json);
   if (kEmulated && !flight.accepted() && plan_p50_s > 0.5 * kDeadlineS) {
     // Measured under qemu-user (cross build, load ~1): APACE plans p50 0.21-0.23 s against the
@@ -90,12 +84,6 @@ TEST(HilSim, PaperRoomApaceAt2mpsReachesTheGoalWithEvaluationAccuracy) {
     // cannot run at speed. HilSim.ShortRun and the HilLoop cases still run emulated.
     GTEST_SKIP() << "emulated: APACE plan time p50 " << plan_p50_s << " s against the " << kDeadlineS
                  << " s deadline; the real-time closed loop is judged on the host and the target";
-  }
-  if (!flight.accepted()) {
-    std::cout << "first flight (seed 1) not accepted, exit " << flight.rc << ":\n" << flight.json << "\nflying again (seed 2)\n";
-    std::filesystem::remove(out + "/run.mcap");
-    out = (h.dir() / "run2").string();
-    flight = fly(h, out, 2);
   }
   const int rc = flight.rc;
   const std::string& log = flight.log;

@@ -72,5 +72,22 @@ TEST(MotionPrior, GateRejectsAFrameRateJumpAndWidensWhileLost) {
   EXPECT_TRUE(prior.consistent(turn, 0.10));
 }
 
+// Lost from 0.05 to 0.5 s while the camera really stopped: the first measurement after the
+// gap does not turn the predicted travel into a velocity (which would keep the estimate
+// running away); the velocity restarts from two measurements in a row.
+TEST(MotionPrior, AMeasurementAfterAGapRestartsTheVelocity) {
+  MotionPrior prior;
+  prior.reset(screw(0.0), 0.0);
+  prior.measured(screw(0.05), 0.05);
+  prior.missed();
+  const Eigen::Isometry3d stopped = prior.predict(0.5);
+  prior.measured(stopped, 0.55);
+  EXPECT_FALSE(prior.has_velocity());
+  EXPECT_TRUE(prior.predict(0.6).isApprox(stopped));
+  prior.measured(stopped, 0.6);
+  ASSERT_TRUE(prior.has_velocity());
+  EXPECT_LT(prior.velocity_world().norm(), 1e-12);
+}
+
 }  // namespace
 }  // namespace apace

@@ -107,20 +107,22 @@ TEST(StereoVo, StraightFlightPastRichWallKeepsRmseBelow5cm) {
   EXPECT_GE(min_matched, 30);
 }
 
-// Facing a bare wall: nothing passes the absolute corner threshold, every frame is lost and
-// the pose is held at the start (the stated lost-state policy).
-TEST(StereoVo, TexturelessWallIsLost) {
+// Facing a bare wall from the start: nothing passes the absolute corner threshold, so the VO
+// never gets a map: every frame is initializing (not lost), no point is kept, and the pose is
+// the reset pose (the stated initialization policy).
+TEST(StereoVo, TexturelessWallNeverInitializes) {
   const Scenario s = testing::bare_room({-10, -5, 0}, {10, 5, 4});
   std::vector<Eigen::Isometry3d> poses;
   for (int i = 0; i < 20; ++i) poses.push_back(body_pose({6.0 + 0.1 * i, 0.0, 1.5}, 0.0));
   const Flight f = fly(s, poses, 5);
   ASSERT_EQ(f.frames.size(), 20u);
-  EXPECT_EQ(f.lost, 20);
+  EXPECT_EQ(f.lost, 0);
   for (const VoFrame& fr : f.frames) {
+    EXPECT_TRUE(fr.initializing);
     EXPECT_EQ(fr.matched, 0);
-    EXPECT_LT(fr.triangulated, 15);
+    EXPECT_EQ(fr.triangulated, 0);
+    EXPECT_TRUE(fr.tracks.empty());
   }
-  // Held pose: the error is the distance flown while lost.
   EXPECT_NEAR((f.frames.back().T_world_cam.translation() - f.truth.back()).norm(), 1.9, 1e-6);
 }
 
@@ -182,6 +184,20 @@ TEST(StereoVo, TheBackEndSolvesWindowsOfKeyframes) {
   EXPECT_GE(solved, 10);  // every 4th frame at least
   EXPECT_GE(applied, 10);
   EXPECT_EQ(max_window, StereoVoConfig{}.ba.window_keyframes);
+  EXPECT_LT(f.rmse_m, 0.05);
+}
+
+// Flight mode: the back end on its thread; the front end picks results up when ready. Which
+// frames see them depends on the machine, so only the outcome is asserted.
+TEST(StereoVo, TheThreadedBackEndIsAppliedAndKeepsTheFlightAccurate) {
+  FlightInput in;
+  in.configure = [](StereoVoConfig* c) { c->ba_threaded = true; };
+  const Flight f = fly(wall_scene(Texture::kRich), straight_flight(), 5, in);
+  ASSERT_EQ(f.frames.size(), 60u);
+  int posted = 0, applied = 0;
+  for (const VoFrame& fr : f.frames) posted += fr.ba_posted ? 1 : 0, applied += fr.ba_applied ? 1 : 0;
+  EXPECT_GE(posted, 5);
+  EXPECT_GE(applied, 3);
   EXPECT_LT(f.rmse_m, 0.05);
 }
 

@@ -75,6 +75,9 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
   cv::Mat left, right, depth;
   double lost_run = 0.0;
   double sq = 0.0;
+  bool initializing = true;
+  int estimated = 0;
+  std::vector<PoseSample> poses;
   for (int f = 0; f < frames; ++f) {
     if (f > 0) {
       Stopwatch sw;
@@ -102,6 +105,11 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
     if (!rs) return make_error(ErrorCode::kInfeasible, "evaluation: " + rs.error().message);
     res.render_s += sw.elapsed_s();
     sw.restart();
+    // Until the VO has a map, its frame is anchored at the true pose of the frame that starts
+    // it (the estimator starts at its first stereo pair with enough features).
+    if (initializing && f > 0) {
+      if (auto s = vo->reset(T_wl); !s) return make_error(s.error().code, s.error().message);
+    }
     auto fr = vo->process(left, right, f * frame_dt);
     res.vo_s += sw.elapsed_s();
     if (!fr) return make_error(fr.error().code, fr.error().message);
@@ -112,8 +120,13 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
     smp.p_est = (fr->T_world_cam * T_lb).translation();
     smp.yaw_true_rad = std::atan2(st.R(1, 0), st.R(0, 0));
     smp.lost = fr->lost;
+    smp.initializing = initializing = fr->initializing;
     smp.rejected_jump = fr->rejected_jump;
     res.rejected_jumps += fr->rejected_jump ? 1 : 0;
+    res.vo_front_s += fr->front_end_s, res.vo_back_s += fr->back_end_s;
+    res.vo_front_max_s = std::max(res.vo_front_max_s, fr->front_end_s);
+    res.vo_back_max_s = std::max(res.vo_back_max_s, fr->back_end_s);
+    if (!fr->initializing) poses.push_back({T_wb, fr->T_world_cam * T_lb});
     smp.tracked = fr->tracked;
     smp.matched = fr->matched;
     // Tracks against the renderer's depth: true points of new tracks, then the inliers' check.
@@ -146,10 +159,23 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
     lost_run = smp.lost ? lost_run + frame_dt : 0.0;
     if (smp.lost) res.lost_s += frame_dt;
     res.max_lost_s = std::max(res.max_lost_s, lost_run);
-    sq += (smp.p_est - smp.p_true).squaredNorm();
     res.samples.push_back(smp);
+    if (smp.initializing) {
+      res.init_s += frame_dt;
+      continue;
+    }
+    sq += (smp.p_est - smp.p_true).squaredNorm();
+    ++estimated;
   }
-  res.rmse_m = std::sqrt(sq / static_cast<double>(res.samples.size()));
+  if (estimated == 0) {
+    res.fail = true, res.fail_reason = "never_initialized";
+    res.rmse_m = res.goal_error_m = std::numeric_limits<double>::quiet_NaN();
+    return res;
+  }
+  res.rmse_m = std::sqrt(sq / static_cast<double>(estimated));
+  res.rpe_1m = relative_pose_error(poses, 1.0);
+  res.rpe_5m = relative_pose_error(poses, 5.0);
+  res.rpe_10m = relative_pose_error(poses, 10.0);
   res.goal_error_m = (res.samples.back().p_est - res.samples.back().p_true).norm();
   if (res.goal_error_m > config.fail_goal_error_m) {
     res.fail = true, res.fail_reason = "goal_error";
@@ -162,7 +188,7 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
 RunStatistics summarize_runs(const std::vector<RunResult>& runs) {
   RunStatistics s;
   s.runs = static_cast<int>(runs.size());
-  std::vector<double> ge, rmse;
+  std::vector<double> ge, rmse, rpe1, rpe5, rpe10;
   long long inl = 0, wrong = 0, frames = 0, lost = 0;
   double matched = 0;
   for (const RunResult& r : runs) {
@@ -171,9 +197,15 @@ RunStatistics summarize_runs(const std::vector<RunResult>& runs) {
     } else {
       ge.push_back(r.goal_error_m);
       rmse.push_back(r.rmse_m);
+      if (r.rpe_1m.segments > 0) rpe1.push_back(r.rpe_1m.mean_fraction);
+      if (r.rpe_5m.segments > 0) rpe5.push_back(r.rpe_5m.mean_fraction);
+      if (r.rpe_10m.segments > 0) rpe10.push_back(r.rpe_10m.mean_fraction);
     }
     inl += r.inliers, wrong += r.wrong_inliers;
     s.rejected_jumps += r.rejected_jumps;
+    s.init_s += r.init_s / static_cast<double>(runs.size());
+    s.vo_front_ms += 1e3 * r.vo_front_s, s.vo_back_ms += 1e3 * r.vo_back_s;
+    s.vo_back_max_ms = std::max(s.vo_back_max_ms, 1e3 * r.vo_back_max_s);
     for (const RunSample& x : r.samples) matched += x.matched, lost += x.lost ? 1 : 0, ++frames;
   }
   const auto mean_std = [](const std::vector<double>& v, double* m, double* sd) {
@@ -191,6 +223,11 @@ RunStatistics summarize_runs(const std::vector<RunResult>& runs) {
   };
   mean_std(ge, &s.ge_avg_m, &s.ge_std_m);
   mean_std(rmse, &s.rmse_avg_m, &s.rmse_std_m);
+  double unused = 0;
+  mean_std(rpe1, &s.rpe_1m, &unused);
+  mean_std(rpe5, &s.rpe_5m, &unused);
+  mean_std(rpe10, &s.rpe_10m, &unused);
+  if (frames > 0) s.vo_front_ms /= static_cast<double>(frames), s.vo_back_ms /= static_cast<double>(frames);
   s.wrong_inlier_share = inl > 0 ? static_cast<double>(wrong) / static_cast<double>(inl) : 0.0;
   s.mean_matched = frames > 0 ? matched / static_cast<double>(frames) : 0.0;
   s.lost_share = frames > 0 ? static_cast<double>(lost) / static_cast<double>(frames) : 0.0;

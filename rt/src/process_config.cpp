@@ -90,6 +90,8 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     if (auto n = vio->optional("calibration")) c.vio.calibration = resolve(n->string(), base_dir);
     if (auto n = vio->optional("directory")) c.vio.directory = resolve(n->string(), base_dir);
     if (auto n = vio->optional("device")) c.vio.device = n->string();
+    if (auto n = vio->optional("estimator"))
+      c.vio.estimator = n->choice<std::string>({{"window", "window"}, {"prior", "prior"}, {"frame_to_map", "frame_to_map"}});
     vio->finish();
   }
   if (c.vio.calibration.empty()) c.vio.calibration = resolve("camera_calibration.yaml", base_dir);
@@ -188,7 +190,11 @@ Result<ProcessConfig> parse_process_config(const std::string& text, const std::s
 }
 
 Result<ProcessConfig> load_process_config(const std::string& path) {
-  return read(YamlDoc::from_file(path), std::filesystem::path(path).parent_path().string());
+  // Paths in the file are relative to it; made absolute here, because the processes that read
+  // them may run in another directory than the one the file was named from.
+  std::error_code ec;
+  const std::filesystem::path absolute = std::filesystem::absolute(path, ec);
+  return read(YamlDoc::from_file(path), (ec ? std::filesystem::path(path) : absolute).parent_path().string());
 }
 
 namespace {
@@ -235,7 +241,7 @@ std::string format_process_config_yaml(const ProcessConfig& c) {
     << n(c.vio.position_noise_m) << "\n  velocity_noise_mps: " << n(c.vio.velocity_noise_mps) << "\n  seed: " << c.vio.seed
     << "\n  calibration: " << q(c.vio.calibration) << "\n";
   if (!c.vio.directory.empty()) y << "  directory: " << q(c.vio.directory) << "\n";
-  y << "  device: " << q(c.vio.device) << "\n"
+  y << "  device: " << q(c.vio.device) << "\n  estimator: " << c.vio.estimator << "\n"
     << "sim:\n  camera_rate_hz: " << n(c.sim.camera_rate_hz) << "\n  image_noise_sigma: " << n(c.sim.image_noise_sigma)
     << "\n  disturbance_sigma_mps2: " << n(c.sim.disturbance_sigma_mps2) << "\n  seed: " << c.sim.seed
     << "\n  texture_seed: " << c.sim.texture_seed << "\n  setpoint_input: " << c.sim.setpoint_input << "\n"

@@ -68,10 +68,17 @@ int run_vio(const CommonOptions& options) {
     Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
     T_wb.linear() = Eigen::AngleAxisd(scenario->start_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T_wb.translation() = scenario->start_position_m;
-    auto vo = VisualOdometrySource::create(std::move(*frames), calibration, T_wb);
+    StereoVoConfig vo_config;
+    vo_config.motion_prior = cfg->vio.estimator != "frame_to_map";
+    vo_config.bundle_adjustment = cfg->vio.estimator == "window";
+    // In flight the front end never waits for the optimizer; under lock-step the back end
+    // runs inline with its fixed one-frame lag, so replays stay bit-identical.
+    vo_config.ba_threaded = cfg->clock.source != "lockstep";
+    auto vo = VisualOdometrySource::create(std::move(*frames), calibration, T_wb, vo_config);
     if (log_failure(kName, vo)) return 2;
     visual = std::move(*vo);
-    log_line(kName, "info", "odometry source: visual odometry (StereoVo) on " + cfg->vio.source + " frames, calibration " +
+    log_line(kName, "info", "odometry source: visual odometry (StereoVo, estimator " + cfg->vio.estimator + ") on " +
+                                cfg->vio.source + " frames, calibration " +
                                 cfg->vio.calibration + ", start pose of " + cfg->scenario);
   }
   OdometrySource& odometry = simulated ? static_cast<OdometrySource&>(simulated_source) : *visual;

@@ -92,7 +92,7 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
   for (int d = 0; d < 3; ++d) out.position_m[d] = T_wb.translation()[d];
   out.orientation_xyzw[0] = qn.x(), out.orientation_xyzw[1] = qn.y(), out.orientation_xyzw[2] = qn.z(),
   out.orientation_xyzw[3] = qn.w();
-  const bool measured = !fr->lost;
+  const bool measured = !fr->lost && !fr->initializing;
   if (measured && last_measured_ && dt > 0) {
     const Eigen::Vector3d v = (T_wb.translation() - last_T_world_body_.translation()) / dt;
     const Eigen::AngleAxisd da(last_T_world_body_.linear().transpose() * T_wb.linear());
@@ -101,7 +101,7 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
   }
   for (int i = 0; i < 6; ++i) out.pose_covariance[7 * i] = i < 3 ? kNominalPositionVar_m2 : kNominalAttitudeVar_rad2;
   for (int i = 0; i < 3; ++i) out.velocity_covariance[4 * i] = kNominalVelocityVar_m2ps2;
-  out.estimator_state = static_cast<std::uint8_t>(first && !fr->lost ? msg::EstimatorState::kInitializing
+  out.estimator_state = static_cast<std::uint8_t>(fr->initializing || (first && !fr->lost) ? msg::EstimatorState::kInitializing
                                                   : fr->lost         ? msg::EstimatorState::kLost
                                                                      : msg::EstimatorState::kTracking);
   out.source = static_cast<std::uint8_t>(msg::OdometrySource::kVisualOdometry);

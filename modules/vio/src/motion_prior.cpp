@@ -26,13 +26,19 @@ void MotionPrior::reset(const Eigen::Isometry3d& T_world_cam, double t_s) {
   t_last_ = t_s;
   has_last_ = true;
   has_velocity_ = false;
+  gap_ = false;
   v_world_.setZero();
   w_cam_.setZero();
 }
 
 void MotionPrior::measured(const Eigen::Isometry3d& T_world_cam, double t_s) {
   const double dt = t_s - t_last_;
-  if (has_last_ && dt > 0) {
+  if (gap_) {
+    has_velocity_ = false;
+    v_world_.setZero();
+    w_cam_.setZero();
+    gap_ = false;
+  } else if (has_last_ && dt > 0) {
     v_world_ = (T_world_cam.translation() - last_.translation()) / dt;
     w_cam_ = log_rotation(last_.linear().transpose() * T_world_cam.linear()) / dt;
     has_velocity_ = true;

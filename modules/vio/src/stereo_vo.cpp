@@ -11,6 +11,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "apace/core/stopwatch.hpp"
+
 namespace apace {
 namespace {
 
@@ -80,7 +82,11 @@ Result<StereoVo> StereoVo::create(const StereoVoConfig& config) {
   if (config.bundle_adjustment) {
     auto ba = SlidingWindowBa::create(config.ba, {config.fx, config.fy, config.cx, config.cy, config.baseline_m});
     if (!ba) return make_error(ba.error().code, "stereo_vo: " + ba.error().message);
-    vo.ba_.emplace(std::move(*ba));
+    if (config.ba_threaded) {
+      vo.async_ = std::make_unique<AsyncBackEnd>(std::move(*ba));
+    } else {
+      vo.ba_.emplace(std::move(*ba));
+    }
   }
   return vo;
 }
@@ -92,8 +98,9 @@ Status StereoVo::reset(const Eigen::Isometry3d& T_world_cam) {
   first_ = true;
   points_.clear();
   prev_pyramid_.clear();
-  if (ba_) ba_->clear();
+  clear_back_end();
   frame_index_ = last_keyframe_ = 0;
+  has_last_t_ = false;
   return {};
 }
 
@@ -251,53 +258,81 @@ bool StereoVo::measure(const Eigen::Isometry3d& start, Eigen::Isometry3d* T, std
   return true;
 }
 
-// A back-end result that moves the current pose by more than the prior's frame gate is not
-// applied (a window gone wrong must not teleport the estimate); the window is emptied.
-BaSummary StereoVo::adjust(const cv::Mat& left, const cv::Mat& right) {
+// This frame as a keyframe job: its tracks' pixels, their right-image columns (stereo KLT
+// again for the tracked ones) and their map points as first estimates.
+BackEndJob StereoVo::make_job(const cv::Mat& left, const cv::Mat& right) const {
   std::vector<cv::Point2f> tracked;
   for (const MapPoint& p : points_) tracked.push_back(p.uv);
   const std::vector<float> ur = right_columns(left, right, tracked);
-  std::vector<BaObservation> obs;
-  std::unordered_map<std::int64_t, Eigen::Vector3d> initial;
+  BackEndJob job;
+  job.keyframe_id = frame_index_;
+  job.T_world_cam = pose_;
+  job.epoch = epoch_;
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const MapPoint& p = points_[i];
     BaObservation o;
     o.landmark_id = p.id;
     o.uv_left = Eigen::Vector2d(p.uv.x, p.uv.y);
     o.u_right = p.created ? static_cast<double>(p.u_right) : static_cast<double>(ur[i]);
-    obs.push_back(o);
-    initial.emplace(p.id, Eigen::Vector3d(p.world.x, p.world.y, p.world.z));
+    job.observations.push_back(o);
+    job.initial_landmarks.emplace(p.id, Eigen::Vector3d(p.world.x, p.world.y, p.world.z));
   }
-  ba_->add_keyframe(frame_index_, pose_, obs, initial);
-  BaSummary s = ba_->solve();
-  Eigen::Isometry3d T_new;
-  if (!s.usable || s.landmarks == 0 || !ba_->keyframe_pose(frame_index_, &T_new) || !T_new.matrix().allFinite()) {
-    s.usable = false;
-    return s;
-  }
-  const Eigen::Isometry3d delta = T_new * pose_.inverse();
+  return job;
+}
+
+// A result that moves the keyframe by more than the prior's frame gate is not applied (a
+// window gone wrong must not teleport the estimate); the window is emptied. Otherwise the
+// current pose and the prior follow the keyframe's correction and the live map points move
+// to their refined positions; with `cull` (the keyframe is this frame), tracks the window
+// does not explain are dropped.
+bool StereoVo::apply(const BackEndResult& r, bool cull) {
+  if (!r.usable || r.epoch != epoch_) return false;
+  const Eigen::Isometry3d delta = r.T_after * r.T_before.inverse();
   if (delta.translation().norm() > config_.prior.gate_m ||
       Eigen::AngleAxisd(delta.linear()).angle() > config_.prior.gate_deg * 3.14159265358979323846 / 180.0) {
-    ba_->clear();
-    s.usable = false;
-    return s;
+    clear_back_end();
+    return false;
   }
-  pose_ = T_new;
+  pose_ = r.keyframe_id == frame_index_ ? r.T_after : delta * pose_;
   prior_.correct(delta);
-  // Tracks the window does not explain (a slid KLT track) are dropped here.
+  std::unordered_map<std::int64_t, Eigen::Vector3d> refined(r.landmarks.begin(), r.landmarks.end());
   const Eigen::Isometry3d T_cw = pose_.inverse();
   std::vector<MapPoint> kept;
   for (MapPoint& p : points_) {
-    Eigen::Vector3d x;
-    if (ba_->landmark(p.id, &x)) p.world = cv::Point3f(static_cast<float>(x.x()), static_cast<float>(x.y()), static_cast<float>(x.z()));
+    const auto it = refined.find(p.id);
+    if (it != refined.end()) p.world = cv::Point3f(static_cast<float>(it->second.x()), static_cast<float>(it->second.y()),
+                                                   static_cast<float>(it->second.z()));
     const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
-    if (pc.z() <= 0) continue;
     const double du = config_.fx * pc.x() / pc.z() + config_.cx - p.uv.x, dv = config_.fy * pc.y() / pc.z() + config_.cy - p.uv.y;
-    if (du * du + dv * dv <= config_.ransac_reprojection_px * config_.ransac_reprojection_px) kept.push_back(p);
+    const double limit = config_.ransac_reprojection_px;
+    if (!cull || (pc.z() > 0 && du * du + dv * dv <= limit * limit)) kept.push_back(p);
   }
-  s.culled = static_cast<int>(points_.size() - kept.size());
   points_ = std::move(kept);
-  return s;
+  return true;
+}
+
+void StereoVo::clear_back_end() {
+  ++epoch_;
+  if (ba_) ba_->clear();
+  if (async_) async_->clear();
+}
+
+// After the frame's output: inline, the keyframe is solved and applied now (seen from the next
+// frame on); threaded, it is posted, and process() applies the result when it is ready.
+void StereoVo::run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* out) {
+  const Stopwatch back;
+  last_keyframe_ = frame_index_;
+  BackEndJob job = make_job(left, right);
+  if (async_) {
+    out->ba_posted = async_->post(std::move(job));
+  } else {
+    const BackEndResult r = run_back_end_job(*ba_, job);
+    const std::size_t before = points_.size();
+    out->ba = r.summary;
+    out->ba_applied = apply(r, true);
+    out->ba.culled = static_cast<int>(before - points_.size());
+  }
+  out->back_end_s = back.elapsed_s();
 }
 
 Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, double t_s) {
@@ -311,22 +346,32 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
     return make_error(ErrorCode::kInvalidArgument, "stereo_vo: image size differs from the configured " +
                                                        std::to_string(c.width_px) + "x" + std::to_string(c.height_px));
   }
-  if (!std::isfinite(t_s) || (!first_ && t_s <= last_t_)) {
+  if (!std::isfinite(t_s) || (has_last_t_ && t_s <= last_t_)) {
     return make_error(ErrorCode::kInvalidArgument, "stereo_vo: time must be finite and strictly increasing");
   }
+  const Stopwatch front;
   VoFrame out;
   out.t_s = t_s;
   for (MapPoint& p : points_) p.created = false;
   ++frame_index_;
+  if (async_) {
+    if (std::optional<BackEndResult> r = async_->take()) {
+      out.ba = r->summary;
+      out.ba_applied = apply(*r, false);
+    }
+  }
   std::vector<cv::Mat> pyramid;
   cv::buildOpticalFlowPyramid(left, pyramid, cv::Size(c.klt_window_px, c.klt_window_px), c.klt_levels);
 
   if (first_) {
-    first_ = false;
+    // Initializing: the first stereo pair with min_inliers triangulated points starts the map.
     prior_.reset(pose_, t_s);
+    points_.clear();
     out.triangulated = add_points(left, right, c.max_features);
-    out.keyframe = true;
-    out.lost = out.triangulated < c.min_inliers;
+    first_ = out.triangulated < c.min_inliers;
+    out.initializing = first_;
+    out.keyframe = !first_;
+    if (first_) points_.clear(), out.triangulated = 0;
   } else {
     const Eigen::Isometry3d predicted = c.motion_prior ? prior_.predict(t_s) : pose_;
     track(pyramid, predicted);
@@ -354,6 +399,7 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
       // Lost: take the prediction, drop the tracks, rebuild the map here at that pose.
       out.lost = true;
       pose_ = predicted;
+      prior_.missed();
       points_.clear();
       out.triangulated = add_points(left, right, c.max_features);
       out.keyframe = out.triangulated > 0;
@@ -370,15 +416,16 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
     t.inlier = !p.created && !out.lost;
     out.tracks.push_back(t);
   }
-  if (ba_ && out.lost) {
-    ba_->clear();
-  } else if (ba_ && (out.keyframe || frame_index_ - last_keyframe_ >= c.ba_keyframe_interval)) {
-    last_keyframe_ = frame_index_;
-    out.ba = adjust(left, right);
-    out.ba_applied = out.ba.usable;
+  out.front_end_s = front.elapsed_s();
+  const bool back_end = ba_ || async_;
+  if (back_end && (out.lost || out.initializing)) {
+    clear_back_end();
+  } else if (back_end && (out.keyframe || frame_index_ - last_keyframe_ >= c.ba_keyframe_interval)) {
+    run_back_end(left, right, &out);
   }
   prev_pyramid_ = std::move(pyramid);
   last_t_ = t_s;
+  has_last_t_ = true;
   return out;
 }
 

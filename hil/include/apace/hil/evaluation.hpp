@@ -4,12 +4,15 @@
 // scenario's camera rate, and the stereo VO estimates the pose from those pixels only.
 //
 // Metrics of a run (body position, estimate = VO left-camera pose through the rig extrinsic):
-//   rmse_m        RMSE of |p_est - p_true| over all camera frames
+//   rmse_m        RMSE of |p_est - p_true| over the camera frames after the VO's initialization
+//                 (initializing frames have no estimate; the VO's frame is anchored at the true
+//                 pose of the frame that starts its map; init_s says how long that took)
 //   goal_error_m  |p_est - p_true| at the end of the flight: the vehicle follows the truth
 //                 (like the paper's motion-capture flights), so this is the distance by which
 //                 a vehicle flying on the estimate would miss the goal, to first order
 //   fail          goal_error_m > fail_goal_error_m, or the VO lost for longer than
 //                 fail_lost_s in one stretch (lost-state policy: see vio/stereo_vo.hpp)
+//   rpe_*         relative pose error over 1, 5 and 10 m of true path (relative_pose_error.hpp)
 //   wrong inliers PnP inlier tracks whose pixel is more than wrong_track_px away from where
 //                 the true pose puts their true 3D point (from the renderer's depth at the
 //                 pixel where the track was created), or whose point is occluded there
@@ -19,6 +22,7 @@
 #include <vector>
 
 #include "apace/core/error.hpp"
+#include "apace/hil/relative_pose_error.hpp"
 #include "apace/hil/renderer.hpp"
 #include "apace/hil/vehicle.hpp"
 #include "apace/planner/trajectory.hpp"
@@ -48,6 +52,7 @@ struct RunSample {
   Eigen::Vector3d p_true = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_est = Eigen::Vector3d::Zero();
   double yaw_true_rad = 0.0;
+  bool initializing = false;  // the VO had no map yet: not an estimate, not in the RMSE
   bool lost = false;
   bool rejected_jump = false;
   int tracked = 0;
@@ -62,8 +67,12 @@ struct RunResult {
   double goal_error_m = 0.0;
   double max_lost_s = 0.0;         // longest lost stretch
   double lost_s = 0.0;             // total lost time
+  double init_s = 0.0;             // time before the VO's first map (initializing frames)
   bool fail = false;
-  std::string fail_reason;         // "goal_error", "lost", "" when not failed
+  std::string fail_reason;         // "goal_error", "lost", "never_initialized", "" when not failed
+  RelativePoseError rpe_1m, rpe_5m, rpe_10m;
+  double vo_front_max_s = 0.0, vo_back_max_s = 0.0;  // slowest frame of the VO's front and back end
+  double vo_front_s = 0.0, vo_back_s = 0.0;          // summed over the frames
   long long inliers = 0;           // PnP inlier tracks over all frames
   long long wrong_inliers = 0;
   int rejected_jumps = 0;          // measured poses the VO's motion prior rejected
@@ -88,6 +97,11 @@ struct RunStatistics {
   double mean_matched = 0.0;        // over all frames of all runs
   double lost_share = 0.0;          // lost frames / frames, all runs
   int rejected_jumps = 0;           // summed over all runs
+  // Mean over the runs that did not fail of each run's mean RPE (NaN: none, or no segment).
+  double rpe_1m = 0.0, rpe_5m = 0.0, rpe_10m = 0.0;
+  double vo_front_ms = 0.0, vo_back_ms = 0.0;  // per frame, all runs
+  double vo_back_max_ms = 0.0;                 // slowest back-end solve of all runs
+  double init_s = 0.0;                         // mean time to the VO's first map
 };
 RunStatistics summarize_runs(const std::vector<RunResult>& runs);
 

@@ -29,6 +29,9 @@ struct VioSettings {
   std::string calibration;           // visual sources: OpenCV calibration YAML; default camera_calibration.yaml beside this file
   std::string directory;             // source directory: the recorded sequence (layout in stereo_frame_source.hpp)
   std::string device = "/dev/video0";  // source v4l2
+  // Visual sources: window (motion prior + sliding-window bundle adjustment) | prior (motion
+  // prior, no back end) | frame_to_map (neither); see modules/vio/stereo_vo.hpp.
+  std::string estimator = "window";
   bool operator==(const VioSettings&) const = default;
 };
 

@@ -29,6 +29,10 @@ class MotionPrior {
   void reset(const Eigen::Isometry3d& T_world_cam, double t_s);
   // A measured pose at time t_s (strictly after the last one).
   void measured(const Eigen::Isometry3d& T_world_cam, double t_s);
+  // A frame without a measurement: the velocity is kept for the prediction, but the next
+  // measurement does not difference against a pose from before the gap (that pose's distance
+  // to it is partly the prediction's own travel), so it starts the velocity afresh.
+  void missed() noexcept { gap_ = true; }
 
   // The estimate was corrected by T_new = delta * T_old (the back end): the last pose and the
   // velocity move with it.
@@ -50,6 +54,7 @@ class MotionPrior {
   double t_last_ = 0.0;
   bool has_last_ = false;
   bool has_velocity_ = false;
+  bool gap_ = false;
   Eigen::Vector3d v_world_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_cam_ = Eigen::Vector3d::Zero();
 };

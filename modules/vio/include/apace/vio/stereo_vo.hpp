@@ -31,6 +31,11 @@
 //              (beyond ransac_reprojection_px at the keyframe) are dropped. A lost frame
 //              empties the window.
 //
+// Initialization: after reset() the VO is INITIALIZING (not lost) until the first stereo pair
+// with min_inliers triangulated points, which starts the map at the reset pose. A caller that
+// knows the pose at that moment (the evaluation's truth, a flight's autopilot) resets again
+// before each frame while initializing, so the map starts where the camera really is.
+//
 // Lost-state policy (the same for every planner): a frame is LOST when its pose could not be
 // measured: fewer than min_inliers PnP inliers, a failed PnP, a pose step above max_step_m,
 // or a jump rejected by the prior. A lost frame takes the prior's prediction (which holds
@@ -45,12 +50,15 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 #include "apace/core/error.hpp"
+#include "apace/vio/async_back_end.hpp"
+#include "apace/vio/back_end_job.hpp"
 #include "apace/vio/motion_prior.hpp"
 #include "apace/vio/sliding_window_ba.hpp"
 
@@ -80,6 +88,11 @@ struct StereoVoConfig {
   MotionPriorConfig prior;
   bool bundle_adjustment = true;   // false: no back end
   int ba_keyframe_interval = 4;    // a measured frame this many frames after the last keyframe is one
+  // Flight: the back end on its own thread, posted to and never waited for (a keyframe that
+  // finds it busy is dropped); its result is applied at the frame that finds it ready.
+  // false: inline after each keyframe's output, applied from the next frame (lock-step and
+  // evaluation: the same bits on every machine).
+  bool ba_threaded = false;
   BaConfig ba;
 
   Status validate() const;
@@ -95,6 +108,7 @@ struct VoTrack {
 
 struct VoFrame {
   double t_s = 0.0;
+  bool initializing = false;     // no map yet: the pose is the reset pose, not an estimate
   bool lost = false;
   bool keyframe = false;         // new map points were added in this frame
   bool rejected_jump = false;    // the measured pose left the prior's gate (then lost)
@@ -103,7 +117,10 @@ struct VoFrame {
   int matched = 0;               // PnP inliers (0 when lost)
   int triangulated = 0;          // map points created in this frame
   BaSummary ba;                  // the back end's solve after this frame (keyframes = 0: none)
-  bool ba_applied = false;       // its result moved the map and the pose (from the next frame on)
+  bool ba_applied = false;       // a result moved the map and the pose (inline: from the next frame on)
+  bool ba_posted = false;        // threaded: this keyframe was handed to the back end (false: it was busy)
+  double front_end_s = 0.0;      // wall time of this frame's tracking, pose and triangulation
+  double back_end_s = 0.0;       // wall time of the back end's solve after it (0 without one)
   std::vector<VoTrack> tracks;   // live tracks after this frame
 };
 
@@ -111,7 +128,8 @@ class StereoVo {
  public:
   static Result<StereoVo> create(const StereoVoConfig& config);
 
-  // Starts (or restarts) at a known left-camera pose; the next frame builds the first map.
+  // Starts (or restarts) at a known left-camera pose; initializing until a frame can build the
+  // first map.
   Status reset(const Eigen::Isometry3d& T_world_cam);
 
   // One rectified stereo pair (CV_8UC1, the configured size), time strictly increasing.
@@ -133,16 +151,21 @@ class StereoVo {
   // The measured pose and its inliers' indices into points_, or false.
   bool measure(const Eigen::Isometry3d& start, Eigen::Isometry3d* T, std::vector<int>* inliers) const;
   std::vector<float> right_columns(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Point2f>& pl) const;
-  // Adds this frame to the window as a keyframe, solves, and applies the result.
-  BaSummary adjust(const cv::Mat& left, const cv::Mat& right);
+  BackEndJob make_job(const cv::Mat& left, const cv::Mat& right) const;
+  bool apply(const BackEndResult& r, bool cull);
+  void clear_back_end();
+  void run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* out);
 
   StereoVoConfig config_;
   bool has_pose_ = false;
   bool first_ = true;
   double last_t_ = 0.0;
+  bool has_last_t_ = false;
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
   MotionPrior prior_;
-  std::optional<SlidingWindowBa> ba_;
+  std::optional<SlidingWindowBa> ba_;       // inline back end
+  std::unique_ptr<AsyncBackEnd> async_;     // threaded back end
+  std::uint64_t epoch_ = 0;                 // map epoch: a loss or reset starts a new one
   std::int64_t frame_index_ = 0;
   std::int64_t last_keyframe_ = 0;
   std::vector<MapPoint> points_;

@@ -1,0 +1,48 @@
+#pragma once
+// The VO's back end on its own thread, for flight: the front end posts a keyframe's job and
+// never waits. One job at a time: a keyframe posted while a solve runs is dropped (counted),
+// so the window may miss a keyframe but the front end never queues behind the optimizer. The
+// result is picked up by the front end at a later frame (take(), non-blocking); a result of
+// an older map epoch (a loss since the job was posted) is discarded. clear() empties the
+// window before the next job. The thread starts in the constructor and is joined in the
+// destructor (RAII); the window is touched by that thread only.
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "apace/vio/back_end_job.hpp"
+
+namespace apace {
+
+class AsyncBackEnd {
+ public:
+  explicit AsyncBackEnd(SlidingWindowBa window);
+  ~AsyncBackEnd();
+  AsyncBackEnd(const AsyncBackEnd&) = delete;
+  AsyncBackEnd& operator=(const AsyncBackEnd&) = delete;
+
+  // Hands the job to the thread; false (job dropped) while a solve is running.
+  bool post(BackEndJob job);
+  // The newest finished result, if any (never blocks on a running solve).
+  std::optional<BackEndResult> take();
+  void clear();
+  // Blocks until the thread is idle (tests and shutdown only).
+  void wait_idle();
+  std::uint64_t dropped() const noexcept { return dropped_; }
+
+ private:
+  void run();
+
+  SlidingWindowBa window_;
+  std::mutex mutex_;
+  std::condition_variable wake_, idle_;
+  std::optional<BackEndJob> job_;
+  std::optional<BackEndResult> result_;
+  bool busy_ = false, clear_ = false, stop_ = false;
+  std::uint64_t dropped_ = 0;
+  std::thread thread_;  // last: starts after the members it uses
+};
+
+}  // namespace apace

@@ -1,0 +1,36 @@
+#pragma once
+// One keyframe's work for the VO's back end and what comes back: the keyframe and its
+// observations in, the window's solve and the keyframe's pose and landmarks after it out.
+// run_back_end_job() is the solve itself, called inline (lock-step, evaluation) or on the
+// back end's own thread (async_back_end.hpp).
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "apace/vio/sliding_window_ba.hpp"
+
+namespace apace {
+
+struct BackEndJob {
+  std::int64_t keyframe_id = 0;
+  Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
+  std::vector<BaObservation> observations;
+  std::unordered_map<std::int64_t, Eigen::Vector3d> initial_landmarks;
+  std::uint64_t epoch = 0;  // the VO's map epoch when the job was made (a loss starts a new one)
+};
+
+struct BackEndResult {
+  std::int64_t keyframe_id = 0;
+  std::uint64_t epoch = 0;
+  BaSummary summary;
+  bool usable = false;                                     // a solution with landmarks
+  Eigen::Isometry3d T_before = Eigen::Isometry3d::Identity();  // the keyframe's pose in the job
+  Eigen::Isometry3d T_after = Eigen::Isometry3d::Identity();   // and after the solve
+  std::vector<std::pair<std::int64_t, Eigen::Vector3d>> landmarks;  // the job's landmarks after the solve
+};
+
+BackEndResult run_back_end_job(SlidingWindowBa& ba, const BackEndJob& job);
+
+}  // namespace apace
