@@ -72,21 +72,30 @@ TEST(MotionPrior, GateRejectsAFrameRateJumpAndWidensWhileLost) {
   EXPECT_TRUE(prior.consistent(turn, 0.10));
 }
 
-// Lost from 0.05 to 0.5 s while the camera really stopped: the first measurement after the
-// gap does not turn the predicted travel into a velocity (which would keep the estimate
-// running away); the velocity restarts from two measurements in a row.
-TEST(MotionPrior, AMeasurementAfterAGapRestartsTheVelocity) {
-  MotionPrior prior;
+// Lost from 0.05 s, the map rebuilt at each frame's prediction: the prediction keeps the
+// twist up to max_predict_s after the last measurement, and the first measurement after the
+// loss takes its velocity against the last anchor (one frame), not across the whole gap.
+TEST(MotionPrior, AnAnchoredLossKeepsTheTwistAndMeasuresFromTheAnchor) {
+  MotionPriorConfig c;
+  c.max_predict_s = 0.5;
+  MotionPrior prior(c);
   prior.reset(screw(0.0), 0.0);
   prior.measured(screw(0.05), 0.05);
-  prior.missed();
-  const Eigen::Isometry3d stopped = prior.predict(0.5);
-  prior.measured(stopped, 0.55);
-  EXPECT_FALSE(prior.has_velocity());
-  EXPECT_TRUE(prior.predict(0.6).isApprox(stopped));
-  prior.measured(stopped, 0.6);
-  ASSERT_TRUE(prior.has_velocity());
-  EXPECT_LT(prior.velocity_world().norm(), 1e-12);
+  for (int k = 2; k <= 8; ++k) {
+    const double t = 0.05 * k;
+    const Eigen::Isometry3d P = prior.predict(t);
+    EXPECT_LT((P.translation() - screw(t).translation()).norm(), 1e-9) << t;
+    prior.anchored(P, t);
+  }
+  // The camera stopped at 0.40 s: measured there twice; the velocity follows within a frame.
+  prior.measured(screw(0.40), 0.45);
+  EXPECT_LT(prior.velocity_world().norm(), 1e-9);
+  // The horizon: anchored past max_predict_s after the last measurement, the prediction holds.
+  MotionPrior lost(c);
+  lost.reset(screw(0.0), 0.0);
+  lost.measured(screw(0.05), 0.05);
+  lost.anchored(lost.predict(0.5), 0.5);
+  EXPECT_LT((lost.predict(0.9).translation() - screw(0.55).translation()).norm(), 1e-9);
 }
 
 }  // namespace

@@ -25,27 +25,27 @@ void MotionPrior::reset(const Eigen::Isometry3d& T_world_cam, double t_s) {
   last_ = T_world_cam;
   t_last_ = t_s;
   has_last_ = true;
+  t_measured_ = t_s;
   has_velocity_ = false;
-  gap_ = false;
   v_world_.setZero();
   w_cam_.setZero();
 }
 
 void MotionPrior::measured(const Eigen::Isometry3d& T_world_cam, double t_s) {
   const double dt = t_s - t_last_;
-  if (gap_) {
-    has_velocity_ = false;
-    v_world_.setZero();
-    w_cam_.setZero();
-    gap_ = false;
-  } else if (has_last_ && dt > 0) {
+  if (has_last_ && dt > 0) {
     v_world_ = (T_world_cam.translation() - last_.translation()) / dt;
     w_cam_ = log_rotation(last_.linear().transpose() * T_world_cam.linear()) / dt;
     has_velocity_ = true;
   }
   last_ = T_world_cam;
-  t_last_ = t_s;
+  t_last_ = t_measured_ = t_s;
   has_last_ = true;
+}
+
+void MotionPrior::anchored(const Eigen::Isometry3d& P, double t_s) {
+  last_ = P;
+  t_last_ = t_s;
 }
 
 void MotionPrior::correct(const Eigen::Isometry3d& delta) {
@@ -54,7 +54,7 @@ void MotionPrior::correct(const Eigen::Isometry3d& delta) {
 }
 
 Eigen::Isometry3d MotionPrior::predict(double t_s) const {
-  const double dt = std::clamp(t_s - t_last_, 0.0, config_.max_predict_s);
+  const double dt = std::max(0.0, std::min(t_s, t_measured_ + config_.max_predict_s) - t_last_);
   Eigen::Isometry3d T = last_;
   if (!has_velocity_ || dt == 0) return T;
   T.translation() += dt * v_world_;

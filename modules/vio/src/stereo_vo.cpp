@@ -399,7 +399,7 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
       // Lost: take the prediction, drop the tracks, rebuild the map here at that pose.
       out.lost = true;
       pose_ = predicted;
-      prior_.missed();
+      prior_.anchored(predicted, t_s);
       points_.clear();
       out.triangulated = add_points(left, right, c.max_features);
       out.keyframe = out.triangulated > 0;

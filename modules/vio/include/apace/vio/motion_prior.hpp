@@ -7,7 +7,7 @@
 //
 // While no pose is measured the prediction continues for at most max_predict_s past the last
 // measured pose; after that it holds the pose reached then (zero velocity) until a
-// measurement resumes. The gate widens with the time since the last measurement.
+// measurement resumes. The gate widens with the time since the last measured or anchored pose.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -29,11 +29,11 @@ class MotionPrior {
   void reset(const Eigen::Isometry3d& T_world_cam, double t_s);
   // A measured pose at time t_s (strictly after the last one).
   void measured(const Eigen::Isometry3d& T_world_cam, double t_s);
-  // A frame without a measurement: the velocity is kept for the prediction, but the next
-  // measurement does not difference against a pose from before the gap (that pose's distance
-  // to it is partly the prediction's own travel), so it starts the velocity afresh.
-  void missed() noexcept { gap_ = true; }
-
+  // A frame without a measurement whose map was rebuilt at the predicted pose P: the next
+  // measurement is relative to that map, so its velocity is taken against P (one frame of
+  // true motion), not against the last measured pose across the prediction's own travel. The
+  // velocity and the prediction horizon (max_predict_s after the last measurement) are kept.
+  void anchored(const Eigen::Isometry3d& P, double t_s);
   // The estimate was corrected by T_new = delta * T_old (the back end): the last pose and the
   // velocity move with it.
   void correct(const Eigen::Isometry3d& delta);
@@ -54,7 +54,7 @@ class MotionPrior {
   double t_last_ = 0.0;
   bool has_last_ = false;
   bool has_velocity_ = false;
-  bool gap_ = false;
+  double t_measured_ = 0.0;  // the last real measurement (the prediction horizon starts there)
   Eigen::Vector3d v_world_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_cam_ = Eigen::Vector3d::Zero();
 };
