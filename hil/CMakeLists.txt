@@ -30,11 +30,12 @@ if(APACE_FUZZ AND TARGET apace_mcap)
   add_subdirectory(fuzz)
 endif()
 
+# Estimator metrics shared by the evaluation and the HIL report (Eigen only).
+apace_library(hil_metrics SOURCES src/relative_pose_error.cpp DEPS Eigen3::Eigen)
 # Simulation and evaluation: renderer, vehicle, closed-loop evaluation (needs OpenCV).
 if(OpenCV_FOUND AND TARGET apace_planner AND TARGET apace_vio)
   apace_library(hil SOURCES src/renderer.cpp src/textures.cpp src/vehicle.cpp src/imu_sim.cpp src/evaluation.cpp
-                src/relative_pose_error.cpp
-    DEPS apace::vio apace::planner apace::scenario apace::visibility apace::core Threads::Threads ${OpenCV_LIBS})
+    DEPS apace::hil_metrics apace::vio apace::planner apace::scenario apace::visibility apace::core Threads::Threads ${OpenCV_LIBS})
 endif()
 # The renderer's per-pixel span and noise loops vectorise at -O3 (GCC's -O2 vectorises only
 # trivially counted loops); the image is the same either way (no fast-math).
@@ -48,7 +49,7 @@ endif()
 # apace-hil: the HIL run report (MCAP log -> metrics, JSON/Markdown, OpenCV plots) and the runs.
 if(TARGET apace_hil_log AND OpenCV_FOUND)
   apace_library(hil_report SOURCES src/hil_report.cpp src/hil_report_write.cpp src/hil_plots.cpp
-    DEPS apace::hil_log ${OpenCV_LIBS})
+    DEPS apace::hil_log apace::hil_metrics ${OpenCV_LIBS})
   if(TARGET apace_scenario AND TARGET apace_planner)
     apace_library(hil_run SOURCES src/hil_run.cpp DEPS apace::hil_report apace::rt_processes apace::scenario apace::planner)
   endif()

@@ -160,6 +160,14 @@ HilReport analyze_hil_log(const HilLog& log, const HilReportOptions& o) {
     r.errors.push_back(s);
   }
   r.matched = r.errors.size();
+  std::vector<PoseSample> positions(r.errors.size());
+  for (std::size_t k = 0; k < r.errors.size(); ++k) {
+    positions[k].T_world_body_true.translation() = r.errors[k].p_true;
+    positions[k].T_world_body_est.translation() = r.errors[k].p_est;
+  }
+  r.rpe_1m = relative_pose_error(positions, 1.0);
+  r.rpe_5m = relative_pose_error(positions, 5.0);
+  r.rpe_10m = relative_pose_error(positions, 10.0);
   if (r.matched > 0) {
     r.rmse_m = std::sqrt(sq / static_cast<double>(r.matched));
     r.goal_error_m = r.errors.back().error_m;

@@ -17,6 +17,8 @@ std::string jnum(double v) {
   std::snprintf(b, sizeof b, "%.6g", v);
   return b;
 }
+// A drift figure, null when the flight was shorter than the segment.
+std::string jrpe(const RelativePoseError& e) { return e.segments > 0 ? jnum(e.mean_fraction) : std::string("null"); }
 std::string fmt(double v, const char* f = "%.3f") {
   if (!std::isfinite(v)) return "n/a";
   char b[40];
@@ -55,7 +57,8 @@ Status write_hil_report(const HilReport& r, const std::string& dir, const std::s
     << "  \"table1\": {\"fail\":" << (r.fail ? "true" : "false") << ",\"fail_reason\":" << jstr(r.fail_reason)
     << ",\"rmse_m\":" << jnum(r.rmse_m) << ",\"goal_error_m\":" << jnum(r.goal_error_m) << ",\"max_lost_s\":"
     << jnum(r.max_lost_s) << ",\"lost_s\":" << jnum(r.lost_s) << ",\"odometry\":" << r.odometry << ",\"matched\":"
-    << r.matched << "},\n"
+    << r.matched << ",\"rpe_1m\":" << jrpe(r.rpe_1m) << ",\"rpe_5m\":" << jrpe(r.rpe_5m) << ",\"rpe_10m\":" << jrpe(r.rpe_10m)
+    << "},\n"
     << "  \"goal\": {\"have_goal\":" << (r.have_goal ? "true" : "false") << ",\"goal_m\":" << jvec(r.goal_m)
     << ",\"final_true_m\":" << jvec(r.final_true_m) << ",\"final_true_to_goal_m\":" << jnum(r.final_true_to_goal_m)
     << ",\"reached\":" << (r.reached_goal ? "true" : "false") << ",\"flight_s\":" << jnum(r.flight_s) << "},\n"

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "apace/core/error.hpp"
+#include "apace/hil/relative_pose_error.hpp"
 
 namespace apace::hil {
 
@@ -92,6 +93,9 @@ struct HilReport {
   // Table I
   std::size_t odometry = 0, matched = 0;
   double rmse_m = 0, goal_error_m = 0, max_lost_s = 0, lost_s = 0;
+  // Drift over 1, 5 and 10 m of true path from positions only (the log's odometry records
+  // carry no attitude here): the displacement error in the map frame over each segment.
+  RelativePoseError rpe_1m, rpe_5m, rpe_10m;
   bool fail = false;
   std::string fail_reason;                 // goal_error | lost | no_match
   bool have_goal = false;
