@@ -171,6 +171,29 @@ TEST(StereoVo, ABlindStretchFollowsThePrediction) {
   EXPECT_LT(max_step, 0.2);  // 0.1 m per frame flown
 }
 
+// Four blank frames mid-flight (0.2 s): lost, then the map from before the loss is found again
+// in the next textured frame and tracking resumes on it; without relocalization it resumes on
+// a map rebuilt at the prediction.
+TEST(StereoVo, AShortLossRelocalizesAgainstTheMapFromBefore) {
+  FlightInput in;
+  for (std::size_t i = 20; i < 24; ++i) in.blank.insert(i);
+  const Flight f = fly(wall_scene(Texture::kRich), straight_flight(), 6, in);
+  ASSERT_EQ(f.frames.size(), 60u);
+  for (std::size_t i = 20; i < 24; ++i) EXPECT_TRUE(f.frames[i].lost) << i;
+  int relocalized = 0;
+  for (const VoFrame& fr : f.frames) relocalized += fr.relocalized ? 1 : 0;
+  EXPECT_EQ(relocalized, 1);
+  EXPECT_TRUE(f.frames[24].relocalized);
+  EXPECT_FALSE(f.frames[24].lost);
+  EXPECT_LT(error_at(f, 24), 0.05);
+  EXPECT_LT(f.rmse_m, 0.05);
+  in.configure = [](StereoVoConfig* c) { c->relocalize_s = 0.0; };
+  const Flight off = fly(wall_scene(Texture::kRich), straight_flight(), 6, in);
+  ASSERT_EQ(off.frames.size(), 60u);
+  for (const VoFrame& fr : off.frames) EXPECT_FALSE(fr.relocalized);
+  EXPECT_TRUE(off.frames[24].lost);  // the rebuilt map is empty (blank pictures): one more lost frame
+}
+
 // The back end solves on keyframes, its result is applied and the flight stays accurate.
 TEST(StereoVo, TheBackEndSolvesWindowsOfKeyframes) {
   const Flight f = fly(wall_scene(Texture::kRich), straight_flight(), 5);

@@ -93,7 +93,7 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
   out.orientation_xyzw[0] = qn.x(), out.orientation_xyzw[1] = qn.y(), out.orientation_xyzw[2] = qn.z(),
   out.orientation_xyzw[3] = qn.w();
   const bool measured = !fr->lost && !fr->initializing;
-  if (measured && last_measured_ && dt > 0) {
+  if (measured && last_measured_ && !fr->relocalized && dt > 0) {  // a relocalization's step is no velocity
     const Eigen::Vector3d v = (T_wb.translation() - last_T_world_body_.translation()) / dt;
     const Eigen::AngleAxisd da(last_T_world_body_.linear().transpose() * T_wb.linear());
     const Eigen::Vector3d w = da.axis() * da.angle() / dt;

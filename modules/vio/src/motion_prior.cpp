@@ -62,13 +62,23 @@ Eigen::Isometry3d MotionPrior::predict(double t_s) const {
   return T;
 }
 
+namespace {
+
+bool within_gate(const MotionPriorConfig& c, const Eigen::Isometry3d& P, const Eigen::Isometry3d& T, double age) {
+  const double dp = (T.translation() - P.translation()).norm();
+  const double da = Eigen::AngleAxisd(P.linear().transpose() * T.linear()).angle() * 180.0 / kPi;
+  return dp <= c.gate_m + c.gate_growth_mps * age && da <= c.gate_deg + c.gate_growth_dps * age;
+}
+
+}  // namespace
+
 bool MotionPrior::consistent(const Eigen::Isometry3d& T_world_cam, double t_s) const {
   if (!has_velocity_) return true;
-  const Eigen::Isometry3d P = predict(t_s);
-  const double age = std::max(0.0, t_s - t_last_);
-  const double dp = (T_world_cam.translation() - P.translation()).norm();
-  const double da = Eigen::AngleAxisd(P.linear().transpose() * T_world_cam.linear()).angle() * 180.0 / kPi;
-  return dp <= config_.gate_m + config_.gate_growth_mps * age && da <= config_.gate_deg + config_.gate_growth_dps * age;
+  return within_gate(config_, predict(t_s), T_world_cam, std::max(0.0, t_s - t_last_));
+}
+
+bool MotionPrior::consistent_since_measured(const Eigen::Isometry3d& T_world_cam, double t_s) const {
+  return within_gate(config_, predict(t_s), T_world_cam, std::max(0.0, t_s - t_measured_));
 }
 
 }  // namespace apace

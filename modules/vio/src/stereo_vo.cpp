@@ -66,6 +66,7 @@ Status StereoVoConfig::validate() const {
   if (keyframe_min_matched < min_inliers) return bad("keyframe_min_matched must be >= min_inliers");
   if (!(max_step_m > 0)) return bad("max_step_m must be > 0");
   if (ba_keyframe_interval < 1) return bad("ba_keyframe_interval must be >= 1");
+  if (!(relocalize_s >= 0) || !std::isfinite(relocalize_s)) return bad("relocalize_s must be >= 0");
   if (auto s = ba.validate(); !s) return bad(s.error().message);
   if (!(prior.max_predict_s >= 0) || !(prior.gate_m > 0) || !(prior.gate_deg > 0) || !(prior.gate_growth_mps >= 0) ||
       !(prior.gate_growth_dps >= 0)) {
@@ -99,6 +100,8 @@ Status StereoVo::reset(const Eigen::Isometry3d& T_world_cam) {
   points_.clear();
   prev_pyramid_.clear();
   clear_back_end();
+  snapshot_.reset();
+  last_good_ = {};
   frame_index_ = last_keyframe_ = 0;
   has_last_t_ = false;
   return {};
@@ -196,14 +199,15 @@ int StereoVo::add_points(const cv::Mat& left, const cv::Mat& right, int max_new)
 // Tracks the map points previous -> current (starting where the prediction projects them, or
 // at their previous pixel), then current -> previous from the forward results; keeps the
 // points that pass the forward-backward check.
-void StereoVo::track(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted) {
+std::vector<StereoVo::MapPoint> StereoVo::track(const std::vector<MapPoint>& points, const std::vector<cv::Mat>& from,
+                                                const std::vector<cv::Mat>& to, const Eigen::Isometry3d& predicted) const {
   const StereoVoConfig& c = config_;
-  if (points_.empty()) return;
+  if (points.empty()) return {};
   const cv::Size win(c.klt_window_px, c.klt_window_px);
   const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
   std::vector<cv::Point2f> p0, p1, pb;
   const Eigen::Isometry3d T_cw = predicted.inverse();
-  for (const MapPoint& p : points_) {
+  for (const MapPoint& p : points) {
     p0.push_back(p.uv);
     cv::Point2f guess = p.uv;
     if (c.motion_prior) {
@@ -217,27 +221,29 @@ void StereoVo::track(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3
   }
   std::vector<unsigned char> st1, st2;
   std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st1, err, win, c.klt_levels, term, cv::OPTFLOW_USE_INITIAL_FLOW);
-  cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, pb, st2, err, win, c.klt_levels, term);
+  cv::calcOpticalFlowPyrLK(from, to, p0, p1, st1, err, win, c.klt_levels, term, cv::OPTFLOW_USE_INITIAL_FLOW);
+  cv::calcOpticalFlowPyrLK(to, from, p1, pb, st2, err, win, c.klt_levels, term);
   std::vector<MapPoint> kept;
   for (std::size_t i = 0; i < p0.size(); ++i) {
     if (!st1[i] || !st2[i] || !inside(p1[i], c.width_px, c.height_px, 2.0f)) continue;
     if (cv::norm(pb[i] - p0[i]) > c.max_fb_error_px) continue;
-    MapPoint m = points_[i];
+    MapPoint m = points[i];
     m.uv = p1[i];
     kept.push_back(m);
   }
-  points_ = std::move(kept);
+  return kept;
 }
 
 // PnP RANSAC selects the inliers; Levenberg-Marquardt on them from `start` gives the pose. A
 // map on one plane (a wall) has two PnP solutions that explain the pixels about equally, and
 // RANSAC's minimal fits sometimes return the far one; LM from the start stays in its basin.
-bool StereoVo::measure(const Eigen::Isometry3d& start, Eigen::Isometry3d* T, std::vector<int>* inliers) const {
+bool StereoVo::measure(const std::vector<MapPoint>& points, const Eigen::Isometry3d& start, Eigen::Isometry3d* T,
+                       std::vector<int>* inliers) const {
   const StereoVoConfig& c = config_;
+  if (static_cast<int>(points.size()) < c.min_inliers) return false;
   std::vector<cv::Point3f> obj;
   std::vector<cv::Point2f> img;
-  for (const MapPoint& p : points_) obj.push_back(p.world), img.push_back(p.uv);
+  for (const MapPoint& p : points) obj.push_back(p.world), img.push_back(p.uv);
   cv::Mat rvec, tvec;
   to_rvec_tvec(start, &rvec, &tvec);
   const cv::Mat K = camera_matrix(c);
@@ -335,6 +341,30 @@ void StereoVo::run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* 
   out->back_end_s = back.elapsed_s();
 }
 
+// While recovering from a loss: the last measured frame's map points, tracked from that
+// frame's image into this one (KLT starting at their projection at the prediction) and
+// measured. A pose consistent with the prediction since that measurement replaces this
+// frame's tracks (the map rebuilt while lost is dropped, and with it the error the
+// prediction put into it). The snapshot expires relocalize_s after its frame.
+bool StereoVo::relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted, double t_s,
+                          Eigen::Isometry3d* T, std::vector<int>* inliers) {
+  if (t_s - snapshot_->t_s > config_.relocalize_s) {
+    snapshot_.reset();
+    return false;
+  }
+  std::vector<MapPoint> old = track(snapshot_->points, snapshot_->pyramid, pyramid, predicted);
+  for (MapPoint& p : old) p.created = false;
+  Eigen::Isometry3d Tr;
+  std::vector<int> in;
+  if (!measure(old, predicted, &Tr, &in) || !prior_.consistent_since_measured(Tr, t_s)) return false;
+  *T = Tr;
+  *inliers = std::move(in);
+  points_ = std::move(old);
+  snapshot_.reset();
+  clear_back_end();
+  return true;
+}
+
 Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, double t_s) {
   const StereoVoConfig& c = config_;
   if (!has_pose_) return make_error(ErrorCode::kNotConfigured, "stereo_vo: process before reset");
@@ -374,17 +404,24 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
     if (first_) points_.clear(), out.triangulated = 0;
   } else {
     const Eigen::Isometry3d predicted = c.motion_prior ? prior_.predict(t_s) : pose_;
-    track(pyramid, predicted);
+    points_ = track(points_, prev_pyramid_, pyramid, predicted);
     out.tracked = static_cast<int>(points_.size());
     Eigen::Isometry3d T;
     std::vector<int> inliers;
-    bool measured = out.tracked >= c.min_inliers && measure(predicted, &T, &inliers) &&
-                    (T.translation() - pose_.translation()).norm() <= c.max_step_m;
+    bool measured = measure(points_, predicted, &T, &inliers) && (T.translation() - pose_.translation()).norm() <= c.max_step_m;
     if (measured && c.motion_prior && !prior_.consistent(T, t_s)) {
       measured = false;
       out.rejected_jump = true;
     }
+    if (snapshot_ && relocalize(pyramid, predicted, t_s, &T, &inliers)) {
+      measured = true;
+      out.rejected_jump = false;
+      out.relocalized = true;
+    }
     if (measured) {
+      // Relocalized: the prior's anchor chain lives in the rebuilt map; move it by the same
+      // correction, so the velocity is not the correction divided by a frame.
+      if (out.relocalized) prior_.correct(T * predicted.inverse());
       pose_ = T;
       prior_.measured(T, t_s);
       std::vector<MapPoint> in;
@@ -396,14 +433,17 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
         out.keyframe = out.triangulated > 0;
       }
     } else {
-      // Lost: take the prediction, drop the tracks, rebuild the map here at that pose.
+      // Lost: take the prediction, drop the tracks, rebuild the map here at that pose; the
+      // last measured frame's map is kept to relocalize against (relocalize_s).
       out.lost = true;
+      if (!snapshot_ && c.motion_prior && c.relocalize_s > 0 && last_good_.t_s >= 0) snapshot_ = last_good_;
       pose_ = predicted;
       prior_.anchored(predicted, t_s);
       points_.clear();
       out.triangulated = add_points(left, right, c.max_features);
       out.keyframe = out.triangulated > 0;
     }
+    if (!out.lost && !snapshot_) last_good_ = {points_, pyramid, t_s};
   }
 
   out.T_world_cam = pose_;

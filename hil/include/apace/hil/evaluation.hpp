@@ -76,6 +76,7 @@ struct RunResult {
   long long inliers = 0;           // PnP inlier tracks over all frames
   long long wrong_inliers = 0;
   int rejected_jumps = 0;          // measured poses the VO's motion prior rejected
+  int relocalizations = 0;         // losses the VO recovered from against its map from before
   double render_s = 0.0, vo_s = 0.0, sim_s = 0.0;  // wall time spent
   double wrong_inlier_share() const noexcept {
     return inliers > 0 ? static_cast<double>(wrong_inliers) / static_cast<double>(inliers) : 0.0;
@@ -97,6 +98,7 @@ struct RunStatistics {
   double mean_matched = 0.0;        // over all frames of all runs
   double lost_share = 0.0;          // lost frames / frames, all runs
   int rejected_jumps = 0;           // summed over all runs
+  int relocalizations = 0;          // summed over all runs
   // Mean over the runs that did not fail of each run's mean RPE (NaN: none, or no segment).
   double rpe_1m = 0.0, rpe_5m = 0.0, rpe_10m = 0.0;
   double vo_front_ms = 0.0, vo_back_ms = 0.0;  // per frame, all runs

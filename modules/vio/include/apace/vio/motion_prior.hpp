@@ -42,6 +42,9 @@ class MotionPrior {
   // Whether a measured pose at t_s is consistent with the prediction (always true until a
   // velocity is known: two measurements in a row).
   bool consistent(const Eigen::Isometry3d& T_world_cam, double t_s) const;
+  // The same with the gate widened for the time since the last real measurement (not the
+  // last anchor): what a pose measured against the map from before a loss must meet.
+  bool consistent_since_measured(const Eigen::Isometry3d& T_world_cam, double t_s) const;
 
   bool has_velocity() const noexcept { return has_velocity_; }
   double time_since_measured(double t_s) const noexcept { return t_s - t_last_; }

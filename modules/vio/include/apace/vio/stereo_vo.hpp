@@ -41,7 +41,10 @@
 // or a jump rejected by the prior. A lost frame takes the prior's prediction (which holds
 // after prior.max_predict_s; without the prior: the last pose), drops all tracks and
 // re-initialises the map from this frame's stereo pair at that pose, so tracking resumes as
-// soon as texture returns; the error made while lost stays in the estimate.
+// soon as texture returns. For relocalize_s after the last measured frame, every frame also
+// tries that frame's map (tracked from its image); when it measures a pose consistent with
+// the prediction, tracking resumes on it and the rebuilt map is dropped, so the error the
+// prediction made while lost is undone; otherwise it stays in the estimate.
 //
 // Camera frame: OpenCV optical frame (x right, y down, z forward); the right camera is
 // baseline_m along +x of the left one; pixel centres at integer coordinates.
@@ -93,6 +96,9 @@ struct StereoVoConfig {
   // false: inline after each keyframe's output, applied from the next frame (lock-step and
   // evaluation: the same bits on every machine).
   bool ba_threaded = false;
+  // After a loss, relocalize against the last measured frame's map for this long (0: never;
+  // needs motion_prior) before settling on the map rebuilt at the prediction.
+  double relocalize_s = 0.5;
   BaConfig ba;
 
   Status validate() const;
@@ -112,6 +118,7 @@ struct VoFrame {
   bool lost = false;
   bool keyframe = false;         // new map points were added in this frame
   bool rejected_jump = false;    // the measured pose left the prior's gate (then lost)
+  bool relocalized = false;      // measured against the map from before a loss (tracking resumed)
   Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
   int tracked = 0;               // map points tracked into this frame
   int matched = 0;               // PnP inliers (0 when lost)
@@ -147,9 +154,13 @@ class StereoVo {
   };
   StereoVo() = default;
   int add_points(const cv::Mat& left, const cv::Mat& right, int max_new);
-  void track(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted);
-  // The measured pose and its inliers' indices into points_, or false.
-  bool measure(const Eigen::Isometry3d& start, Eigen::Isometry3d* T, std::vector<int>* inliers) const;
+  std::vector<MapPoint> track(const std::vector<MapPoint>& points, const std::vector<cv::Mat>& from,
+                              const std::vector<cv::Mat>& to, const Eigen::Isometry3d& predicted) const;
+  // The measured pose and its inliers' indices into points, or false.
+  bool measure(const std::vector<MapPoint>& points, const Eigen::Isometry3d& start, Eigen::Isometry3d* T,
+               std::vector<int>* inliers) const;
+  bool relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted, double t_s,
+                  Eigen::Isometry3d* T, std::vector<int>* inliers);
   std::vector<float> right_columns(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Point2f>& pl) const;
   BackEndJob make_job(const cv::Mat& left, const cv::Mat& right) const;
   bool apply(const BackEndResult& r, bool cull);
@@ -166,6 +177,13 @@ class StereoVo {
   std::optional<SlidingWindowBa> ba_;       // inline back end
   std::unique_ptr<AsyncBackEnd> async_;     // threaded back end
   std::uint64_t epoch_ = 0;                 // map epoch: a loss or reset starts a new one
+  struct Snapshot {
+    std::vector<MapPoint> points;
+    std::vector<cv::Mat> pyramid;
+    double t_s = -1.0;
+  };
+  Snapshot last_good_;                      // the last measured frame (while not recovering)
+  std::optional<Snapshot> snapshot_;        // recovering from a loss: what to relocalize against
   std::int64_t frame_index_ = 0;
   std::int64_t last_keyframe_ = 0;
   std::vector<MapPoint> points_;
