@@ -113,14 +113,14 @@ std::string markdown_table(const std::vector<Row>& rows, const std::string& scen
   md += std::to_string(runs) + " seeded runs per row; one plan per planner and speed; GE and RMSE over the runs that "
         "did not fail (mean ± sample std). Fail: goal error > 10 m or VO lost > 1 s in one stretch.\n\n";
   md += std::string("| top speed | method | ") + (seed_column ? "texture seed | " : "") +
-        "path (m) | plan time (s) | fail | GE (m) | RMSE (m) | wrong inliers | matched/frame | lost frames | rejected jumps | RPE 1 / 5 / 10 m | VO ms/frame front / back |\n";
-  md += std::string("|---|---|") + (seed_column ? "---|" : "") + "---|---|---|---|---|---|---|---|---|---|---|\n";
+        "path (m) | plan time (s) | fail | GE (m) | RMSE (m) | wrong inliers | matched/frame | lost frames | rejected jumps | RPE 1 / 5 / 10 m | VO ms/frame front / back | NEES (≤ 99 %) |\n";
+  md += std::string("|---|---|") + (seed_column ? "---|" : "") + "---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
     md += "| " + fmt(r.vmax, "%g") + " m/s | " + r.planner + " | " +
           (seed_column ? std::to_string(r.texture_seed) + " | " : std::string()) + fmt(r.length_m, "%.1f") + " | " +
           fmt(r.planning_time_s, "%.3f") + " | ";
     if (!r.planned) {
-      md += "plan failed (" + r.plan_status + ") | | | | | | | | |\n";
+      md += "plan failed (" + r.plan_status + ") | | | | | | | | | |\n";
       continue;
     }
     md += std::to_string(r.stats.fail) + "/" + std::to_string(r.stats.runs) + " | " + fmt(r.stats.ge_avg_m) + " ± " +
@@ -129,7 +129,8 @@ std::string markdown_table(const std::vector<Row>& rows, const std::string& scen
           fmt(100.0 * r.stats.lost_share, "%.0f %%") + " | " + std::to_string(r.stats.rejected_jumps) + " | " +
           fmt(100.0 * r.stats.rpe_1m, "%.1f") + " / " + fmt(100.0 * r.stats.rpe_5m, "%.1f") + " / " +
           fmt(100.0 * r.stats.rpe_10m, "%.1f") + " % | " + fmt(r.stats.vo_front_ms, "%.1f") + " / " +
-          fmt(r.stats.vo_back_ms, "%.1f") + " |\n";
+          fmt(r.stats.vo_back_ms, "%.1f") + " | " + fmt(r.stats.nees_mean, "%.1f") + " (" +
+          fmt(100.0 * r.stats.nees_99_share, "%.0f %%") + ") |\n";
   }
   return md;
 }
@@ -327,6 +328,7 @@ int main(int argc, char** argv) {
       json.field("vo_front_ms_per_frame", r.stats.vo_front_ms).field("vo_back_ms_per_frame", r.stats.vo_back_ms);
       json.field("vo_back_max_ms", r.stats.vo_back_max_ms).field("init_s", r.stats.init_s);
       json.field("relocalizations", r.stats.relocalizations);
+      json.field("position_nees_mean", r.stats.nees_mean).field("position_nees_99_share", r.stats.nees_99_share);
       json.field("eval_time_s", r.eval_time_s);
     } else {
       json.key("wrong_inlier_share").null().key("mean_matched").null().key("lost_frame_share").null();

@@ -40,6 +40,11 @@ vio:
   device: /dev/video0                     # source v4l2
   estimator: window                       # visual: window (motion prior + sliding-window bundle adjustment, threaded
                                           # in flight, inline under lock-step) | prior (no back end) | frame_to_map (neither)
+  window:                                 # estimator window: the sliding-window bundle adjustment
+    keyframes: 8                          # [2, 64] poses in the window
+    max_iterations: 8                     # [1, 100] solver iterations per keyframe
+    keyframe_interval: 4                  # [1, 100] a measured frame this many frames after the last keyframe is one
+    marginalize: false                    # true: the keyframe leaving the window becomes a prior; false: dropped (fixed lag)
 
 sim:                                      # apace-sim (simulated vehicle + rendered stereo camera)
   camera_rate_hz: 0.0                     # [0, 120] rendered pairs (and ground truth) per second; 0: the scenario's camera rate

@@ -29,7 +29,7 @@ using namespace apace::hil;
 using namespace apace::testing;
 
 TEST(McapLog, EveryTopicHasAGeneratedRos2Schema) {
-  ASSERT_EQ(log_topics().size(), 11u);
+  ASSERT_EQ(log_topics().size(), 12u);
   for (const auto& t : log_topics()) {
     const std::string text(ros2_schema_text(t));
     const std::string msg = read_text(std::string(APACE_SOURCE_DIR) + "/rt/msg/ros2/" + std::string(t.type) + ".msg");
@@ -44,6 +44,8 @@ TEST(McapLog, EveryTopicHasAGeneratedRos2Schema) {
   // Features uses Feature: its definition is appended after the header's.
   const std::string f(ros2_schema_text(*find_log_topic("rt/apace/vio/features")));
   EXPECT_NE(f.find("MSG: apace_msgs/Feature\n"), std::string::npos);
+  const std::string l(ros2_schema_text(*find_log_topic("rt/apace/vio/landmarks")));
+  EXPECT_NE(l.find("MSG: apace_msgs/Landmark\n"), std::string::npos);
 }
 
 TEST(McapLog, CdrHasTheEncapsulationHeaderAndRos2Alignment) {
@@ -59,8 +61,9 @@ TEST(McapLog, CdrHasTheEncapsulationHeaderAndRos2Alignment) {
   std::memcpy(&stamp, bytes.data() + 4 + 16, 8);
   EXPECT_EQ(seq, 77u);
   EXPECT_EQ(stamp, 77'000'000'003ull);
-  // Odometry is 24 bytes of header + 58 doubles + 2 bytes (rt/README sizes are the C structs').
-  EXPECT_EQ(bytes.size(), 4u + 24u + 58u * 8u + 2u);
+  // Odometry is 24 bytes of header + 58 doubles + 2 bytes, then reset_counter aligned to 4
+  // (rt/README sizes are the C structs').
+  EXPECT_EQ(bytes.size(), 4u + 24u + 58u * 8u + 2u + 2u + 4u);
 }
 
 TEST(McapLog, CdrRejectsBadInput) {
@@ -119,7 +122,7 @@ TEST(McapLog, InfoAndCsv) {
   std::stringstream info;
   ASSERT_TRUE(log_info(path, info));
   EXPECT_NE(info.str().find("read from: summary"), std::string::npos) << info.str();
-  EXPECT_NE(info.str().find("messages:  44 in "), std::string::npos) << info.str();
+  EXPECT_NE(info.str().find("messages:  48 in "), std::string::npos) << info.str();
   EXPECT_NE(info.str().find("rt/apace/vio/odometry"), std::string::npos);
   std::stringstream csv;
   ASSERT_TRUE(log_export_csv(path, "", csv));
@@ -167,7 +170,7 @@ TEST(McapLog, RecoverAnUnclosedAndCutFile) {
     EXPECT_FALSE(rep->stopped_at.empty());
     EXPECT_EQ(rep->stopped_at.rfind("offset ", 0), 0u) << rep->stopped_at;
     if (fraction == 1.0) {
-      EXPECT_EQ(rep->messages, 12u * 11u);
+      EXPECT_EQ(rep->messages, 12u * 12u);
     } else {
       EXPECT_LT(rep->messages, previous);
     }
@@ -177,7 +180,7 @@ TEST(McapLog, RecoverAnUnclosedAndCutFile) {
     auto summary = rr->read_summary();
     ASSERT_TRUE(summary) << summary.error().message;
     EXPECT_EQ(summary->statistics->message_count, rep->messages);
-    EXPECT_EQ(summary->channels.size(), 11u);
+    EXPECT_EQ(summary->channels.size(), 12u);
     std::uint64_t n = 0;
     ASSERT_TRUE(rr->scan({nullptr, nullptr, [&](const mcap::MessageView&) { return ++n, true; }}));
     EXPECT_EQ(n, rep->messages);

@@ -30,6 +30,7 @@ TEST(RtMessages, FixedSizeRos2Names) {
   expect_named<msg::CameraFrames>("apace_msgs::msg::dds_::CameraFrames_");
   expect_named<msg::Features>("apace_msgs::msg::dds_::Features_");
   expect_named<msg::Odometry>("apace_msgs::msg::dds_::Odometry_");
+  expect_named<msg::Landmarks>("apace_msgs::msg::dds_::Landmarks_");
   expect_named<msg::Goal>("apace_msgs::msg::dds_::Goal_");
   expect_named<msg::Trajectory>("apace_msgs::msg::dds_::Trajectory_");
   expect_named<msg::PlannerStatus>("apace_msgs::msg::dds_::PlannerStatus_");
@@ -48,6 +49,8 @@ TEST(RtMessages, ArraySizesMatchConstants) {
   EXPECT_EQ(sizeof f.right, sizeof f.left);
   msg::Features ft{};
   EXPECT_EQ(sizeof ft.features / sizeof ft.features[0], msg::kMaxFeatures);
+  msg::Landmarks lm{};
+  EXPECT_EQ(sizeof lm.landmarks / sizeof lm.landmarks[0], msg::kMaxLandmarks);
   msg::Trajectory t{};
   EXPECT_EQ(sizeof t.position_m / sizeof(double), 3u * msg::kMaxControlPoints);
   EXPECT_EQ(sizeof t.yaw_rad / sizeof(double), msg::kMaxControlPoints);
@@ -130,6 +133,23 @@ TEST(RtMessages, ChecksRejectVersionNaNAndRange) {
   f.count = msg::kMaxFeatures + 1;
   EXPECT_EQ(check(f), Rejection::kRange);
 
+  msg::Landmarks lm{};
+  stamp(lm.header, msg::kFrameMapEnu, 1, 1);
+  lm.batches = 1;
+  lm.count = 2;
+  EXPECT_EQ(check(lm), Rejection::kNone);
+  lm.landmarks[1].position_m[2] = kNaN;
+  EXPECT_EQ(check(lm), Rejection::kNonFinite);
+  lm.landmarks[1].position_m[2] = 0.0;
+  lm.landmarks[0].depth_sigma_m = -1.0f;
+  EXPECT_EQ(check(lm), Rejection::kRange);
+  lm.landmarks[0].depth_sigma_m = 0.1f;
+  lm.batch = 1;  // batch index beyond the set
+  EXPECT_EQ(check(lm), Rejection::kRange);
+  lm.batch = 0;
+  lm.count = msg::kMaxLandmarks + 1;
+  EXPECT_EQ(check(lm), Rejection::kRange);
+
   msg::FlightState fs{};
   stamp(fs.header, msg::kFrameMapEnu, 1, 1);
   fs.state = 5;
@@ -156,7 +176,7 @@ TEST(RtMessages, RoudiMempoolsHoldEveryMessage) {
   ASSERT_FALSE(pools.empty());
   constexpr std::size_t kHeaderAllowance = 256;
   for (std::size_t p : pools) EXPECT_EQ(p % 64, 0u) << p;
-  for (std::size_t size : {sizeof(msg::CameraFrames), sizeof(msg::Features), sizeof(msg::Odometry), sizeof(msg::Goal),
+  for (std::size_t size : {sizeof(msg::CameraFrames), sizeof(msg::Features), sizeof(msg::Odometry), sizeof(msg::Landmarks), sizeof(msg::Goal),
                            sizeof(msg::Trajectory), sizeof(msg::PlannerStatus), sizeof(msg::Setpoint),
                            sizeof(msg::LoopStatus), sizeof(msg::AutopilotStatus), sizeof(msg::FlightState),
                            sizeof(msg::Clock), sizeof(msg::ClockAck)}) {
@@ -206,7 +226,7 @@ std::vector<std::string> msg_fields(const std::string& text) {
 TEST(RtMessages, Ros2MsgFilesMatchIdl) {
   const std::filesystem::path src(APACE_SOURCE_DIR);
   const std::string idl = read_text(src / "rt/msg/apace_msgs.idl");
-  for (const char* name : {"Header", "CameraFrames", "Feature", "Features", "Odometry", "Goal", "Trajectory",
+  for (const char* name : {"Header", "CameraFrames", "Feature", "Features", "Odometry", "Landmark", "Landmarks", "Goal", "Trajectory",
                            "PlannerStatus", "Setpoint", "LoopStatus", "AutopilotStatus", "FlightState", "Clock",
                            "ClockAck"}) {
     const auto path = src / "rt/msg/ros2" / (std::string(name) + ".msg");
@@ -215,7 +235,7 @@ TEST(RtMessages, Ros2MsgFilesMatchIdl) {
     ASSERT_FALSE(want.empty()) << name;
     EXPECT_EQ(msg_fields(read_text(path)), want) << name;
   }
-  EXPECT_NE(read_text(src / "rt/msg/ros2/Header.msg").find("uint16 MSG_VERSION=1"), std::string::npos);
+  EXPECT_NE(read_text(src / "rt/msg/ros2/Header.msg").find("uint16 MSG_VERSION=2"), std::string::npos);
 }
 
 }  // namespace

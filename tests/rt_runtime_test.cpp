@@ -203,6 +203,18 @@ TEST(RtProcessConfig, VioSimFlightAndLaunchSections) {
   EXPECT_DOUBLE_EQ(c->flight.estimator_land_after_s, 5.0);
   for (const char* src : {"camera_topic", "v4l2", "simulated"})
     EXPECT_TRUE(parse_process_config(base + "vio: {source: " + src + "}\n", "rt.yaml", "")) << src;
+  EXPECT_EQ(d->vio.window, VioWindowSettings{});
+  auto win = parse_process_config(base + "vio: {window: {keyframes: 10, max_iterations: 4, marginalize: true}}\n", "rt.yaml", "");
+  ASSERT_TRUE(win) << win.error().message;
+  EXPECT_EQ(win->vio.window.keyframes, 10);
+  EXPECT_EQ(win->vio.window.max_iterations, 4);
+  EXPECT_EQ(win->vio.window.keyframe_interval, 4);
+  EXPECT_TRUE(win->vio.window.marginalize);
+  for (const char* bad : {"{keyframes: 1}", "{max_iterations: 0}", "{keyframe_interval: 0}", "{window_size: 8}"}) {
+    auto e = parse_process_config(base + "vio: {window: " + bad + "}\n", "rt.yaml", "");
+    ASSERT_FALSE(e) << bad;
+    EXPECT_NE(e.error().message.find("vio.window"), std::string::npos) << e.error().message;
+  }
   auto no_dir = parse_process_config(base + "vio: {source: directory}\n", "rt.yaml", "");
   ASSERT_FALSE(no_dir);
   EXPECT_NE(no_dir.error().message.find("vio.directory"), std::string::npos) << no_dir.error().message;
@@ -380,7 +392,8 @@ clock: {source: lockstep, timeout_s: 12.5}
 launch: {sim: true, cyphal_bus: "unix:/tmp/bus.sock"}
 dds: {domain_id: 17, udp_config: /s/u.xml, shm_config: /s/m.xml, shared_memory: true, roudi_config: /s/r.toml}
 vio: {source: directory, rate_hz: 50, position_noise_m: 0.1, velocity_noise_mps: 0.2, seed: 9, calibration: /s/c.yaml,
-      directory: /s/rec, device: /dev/video3}
+      directory: /s/rec, device: /dev/video3, estimator: prior,
+      window: {keyframes: 12, max_iterations: 5, keyframe_interval: 3, marginalize: true}}
 sim: {camera_rate_hz: 15, image_noise_sigma: 3.3, disturbance_sigma_mps2: 0.5, seed: 7, texture_seed: 3,
       setpoint_input: cyphal}
 planner: {method: pag, planner_config: /s/p.yaml, replan_period_s: 0.4, expected_latency_s: 0.05, goal_tolerance_m: 0.3,

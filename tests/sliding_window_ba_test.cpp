@@ -4,8 +4,11 @@
 // landmarks only it saw, and the same window gives the same bits.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "apace/vio/sliding_window_ba.hpp"
@@ -32,16 +35,17 @@ struct Window {
   std::vector<std::vector<BaObservation>> observations;
 };
 
-Window make_window(int keyframes, std::uint32_t seed) {
+// `points` landmarks spread over y in [-2, y_max]; the first ones are the same for any count.
+Window make_window(int keyframes, std::uint32_t seed, int points = 150, double y_max = 4.0) {
   Window w;
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> y(-2.0, 4.0), z(0.3, 2.7), x(3.0, 6.0);
-  for (std::int64_t id = 0; id < 150; ++id) w.points[id] = Eigen::Vector3d(x(rng), y(rng), z(rng));
+  std::uniform_real_distribution<double> y(-2.0, y_max), z(0.3, 2.7), x(3.0, 6.0);
+  for (std::int64_t id = 0; id < points; ++id) w.points[id] = Eigen::Vector3d(x(rng), y(rng), z(rng));
   for (int k = 0; k < keyframes; ++k) {
     w.poses.push_back(camera_pose(k));
     std::vector<BaObservation> obs;
     const Eigen::Isometry3d T_cw = w.poses.back().inverse();
-    for (std::int64_t id = 0; id < 150; ++id) {
+    for (std::int64_t id = 0; id < points; ++id) {
       const Eigen::Vector3d pc = T_cw * w.points[id];
       const double u = kCam.fx * pc.x() / pc.z() + kCam.cx, v = kCam.fy * pc.y() / pc.z() + kCam.cy;
       if (pc.z() < 0.5 || u < 0 || v < 0 || u > 639 || v > 479) continue;
@@ -177,12 +181,249 @@ TEST(SlidingWindowBa, BadConfigurationIsAnError) {
   c = BaConfig{};
   c.huber_px = 0;
   EXPECT_FALSE(SlidingWindowBa::create(c, kCam).has_value());
+  c = BaConfig{};
+  c.max_prior_landmarks = 2;
+  EXPECT_FALSE(SlidingWindowBa::create(c, kCam).has_value());
   StereoIntrinsics k = kCam;
   k.baseline_m = 0;
   EXPECT_FALSE(SlidingWindowBa::create(BaConfig{}, k).has_value());
   auto ba = SlidingWindowBa::create(BaConfig{}, kCam);
   ASSERT_TRUE(ba.has_value());
   EXPECT_FALSE(ba->solve().usable);  // an empty window: nothing to solve, not a crash
+}
+
+// --- Marginalization ---------------------------------------------------------------------
+
+std::vector<BaObservation> noisy(const std::vector<BaObservation>& obs, double sigma_px, std::mt19937* rng) {
+  std::normal_distribution<double> n(0.0, sigma_px);
+  std::vector<BaObservation> out = obs;
+  for (BaObservation& o : out) {
+    o.uv_left += Eigen::Vector2d(n(*rng), n(*rng));
+    if (std::isfinite(o.u_right)) o.u_right += n(*rng);
+  }
+  return out;
+}
+
+struct PoseError {
+  double m = 0, deg = 0;
+};
+
+PoseError pose_error(const SlidingWindowBa& ba, std::int64_t k, const Eigen::Isometry3d& truth) {
+  Eigen::Isometry3d T;
+  if (!ba.keyframe_pose(k, &T)) return {1e9, 1e9};
+  return {(T.translation() - truth.translation()).norm(),
+          Eigen::AngleAxisd(T.linear().transpose() * truth.linear()).angle() * kRadToDeg};
+}
+
+// Keyframes added one at a time as the back end does (perturbed pose inits, landmark inits
+// 4 cm off, observations with sigma_px noise), a solve after each; the newest pose's error
+// after each solve.
+std::vector<PoseError> run_sequence(const Window& w, const BaConfig& config, std::uint32_t seed, double sigma_px,
+                                    SlidingWindowBa* out = nullptr, std::vector<BaSummary>* summaries = nullptr) {
+  auto ba = SlidingWindowBa::create(config, kCam);
+  EXPECT_TRUE(ba.has_value());
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 0.04);
+  std::unordered_map<std::int64_t, Eigen::Vector3d> init;
+  for (const auto& [id, p] : w.points) init[id] = p + Eigen::Vector3d(n(rng), n(rng), n(rng));
+  std::vector<PoseError> errors;
+  for (std::size_t k = 0; k < w.poses.size(); ++k) {
+    const auto obs = sigma_px > 0 ? noisy(w.observations[k], sigma_px, &rng) : w.observations[k];
+    ba->add_keyframe(static_cast<std::int64_t>(k), k == 0 ? w.poses[0] : perturb(w.poses[k], &rng), obs, init);
+    const BaSummary s = ba->solve();
+    EXPECT_TRUE(k == 0 || s.usable) << "keyframe " << k;
+    if (summaries) summaries->push_back(s);
+    errors.push_back(pose_error(*ba, static_cast<std::int64_t>(k), w.poses[k]));
+  }
+  if (out) *out = std::move(*ba);
+  return errors;
+}
+
+BaConfig sliding(int window, bool marginalize) {
+  BaConfig c;
+  c.window_keyframes = window;
+  c.max_iterations = 30;
+  c.marginalize = marginalize;
+  return c;
+}
+
+// Twelve keyframes through a window of four: the prior (from the first keyframe, the gauge)
+// carries the world frame, and every newest pose and the last window are exact.
+TEST(SlidingWindowBa, MarginalizingALongerSequenceRecoversTheTruth) {
+  const Window w = make_window(12, 9, 200, 5.5);
+  SlidingWindowBa ba = *SlidingWindowBa::create(BaConfig{}, kCam);
+  const std::vector<PoseError> errors = run_sequence(w, sliding(4, true), 10, 0.0, &ba);
+  EXPECT_TRUE(ba.has_prior());
+  EXPECT_EQ(ba.keyframes(), 4);
+  for (std::size_t k = 0; k < errors.size(); ++k) {
+    EXPECT_LT(errors[k].m, 1e-3) << "keyframe " << k;
+    EXPECT_LT(errors[k].deg, 0.1) << "keyframe " << k;
+  }
+  for (std::int64_t k = 8; k < 12; ++k) {
+    const PoseError e = pose_error(ba, k, w.poses[k]);
+    EXPECT_LT(e.m, 1e-3) << "keyframe " << k;
+    EXPECT_LT(e.deg, 0.1) << "keyframe " << k;
+  }
+  int checked = 0;
+  for (const auto& [id, p] : ba.landmarks()) {
+    Eigen::Vector3d x;
+    ASSERT_TRUE(ba.landmark(id, &x));
+    EXPECT_LT((x - w.points.at(id)).norm(), 1e-3) << "landmark " << id;
+    ++checked;
+  }
+  EXPECT_GT(checked, 50);
+}
+
+TEST(SlidingWindowBa, MarginalizedSolvesGiveTheSameBits) {
+  const Window w = make_window(9, 13, 200, 5.0);
+  SlidingWindowBa a = *SlidingWindowBa::create(BaConfig{}, kCam), b = a;
+  std::vector<BaSummary> sa, sb;
+  run_sequence(w, sliding(4, true), 14, 1.0, &a, &sa);
+  run_sequence(w, sliding(4, true), 14, 1.0, &b, &sb);
+  ASSERT_TRUE(a.has_prior() && b.has_prior());
+  for (std::int64_t k = 5; k < 9; ++k) {
+    Eigen::Isometry3d Ta, Tb;
+    ASSERT_TRUE(a.keyframe_pose(k, &Ta) && b.keyframe_pose(k, &Tb));
+    EXPECT_EQ(Ta.matrix(), Tb.matrix()) << "keyframe " << k;
+  }
+  for (const auto& [id, p] : a.landmarks()) EXPECT_EQ(p, b.landmarks().at(id)) << "landmark " << id;
+  ASSERT_EQ(sa.size(), sb.size());
+  for (std::size_t k = 0; k < sa.size(); ++k) {
+    EXPECT_EQ(sa[k].final_cost, sb[k].final_cost);
+    EXPECT_EQ(sa[k].newest_pose_covariance, sb[k].newest_pose_covariance);
+  }
+}
+
+// Noisy observations (1 px) through a window of four, four seeds: the RMS error of the newest
+// pose, marginalizing and fixed-lag. Measured (seeds 1-4 / 5-8 / 9-12), fixed-lag against
+// marginalized: rotation 0.181 / 0.247 / 0.190 deg against 0.136 / 0.182 / 0.130 deg,
+// translation 0.036 / 0.025 / 0.048 m against 0.049 / 0.041 / 0.045 m. The rotation is better
+// by a quarter every time; the translation drifts more in scale (the prior is linearized at
+// landmark depths this 5 cm baseline leaves uncertain, sliding_window_ba.hpp), so it only gets
+// a bound above the worst ratio seen (1.64).
+TEST(SlidingWindowBa, MarginalizationAgainstFixedLagOnNoisyObservations) {
+  const Window w = make_window(14, 21, 200, 6.0);
+  double sq[2][2] = {{0, 0}, {0, 0}};  // [fixed, marginalized][m, deg]
+  int n = 0;
+  for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+    for (int marg = 0; marg < 2; ++marg) {
+      const std::vector<PoseError> e = run_sequence(w, sliding(4, marg == 1), seed, 1.0);
+      for (std::size_t k = 4; k < e.size(); ++k) {
+        sq[marg][0] += e[k].m * e[k].m;
+        sq[marg][1] += e[k].deg * e[k].deg;
+        n += marg;
+      }
+    }
+  }
+  const double fixed_m = std::sqrt(sq[0][0] / n), fixed_deg = std::sqrt(sq[0][1] / n);
+  const double marg_m = std::sqrt(sq[1][0] / n), marg_deg = std::sqrt(sq[1][1] / n);
+  std::printf("newest pose RMS over 4 seeds: fixed-lag %.4f m %.3f deg, marginalized %.4f m %.3f deg\n", fixed_m, fixed_deg,
+              marg_m, marg_deg);
+  EXPECT_LT(marg_deg, fixed_deg);
+  EXPECT_LT(marg_m, 2.0 * fixed_m);
+}
+
+// --- Covariance of the newest pose -------------------------------------------------------
+
+BaConfig quadratic() {
+  BaConfig c;
+  c.huber_px = 1e6;  // least squares: the covariance is exact to first order
+  return c;
+}
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+double min_eigenvalue(const Matrix6d& C) { return Eigen::SelfAdjointEigenSolver<Matrix6d>(C).eigenvalues().minCoeff(); }
+
+bool positive_definite(const Matrix6d& C) { return (C - C.transpose()).norm() == 0.0 && min_eigenvalue(C) > 0; }
+
+// Twice the landmarks (the first 150 the same): the covariance shrinks in every direction.
+TEST(SlidingWindowBa, NewestPoseCovarianceIsPositiveDefiniteAndShrinksWithMoreLandmarks) {
+  SlidingWindowBa few = fill(make_window(6, 31), 32), many = fill(make_window(6, 31, 300), 32);
+  const BaSummary a = few.solve(), b = many.solve();
+  ASSERT_TRUE(a.has_covariance && b.has_covariance);
+  EXPECT_TRUE(positive_definite(a.newest_pose_covariance));
+  EXPECT_TRUE(positive_definite(b.newest_pose_covariance));
+  EXPECT_GT(min_eigenvalue(a.newest_pose_covariance - b.newest_pose_covariance), -1e-9 * a.newest_pose_covariance.norm());
+  EXPECT_LT(b.newest_pose_covariance.trace(), 0.8 * a.newest_pose_covariance.trace());
+  for (int i = 0; i < 6; ++i) EXPECT_LT(b.newest_pose_covariance(i, i), a.newest_pose_covariance(i, i)) << "axis " << i;
+}
+
+// (camera centre, rotation about the world axes) of the truth relative to the estimate.
+Eigen::Matrix<double, 6, 1> world_error(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth) {
+  Eigen::Matrix<double, 6, 1> e;
+  e.head<3>() = truth.translation() - estimate.translation();
+  const Eigen::AngleAxisd d(truth.linear() * estimate.linear().transpose());
+  e.tail<3>() = d.angle() * d.axis();
+  return e;
+}
+
+// 200 windows with 1 px noise: the spread of the newest pose's error against the covariance
+// the solves report. With 200 trials a variance is known to ~10 % (1 sigma), so each diagonal
+// ratio must lie in [0.6, 1.6] (4 sigma), and the mean normalized squared error (chi^2, 6
+// degrees of freedom, 1 sigma of the mean 0.25) in [5, 7].
+TEST(SlidingWindowBa, NewestPoseCovarianceAgreesWithMonteCarlo) {
+  const Window w = make_window(6, 41);
+  constexpr int kTrials = 200;
+  std::vector<Eigen::Matrix<double, 6, 1>> errors;
+  Matrix6d predicted = Matrix6d::Zero();
+  double nees = 0;
+  for (int t = 0; t < kTrials; ++t) {
+    Window noisy_window = w;
+    std::mt19937 rng(1000 + t);
+    for (auto& obs : noisy_window.observations) obs = noisy(obs, 1.0, &rng);
+    SlidingWindowBa ba = fill(noisy_window, 2000 + t, quadratic());
+    const BaSummary s = ba.solve();
+    ASSERT_TRUE(s.usable && s.has_covariance) << "trial " << t;
+    Eigen::Isometry3d T;
+    ASSERT_TRUE(ba.keyframe_pose(5, &T));
+    errors.push_back(world_error(T, w.poses[5]));
+    predicted += s.newest_pose_covariance / kTrials;
+    nees += errors.back().dot(s.newest_pose_covariance.ldlt().solve(errors.back())) / kTrials;
+  }
+  Eigen::Matrix<double, 6, 1> mean = Eigen::Matrix<double, 6, 1>::Zero();
+  for (const auto& e : errors) mean += e / kTrials;
+  Matrix6d empirical = Matrix6d::Zero();
+  for (const auto& e : errors) empirical += (e - mean) * (e - mean).transpose() / (kTrials - 1);
+  for (int i = 0; i < 6; ++i) {
+    const double ratio = empirical(i, i) / predicted(i, i);
+    std::printf("axis %d: predicted sigma %.3g, empirical %.3g (variance ratio %.2f)\n", i, std::sqrt(predicted(i, i)),
+                std::sqrt(empirical(i, i)), ratio);
+    EXPECT_GT(ratio, 0.6) << "axis " << i;
+    EXPECT_LT(ratio, 1.6) << "axis " << i;
+  }
+  std::printf("mean normalized squared error %.2f (6 expected)\n", nees);
+  EXPECT_GT(nees, 5.0);
+  EXPECT_LT(nees, 7.0);
+}
+
+TEST(SlidingWindowBa, CovarianceOnlyWhenAskedAndSolved) {
+  BaConfig off;
+  off.covariance = false;
+  SlidingWindowBa ba = fill(make_window(4, 51), 52, off);
+  const BaSummary s = ba.solve();
+  EXPECT_TRUE(s.usable);
+  EXPECT_FALSE(s.has_covariance);
+  EXPECT_EQ(s.newest_pose_covariance, Matrix6d::Zero());
+  auto empty = SlidingWindowBa::create(BaConfig{}, kCam);
+  ASSERT_TRUE(empty.has_value());
+  EXPECT_FALSE(empty->solve().has_covariance);
+}
+
+// In the prior's gauge the newest pose still has a proper covariance, of the same order as
+// the fixed-lag one on the same data.
+TEST(SlidingWindowBa, CovarianceWithAMarginalizationPrior) {
+  const Window w = make_window(9, 61, 200, 5.0);
+  std::vector<BaSummary> marg, fixed;
+  run_sequence(w, sliding(4, true), 62, 1.0, nullptr, &marg);
+  run_sequence(w, sliding(4, false), 62, 1.0, nullptr, &fixed);
+  for (std::size_t k = 1; k < marg.size(); ++k) {
+    ASSERT_TRUE(marg[k].has_covariance && fixed[k].has_covariance) << "keyframe " << k;
+    EXPECT_TRUE(positive_definite(marg[k].newest_pose_covariance)) << "keyframe " << k;
+    const double ratio = marg[k].newest_pose_covariance.trace() / fixed[k].newest_pose_covariance.trace();
+    EXPECT_GT(ratio, 0.1) << "keyframe " << k;
+    EXPECT_LT(ratio, 10.0) << "keyframe " << k;
+  }
 }
 
 }  // namespace

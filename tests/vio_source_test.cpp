@@ -203,7 +203,8 @@ TEST(VisualOdometrySource, DirectoryReplayTracksTheTruth) {
   const std::uint64_t t0 = 5'000'000'000ull;
   msg::Odometry odom{};
   auto features = std::make_unique<msg::Features>();
-  int published = 0, tracking = 0;
+  auto landmarks = std::make_unique<msg::Landmarks>();
+  int published = 0, tracking = 0, landmark_sets = 0;
   double max_err = 0.0;
   // Polled at 100 Hz of explicit time: a frame is due every 5th poll.
   for (int k = 0; k < kFrames * 5 + 5; ++k) {
@@ -214,7 +215,21 @@ TEST(VisualOdometrySource, DirectoryReplayTracksTheTruth) {
     EXPECT_EQ(odom.header.stamp_ns, t0 + static_cast<std::uint64_t>(std::llround(published * kDt * 1e9)));
     const Eigen::Vector3d p(odom.position_m[0], odom.position_m[1], odom.position_m[2]);
     max_err = std::max(max_err, (p - truth[static_cast<std::size_t>(published)].translation()).norm());
-    if (odom.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking)) ++tracking;
+    if (odom.estimator_state == static_cast<std::uint8_t>(msg::EstimatorState::kTracking)) {
+      ++tracking;
+      EXPECT_EQ(odom.reset_counter, 1u);  // the map initialized once
+      const Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> P(odom.pose_covariance);
+      EXPECT_GT(P.diagonal().minCoeff(), 0.0);
+      EXPECT_LT(std::sqrt(P.topLeftCorner<3, 3>().trace()), 0.2);  // an estimated, not the unknown, covariance
+      EXPECT_GT(odom.velocity_covariance[0], 0.0);
+    }
+    if (const std::uint16_t n = (*vo)->landmark_batches(); n > 0) {
+      ++landmark_sets;
+      (*vo)->landmarks(static_cast<std::uint64_t>(landmark_sets), static_cast<std::uint32_t>(landmark_sets), 0, *landmarks);
+      EXPECT_EQ(check(*landmarks), Rejection::kNone);
+      EXPECT_GT(landmarks->count, 30u);
+      EXPECT_EQ(landmarks->batches, n);
+    }
     (*vo)->features(static_cast<std::uint64_t>(published + 1), *features);
     EXPECT_EQ(check(*features), Rejection::kNone);
     EXPECT_GT(features->count, 30u);
@@ -224,6 +239,7 @@ TEST(VisualOdometrySource, DirectoryReplayTracksTheTruth) {
   EXPECT_TRUE((*vo)->finished());
   EXPECT_EQ(published, kFrames);
   EXPECT_EQ(tracking, kFrames - 1);  // the first pair builds the map (initializing)
+  EXPECT_GE(landmark_sets, 2);        // the first map, then keyframes
   EXPECT_LT(max_err, 0.05) << "VO position error against the rendered truth";
   // The last estimate moved with the vehicle (0.5 m/s) in the map frame.
   EXPECT_NEAR(odom.velocity_mps[0], 0.5, 0.15);

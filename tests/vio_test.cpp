@@ -10,6 +10,8 @@
 #include <map>
 #include <set>
 
+#include <Eigen/Eigenvalues>
+
 #include "apace/hil/renderer.hpp"
 #include "apace/vio/stereo_vo.hpp"
 #include "support/render_scenes.hpp"
@@ -185,12 +187,17 @@ TEST(StereoVo, AShortLossRelocalizesAgainstTheMapFromBefore) {
   EXPECT_EQ(relocalized, 1);
   EXPECT_TRUE(f.frames[24].relocalized);
   EXPECT_FALSE(f.frames[24].lost);
+  EXPECT_EQ(f.frames[0].reset_counter, 1u);   // the first map
+  EXPECT_EQ(f.frames[23].reset_counter, 1u);  // a loss alone is no reset: the prediction is continuous
+  EXPECT_EQ(f.frames[24].reset_counter, 2u);  // the relocalization's correction is
+  EXPECT_EQ(f.frames.back().reset_counter, 2u);
   EXPECT_LT(error_at(f, 24), 0.05);
   EXPECT_LT(f.rmse_m, 0.05);
   in.configure = [](StereoVoConfig* c) { c->relocalize_s = 0.0; };
   const Flight off = fly(wall_scene(Texture::kRich), straight_flight(), 6, in);
   ASSERT_EQ(off.frames.size(), 60u);
   for (const VoFrame& fr : off.frames) EXPECT_FALSE(fr.relocalized);
+  EXPECT_EQ(off.frames.back().reset_counter, 1u);
   EXPECT_TRUE(off.frames[24].lost);  // the rebuilt map is empty (blank pictures): one more lost frame
 }
 
@@ -222,6 +229,69 @@ TEST(StereoVo, TheThreadedBackEndIsAppliedAndKeepsTheFlightAccurate) {
   EXPECT_GE(posted, 5);
   EXPECT_GE(applied, 3);
   EXPECT_LT(f.rmse_m, 0.05);
+}
+
+double position_sigma(const VoFrame& f) { return std::sqrt(f.pose_covariance.topLeftCorner<3, 3>().trace()); }
+
+// The published covariance: positive definite on every frame, an honest bound of the error
+// while tracking (3 sigma covers it on most frames; not many times larger either), growing
+// across a blind stretch, and unknown while initializing.
+TEST(StereoVo, TheCovarianceBoundsTheErrorAndGrowsWhileLost) {
+  FlightInput in;
+  for (std::size_t i = 20; i < 30; ++i) in.blank.insert(i);
+  const Flight f = fly(wall_scene(Texture::kRich), straight_flight(), 4, in);
+  ASSERT_EQ(f.frames.size(), 60u);
+  int covered = 0, measured = 0;
+  double ratio_sum = 0;
+  for (std::size_t i = 0; i < f.frames.size(); ++i) {
+    const VoFrame& fr = f.frames[i];
+    const Eigen::SelfAdjointEigenSolver<PoseCovariance> eig(fr.pose_covariance);
+    EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0) << i;
+    if (fr.lost || !fr.has_measurement_covariance) continue;
+    ++measured;
+    covered += error_at(f, i) <= 3.0 * position_sigma(fr) ? 1 : 0;
+    ratio_sum += error_at(f, i) / position_sigma(fr);
+  }
+  ASSERT_GE(measured, 40);
+  EXPECT_GE(covered, measured * 8 / 10);
+  EXPECT_GT(ratio_sum / measured, 0.05);  // not a covariance that covers everything by being huge
+  for (std::size_t i = 21; i < 30; ++i) EXPECT_GT(position_sigma(f.frames[i]), position_sigma(f.frames[i - 1])) << i;
+  EXPECT_GT(position_sigma(f.frames[29]), error_at(f, 29));
+  FlightInput bare;
+  const Scenario room = testing::bare_room({-10, -5, 0}, {10, 5, 4});
+  const Flight init = fly(room, {body_pose({6.0, 0.0, 1.5}, 0.0)}, 5, bare);
+  ASSERT_EQ(init.frames.size(), 1u);
+  EXPECT_TRUE(init.frames[0].initializing);
+  EXPECT_EQ(init.frames[0].pose_covariance(0, 0), StereoVo::kUnknownVariance);
+}
+
+// Keyframes publish the landmarks: unique ids, on the wall's face where the map is right, with
+// their observation counts growing along their tracks.
+TEST(StereoVo, KeyframesPublishLandmarksOnTheWall) {
+  const Flight f = fly(wall_scene(Texture::kRich), straight_flight(), 5);
+  ASSERT_EQ(f.frames.size(), 60u);
+  int sets = 0, max_obs = 0;
+  for (const VoFrame& fr : f.frames) {
+    if (!fr.landmarks_updated) {
+      EXPECT_TRUE(fr.landmarks.empty());
+      continue;
+    }
+    ++sets;
+    std::set<std::int64_t> ids;
+    int on_face = 0;
+    for (const VoLandmark& l : fr.landmarks) {
+      ids.insert(l.id);
+      on_face += std::abs(l.position_world.y() - 2.8) < 0.1 ? 1 : 0;  // the wall's face towards the camera
+      EXPECT_GT(l.depth_sigma_m, 0.0);
+      EXPECT_GE(l.observations, 1);
+      EXPECT_LT(l.reprojection_px, 2.0);
+      max_obs = std::max(max_obs, l.observations);
+    }
+    EXPECT_EQ(ids.size(), fr.landmarks.size());
+    EXPECT_GE(on_face, static_cast<int>(fr.landmarks.size()) * 9 / 10);
+  }
+  EXPECT_GE(sets, 10);
+  EXPECT_GE(max_obs, 10);
 }
 
 TEST(StereoVo, SameInputSameOutput) {

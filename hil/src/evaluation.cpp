@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "apace/core/stopwatch.hpp"
+#include "apace/vio/pose_covariance.hpp"
 
 namespace apace {
 namespace {
@@ -34,6 +35,19 @@ Eigen::Isometry3d body_pose_after(const VehicleState& s, double dt) {
 }
 
 }  // namespace
+
+// One estimated frame's position NEES against the body's published covariance.
+void add_nees(const VoFrame& fr, const Eigen::Isometry3d& T_lb, const Eigen::Vector3d& error, RunResult* res) {
+  if (!(fr.pose_covariance(0, 0) < StereoVo::kUnknownVariance)) return;  // the reset pose, not an estimate
+  const Eigen::Matrix3d P = body_pose_covariance(fr.pose_covariance, fr.T_world_cam, T_lb).topLeftCorner<3, 3>();
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(P);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return;
+  const double nees = error.dot(ldlt.solve(error));
+  constexpr double kChi2Dof3P99 = 11.345;
+  ++res->nees_frames;
+  res->nees_sum += nees;
+  res->nees_within_99 += nees <= kChi2Dof3P99 ? 1 : 0;
+}
 
 Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& trajectory, const EvalConfig& config,
                                   std::uint64_t seed) {
@@ -167,6 +181,7 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
     }
     sq += (smp.p_est - smp.p_true).squaredNorm();
     ++estimated;
+    add_nees(*fr, T_lb, smp.p_est - smp.p_true, &res);
   }
   if (estimated == 0) {
     res.fail = true, res.fail_reason = "never_initialized";
@@ -190,7 +205,8 @@ RunStatistics summarize_runs(const std::vector<RunResult>& runs) {
   RunStatistics s;
   s.runs = static_cast<int>(runs.size());
   std::vector<double> ge, rmse, rpe1, rpe5, rpe10;
-  long long inl = 0, wrong = 0, frames = 0, lost = 0;
+  long long inl = 0, wrong = 0, frames = 0, lost = 0, nees_frames = 0, nees_within = 0;
+  double nees_sum = 0;
   double matched = 0;
   for (const RunResult& r : runs) {
     if (r.fail) {
@@ -205,6 +221,7 @@ RunStatistics summarize_runs(const std::vector<RunResult>& runs) {
     inl += r.inliers, wrong += r.wrong_inliers;
     s.rejected_jumps += r.rejected_jumps;
     s.relocalizations += r.relocalizations;
+    nees_frames += r.nees_frames, nees_within += r.nees_within_99, nees_sum += r.nees_sum;
     s.init_s += r.init_s / static_cast<double>(runs.size());
     s.vo_front_ms += 1e3 * r.vo_front_s, s.vo_back_ms += 1e3 * r.vo_back_s;
     s.vo_back_max_ms = std::max(s.vo_back_max_ms, 1e3 * r.vo_back_max_s);
@@ -233,6 +250,9 @@ RunStatistics summarize_runs(const std::vector<RunResult>& runs) {
   s.wrong_inlier_share = inl > 0 ? static_cast<double>(wrong) / static_cast<double>(inl) : 0.0;
   s.mean_matched = frames > 0 ? matched / static_cast<double>(frames) : 0.0;
   s.lost_share = frames > 0 ? static_cast<double>(lost) / static_cast<double>(frames) : 0.0;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  s.nees_mean = nees_frames > 0 ? nees_sum / static_cast<double>(nees_frames) : nan;
+  s.nees_99_share = nees_frames > 0 ? static_cast<double>(nees_within) / static_cast<double>(nees_frames) : nan;
   return s;
 }
 

@@ -85,6 +85,18 @@ Rejection check(const msg::Features& m) noexcept {
   return Rejection::kNone;
 }
 
+Rejection check(const msg::Landmarks& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (m.count > msg::kMaxLandmarks || m.batches == 0 || m.batch >= m.batches) return Rejection::kRange;
+  for (std::uint32_t i = 0; i < m.count; ++i) {
+    const auto& l = m.landmarks[i];
+    if (!finite(l.position_m) || !std::isfinite(l.depth_sigma_m) || !std::isfinite(l.reprojection_px))
+      return Rejection::kNonFinite;
+    if (l.depth_sigma_m < 0 || l.reprojection_px < 0) return Rejection::kRange;
+  }
+  return Rejection::kNone;
+}
+
 Rejection check(const msg::CameraFrames& m) noexcept {
   if (m.header.version != msg::kVersion) return Rejection::kVersion;
   if (m.width_px != msg::kImageWidthPx || m.height_px != msg::kImageHeightPx) return Rejection::kRange;

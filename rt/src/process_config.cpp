@@ -60,6 +60,14 @@ void read_link(const YamlNode& n, LinkSettings& l) {
   n.finish();
 }
 
+void read_vio_window(const YamlNode& w, VioWindowSettings& s) {
+  if (auto v = w.optional("keyframes")) s.keyframes = static_cast<int>(v->integer(2, 64));
+  if (auto v = w.optional("max_iterations")) s.max_iterations = static_cast<int>(v->integer(1, 100));
+  if (auto v = w.optional("keyframe_interval")) s.keyframe_interval = static_cast<int>(v->integer(1, 100));
+  if (auto v = w.optional("marginalize")) s.marginalize = v->boolean();
+  w.finish();
+}
+
 Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
   ProcessConfig c;
   c.source_path = doc.source();
@@ -92,6 +100,7 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     if (auto n = vio->optional("device")) c.vio.device = n->string();
     if (auto n = vio->optional("estimator"))
       c.vio.estimator = n->choice<std::string>({{"window", "window"}, {"prior", "prior"}, {"frame_to_map", "frame_to_map"}});
+    if (auto w = vio->optional("window")) read_vio_window(*w, c.vio.window);
     vio->finish();
   }
   if (c.vio.calibration.empty()) c.vio.calibration = resolve("camera_calibration.yaml", base_dir);
@@ -242,6 +251,9 @@ std::string format_process_config_yaml(const ProcessConfig& c) {
     << "\n  calibration: " << q(c.vio.calibration) << "\n";
   if (!c.vio.directory.empty()) y << "  directory: " << q(c.vio.directory) << "\n";
   y << "  device: " << q(c.vio.device) << "\n  estimator: " << c.vio.estimator << "\n"
+    << "  window:\n    keyframes: " << c.vio.window.keyframes << "\n    max_iterations: " << c.vio.window.max_iterations
+    << "\n    keyframe_interval: " << c.vio.window.keyframe_interval << "\n    marginalize: " << b(c.vio.window.marginalize)
+    << "\n"
     << "sim:\n  camera_rate_hz: " << n(c.sim.camera_rate_hz) << "\n  image_noise_sigma: " << n(c.sim.image_noise_sigma)
     << "\n  disturbance_sigma_mps2: " << n(c.sim.disturbance_sigma_mps2) << "\n  seed: " << c.sim.seed
     << "\n  texture_seed: " << c.sim.texture_seed << "\n  setpoint_input: " << c.sim.setpoint_input << "\n"

@@ -1,5 +1,6 @@
-// apace-vio: odometry on rt/apace/vio/odometry and tracked features on rt/apace/vio/features
-// from the source vio.source names:
+// apace-vio: odometry on rt/apace/vio/odometry, tracked features on rt/apace/vio/features and,
+// after each keyframe of the visual odometry, its landmarks on rt/apace/vio/landmarks, from
+// the source vio.source names:
 //   simulated     SimulatedOdometrySource (perfect tracking of the last setpoint + noise) at
 //                 vio.rate_hz, features empty; a warning at start says so
 //   camera_topic, directory, v4l2
@@ -48,12 +49,14 @@ int run_vio(const CommonOptions& options) {
   auto odom_topic = Topic<msg::Odometry>::create(pp);
   auto feat_topic = Topic<msg::Features>::create(pp);
   auto status_topic = Topic<msg::LoopStatus>::create(pp);
-  if (log_failure(kName, first_error(sp_topic, odom_topic, feat_topic, status_topic))) return 1;
+  auto lm_topic = Topic<msg::Landmarks>::create(pp);
+  if (log_failure(kName, first_error(sp_topic, odom_topic, feat_topic, status_topic, lm_topic))) return 1;
   auto sp_reader = Reader<msg::Setpoint>::create(pp, *sp_topic);
   auto odom_writer = Writer<msg::Odometry>::create(pp, *odom_topic);
   auto feat_writer = Writer<msg::Features>::create(pp, *feat_topic);
   auto status_writer = Writer<msg::LoopStatus>::create(pp, *status_topic);
-  if (log_failure(kName, first_error(sp_reader, odom_writer, feat_writer, status_writer))) return 1;
+  auto lm_writer = Writer<msg::Landmarks>::create(pp, *lm_topic);
+  if (log_failure(kName, first_error(sp_reader, odom_writer, feat_writer, status_writer, lm_writer))) return 1;
 
   const double start[3] = {scenario->start_position_m.x(), scenario->start_position_m.y(),
                            scenario->start_position_m.z()};
@@ -71,6 +74,10 @@ int run_vio(const CommonOptions& options) {
     StereoVoConfig vo_config;
     vo_config.motion_prior = cfg->vio.estimator != "frame_to_map";
     vo_config.bundle_adjustment = cfg->vio.estimator == "window";
+    vo_config.ba.window_keyframes = cfg->vio.window.keyframes;
+    vo_config.ba.max_iterations = cfg->vio.window.max_iterations;
+    vo_config.ba.marginalize = cfg->vio.window.marginalize;
+    vo_config.ba_keyframe_interval = cfg->vio.window.keyframe_interval;
     // In flight the front end never waits for the optimizer; under lock-step the back end
     // runs inline with its fixed one-frame lag, so replays stay bit-identical.
     vo_config.ba_threaded = cfg->clock.source != "lockstep";
@@ -86,7 +93,8 @@ int run_vio(const CommonOptions& options) {
   msg::Odometry odom{};
   msg::LoopStatus status{};
   ReceiveCounters sp_rx;
-  std::uint64_t dds_errors = 0, status_seq = 0, feat_seq = 0, tick = 0;
+  std::uint64_t dds_errors = 0, status_seq = 0, feat_seq = 0, lm_seq = 0, tick = 0;
+  std::uint32_t lm_snapshot = 0;
   int exit_code = 0;
 
   // Lockstep: the simulated source, or camera_topic frames (the loop waits on the camera
@@ -127,6 +135,12 @@ int run_vio(const CommonOptions& options) {
       if (visual) {
         auto w = feat_writer->publish([&](msg::Features& f) noexcept { visual->features(++feat_seq, f); });
         if (!w) ++dds_errors;
+        const std::uint16_t batches = visual->landmark_batches();
+        if (batches > 0) ++lm_snapshot;
+        for (std::uint16_t b = 0; b < batches; ++b) {
+          auto wl = lm_writer->publish([&](msg::Landmarks& m) noexcept { visual->landmarks(++lm_seq, lm_snapshot, b, m); });
+          if (!wl) ++dds_errors;
+        }
       }
     }
     if (visual && (visual->error() || visual->finished())) {
@@ -166,7 +180,7 @@ int run_vio(const CommonOptions& options) {
         << ",\"copied\":" << odom_writer->counters().copied << "},\"dds_errors\":" << dds_errors;
   if (visual)
     extra << ",\"frames\":" << visual->frames() << ",\"lost_frames\":" << visual->lost_frames()
-          << ",\"rejected_frames\":" << visual->rejected_frames();
+          << ",\"rejected_frames\":" << visual->rejected_frames() << ",\"landmark_sets\":" << lm_snapshot;
   auto path = write_histograms(cfg->log_dir, kName, "loop", loop.stats(), extra.str());
   if (path) log_line(kName, "info", "histograms: " + *path);
   else log_line(kName, "warn", path.error().message);

@@ -7,9 +7,7 @@
 namespace apace::rt {
 
 namespace {
-constexpr double kNominalPositionVar_m2 = 0.05 * 0.05;   // not estimated by this VO: nominal
-constexpr double kNominalAttitudeVar_rad2 = 0.02 * 0.02;
-constexpr double kNominalVelocityVar_m2ps2 = 0.1 * 0.1;
+constexpr double kNominalVelocityVar_m2ps2 = 0.5 * 0.5;  // no two measurements to difference
 }  // namespace
 
 Result<std::unique_ptr<VisualOdometrySource>> VisualOdometrySource::create(std::unique_ptr<StereoFrameSource> frames,
@@ -99,8 +97,8 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
     const Eigen::Vector3d w = da.axis() * da.angle() / dt;
     for (int d = 0; d < 3; ++d) out.velocity_mps[d] = v[d], out.angular_velocity_radps[d] = w[d];
   }
-  for (int i = 0; i < 6; ++i) out.pose_covariance[7 * i] = i < 3 ? kNominalPositionVar_m2 : kNominalAttitudeVar_rad2;
-  for (int i = 0; i < 3; ++i) out.velocity_covariance[4 * i] = kNominalVelocityVar_m2ps2;
+  fill_covariances(*fr, measured, dt, out);
+  out.reset_counter = fr->reset_counter;
   out.estimator_state = static_cast<std::uint8_t>(fr->initializing || (first && !fr->lost) ? msg::EstimatorState::kInitializing
                                                   : fr->lost         ? msg::EstimatorState::kLost
                                                                      : msg::EstimatorState::kTracking);
@@ -111,12 +109,55 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
     failed_ = true, error_ = Error{ErrorCode::kInfeasible, "visual odometry: non-finite estimate"};
     return false;
   }
+  last_has_measurement_cov_ = measured && fr->has_measurement_covariance;
+  if (last_has_measurement_cov_) last_measurement_position_cov_ = body_position_cov(*fr, fr->measurement_covariance);
   last_ = std::move(*fr);
   have_last_ = true;
   last_measured_ = measured;
   last_T_world_body_ = T_wb;
   last_stamp_ns_ = frame_.stamp_ns;
   return true;
+}
+
+Eigen::Matrix3d VisualOdometrySource::body_position_cov(const VoFrame& fr, const PoseCovariance& camera) const {
+  return body_pose_covariance(camera, fr.T_world_cam, T_left_body_).topLeftCorner<3, 3>();
+}
+
+void VisualOdometrySource::fill_covariances(const VoFrame& fr, bool measured, double dt, msg::Odometry& out) const {
+  const PoseCovariance P = body_pose_covariance(fr.pose_covariance, fr.T_world_cam, T_left_body_);
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) out.pose_covariance[6 * i + j] = P(i, j);
+  Eigen::Matrix3d V = Eigen::Matrix3d::Identity() * kNominalVelocityVar_m2ps2;
+  if (measured && fr.has_measurement_covariance && last_has_measurement_cov_ && dt > 0 && !fr.relocalized)
+    V = (body_position_cov(fr, fr.measurement_covariance) + last_measurement_position_cov_) / (dt * dt);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out.velocity_covariance[3 * i + j] = V(i, j);
+}
+
+std::uint16_t VisualOdometrySource::landmark_batches() const noexcept {
+  if (!have_last_ || !last_.landmarks_updated) return 0;
+  const std::size_t n = (last_.landmarks.size() + msg::kMaxLandmarks - 1) / msg::kMaxLandmarks;
+  return static_cast<std::uint16_t>(std::clamp<std::size_t>(n, 1, kMaxLandmarkBatches));
+}
+
+void VisualOdometrySource::landmarks(std::uint64_t seq, std::uint32_t snapshot, std::uint16_t batch,
+                                     msg::Landmarks& out) const noexcept {
+  stamp(out.header, msg::kFrameMapEnu, seq, last_stamp_ns_);
+  out.reset_counter = last_.reset_counter;
+  out.snapshot = snapshot;
+  out.batches = std::max<std::uint16_t>(1, landmark_batches());
+  out.batch = std::min<std::uint16_t>(batch, static_cast<std::uint16_t>(out.batches - 1));
+  out.count = 0;
+  const std::size_t first = std::size_t{out.batch} * msg::kMaxLandmarks;
+  for (std::size_t i = first; i < last_.landmarks.size() && out.count < msg::kMaxLandmarks; ++i) {
+    const VoLandmark& l = last_.landmarks[i];
+    msg::Landmark& m = out.landmarks[out.count++];
+    for (int d = 0; d < 3; ++d) m.position_m[d] = l.position_world[d];
+    m.id = static_cast<std::uint32_t>(l.id);
+    m.depth_sigma_m = static_cast<float>(l.depth_sigma_m);
+    m.reprojection_px = static_cast<float>(l.reprojection_px);
+    m.observations = static_cast<std::uint16_t>(std::min(l.observations, 65535));
+  }
 }
 
 void VisualOdometrySource::features(std::uint64_t seq, msg::Features& out) const noexcept {

@@ -67,6 +67,10 @@ Status StereoVoConfig::validate() const {
   if (!(max_step_m > 0)) return bad("max_step_m must be > 0");
   if (ba_keyframe_interval < 1) return bad("ba_keyframe_interval must be >= 1");
   if (!(relocalize_s >= 0) || !std::isfinite(relocalize_s)) return bad("relocalize_s must be >= 0");
+  if (!(lost_position_sigma_mps >= 0) || !(lost_rotation_sigma_dps >= 0) || !std::isfinite(lost_position_sigma_mps) ||
+      !std::isfinite(lost_rotation_sigma_dps)) {
+    return bad("lost_position_sigma_mps and lost_rotation_sigma_dps must be >= 0");
+  }
   if (auto s = ba.validate(); !s) return bad(s.error().message);
   if (!(prior.max_predict_s >= 0) || !(prior.gate_m > 0) || !(prior.gate_deg > 0) || !(prior.gate_growth_mps >= 0) ||
       !(prior.gate_growth_dps >= 0)) {
@@ -189,8 +193,9 @@ int StereoVo::add_points(const cv::Mat& left, const cv::Mat& right, int max_new)
     const double z = c.fx * c.baseline_m / static_cast<double>(pl[i].x - ur[i]);
     const Eigen::Vector3d pc((pl[i].x - c.cx) * z / c.fx, (pl[i].y - c.cy) * z / c.fy, z);
     const Eigen::Vector3d pw = T * pc;
+    const auto sigma = static_cast<float>(z * z * kDisparitySigmaPx / (c.fx * c.baseline_m));
     points_.push_back({next_id_++, pl[i], cv::Point3f(static_cast<float>(pw.x()), static_cast<float>(pw.y()),
-                                                      static_cast<float>(pw.z())), true, ur[i]});
+                                                      static_cast<float>(pw.z())), true, ur[i], sigma});
     ++added;
   }
   return added;
@@ -229,6 +234,7 @@ std::vector<StereoVo::MapPoint> StereoVo::track(const std::vector<MapPoint>& poi
     if (cv::norm(pb[i] - p0[i]) > c.max_fb_error_px) continue;
     MapPoint m = points[i];
     m.uv = p1[i];
+    ++m.seen;
     kept.push_back(m);
   }
   return kept;
@@ -238,7 +244,7 @@ std::vector<StereoVo::MapPoint> StereoVo::track(const std::vector<MapPoint>& poi
 // map on one plane (a wall) has two PnP solutions that explain the pixels about equally, and
 // RANSAC's minimal fits sometimes return the far one; LM from the start stays in its basin.
 bool StereoVo::measure(const std::vector<MapPoint>& points, const Eigen::Isometry3d& start, Eigen::Isometry3d* T,
-                       std::vector<int>* inliers) const {
+                       std::vector<int>* inliers, std::optional<PoseCovariance>* covariance) const {
   const StereoVoConfig& c = config_;
   if (static_cast<int>(points.size()) < c.min_inliers) return false;
   std::vector<cv::Point3f> obj;
@@ -256,10 +262,11 @@ bool StereoVo::measure(const std::vector<MapPoint>& points, const Eigen::Isometr
     for (int k : *inliers) oi.push_back(obj[static_cast<std::size_t>(k)]), ii.push_back(img[static_cast<std::size_t>(k)]);
     to_rvec_tvec(start, &rvec, &tvec);
     cv::solvePnPRefineLM(oi, ii, K, cv::noArray(), rvec, tvec);
+    if (!cv::checkRange(rvec) || !cv::checkRange(tvec)) return false;
+    if (covariance) *covariance = pnp_pose_covariance(oi, ii, K, rvec, tvec, kMinPixelSigmaPx);
   } catch (const cv::Exception&) {
     return false;  // degenerate geometry: a failed measurement
   }
-  if (!cv::checkRange(rvec) || !cv::checkRange(tvec)) return false;
   *T = from_rvec_tvec(rvec, tvec);
   return true;
 }
@@ -301,6 +308,7 @@ bool StereoVo::apply(const BackEndResult& r, bool cull) {
   }
   pose_ = r.keyframe_id == frame_index_ ? r.T_after : delta * pose_;
   prior_.correct(delta);
+  if (r.summary.has_covariance) anchor_cov_ = gauge_covariance(r.keyframe_id) + r.summary.newest_pose_covariance;
   std::unordered_map<std::int64_t, Eigen::Vector3d> refined(r.landmarks.begin(), r.landmarks.end());
   const Eigen::Isometry3d T_cw = pose_.inverse();
   std::vector<MapPoint> kept;
@@ -317,8 +325,65 @@ bool StereoVo::apply(const BackEndResult& r, bool cull) {
   return true;
 }
 
+// The inliers' reprojection errors at the measured pose go into their RMS.
+void StereoVo::score_inliers(const Eigen::Isometry3d& T) {
+  const Eigen::Isometry3d T_cw = T.inverse();
+  for (MapPoint& p : points_) {
+    const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
+    if (!(pc.z() > 0)) continue;
+    const double du = config_.fx * pc.x() / pc.z() + config_.cx - p.uv.x, dv = config_.fy * pc.y() / pc.z() + config_.cy - p.uv.y;
+    p.sq_error_px2 += static_cast<float>(du * du + dv * dv);
+    ++p.measured;
+  }
+}
+
+void StereoVo::fill_covariance(double t_s, VoFrame* out) {
+  if (out->initializing || frame_index_ == init_frame_) {  // the map's first frame is the reset pose, not an estimate
+    out->pose_covariance = PoseCovariance::Identity() * kUnknownVariance;
+    return;
+  }
+  if (!out->lost && measurement_cov_) {
+    out->has_measurement_covariance = true;
+    out->measurement_covariance = *measurement_cov_;
+    out->pose_covariance = anchor_cov_ + *measurement_cov_;
+    last_measured_cov_ = out->pose_covariance;
+    last_measured_t_ = t_s;
+    return;
+  }
+  // Lost, or measured by a degenerate geometry: a prediction from the last measured covariance.
+  constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+  out->pose_covariance = grown_pose_covariance(last_measured_cov_, t_s - last_measured_t_, config_.lost_position_sigma_mps,
+                                               config_.lost_rotation_sigma_dps * kDegToRad);
+}
+
+void StereoVo::fill_landmarks(VoFrame* out) const {
+  out->landmarks.reserve(points_.size());
+  for (const MapPoint& p : points_) {
+    VoLandmark l;
+    l.id = p.id;
+    l.position_world = Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
+    l.depth_sigma_m = p.depth_sigma_m;
+    l.reprojection_px = p.measured > 0 ? std::sqrt(static_cast<double>(p.sq_error_px2) / p.measured) : 0.0;
+    l.observations = p.seen;
+    out->landmarks.push_back(l);
+  }
+}
+
+// The published covariance of the keyframe that held the gauge of keyframe_id's solve: the
+// epoch's first keyframe with marginalization (the prior carries it), else the oldest of the
+// window_keyframes posted up to keyframe_id (the constant one).
+PoseCovariance StereoVo::gauge_covariance(std::int64_t keyframe_id) const {
+  if (posted_.empty()) return PoseCovariance::Zero();
+  if (config_.ba.marginalize) return epoch_first_cov_;
+  std::size_t newest = posted_.size() - 1;
+  while (newest > 0 && posted_[newest].first > keyframe_id) --newest;
+  const std::size_t span = static_cast<std::size_t>(config_.ba.window_keyframes) - 1;
+  return posted_[newest >= span ? newest - span : 0].second;
+}
+
 void StereoVo::clear_back_end() {
   ++epoch_;
+  posted_.clear();
   if (ba_) ba_->clear();
   if (async_) async_->clear();
 }
@@ -329,9 +394,17 @@ void StereoVo::run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* 
   const Stopwatch back;
   last_keyframe_ = frame_index_;
   BackEndJob job = make_job(left, right);
+  const auto remember = [&] {  // the keyframe entered the window: its gauge covariance may be asked for
+    const PoseCovariance P = frame_index_ == init_frame_ ? PoseCovariance::Zero() : out->pose_covariance;  // the map's origin
+    if (posted_.empty()) epoch_first_cov_ = P;
+    posted_.emplace_back(frame_index_, P);
+    while (posted_.size() > 2 * static_cast<std::size_t>(config_.ba.window_keyframes)) posted_.pop_front();
+  };
   if (async_) {
     out->ba_posted = async_->post(std::move(job));
+    if (out->ba_posted) remember();
   } else {
+    remember();
     const BackEndResult r = run_back_end_job(*ba_, job);
     const std::size_t before = points_.size();
     out->ba = r.summary;
@@ -356,10 +429,14 @@ bool StereoVo::relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isom
   for (MapPoint& p : old) p.created = false;
   Eigen::Isometry3d Tr;
   std::vector<int> in;
-  if (!measure(old, predicted, &Tr, &in) || !prior_.consistent_since_measured(Tr, t_s)) return false;
+  std::optional<PoseCovariance> cov;
+  if (!measure(old, predicted, &Tr, &in, &cov) || !prior_.consistent_since_measured(Tr, t_s)) return false;
   *T = Tr;
   *inliers = std::move(in);
   points_ = std::move(old);
+  measurement_cov_ = cov;
+  anchor_cov_ = snapshot_->anchor;
+  ++reset_counter_;
   snapshot_.reset();
   clear_back_end();
   return true;
@@ -384,6 +461,7 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
   out.t_s = t_s;
   for (MapPoint& p : points_) p.created = false;
   ++frame_index_;
+  measurement_cov_.reset();
   if (async_) {
     if (std::optional<BackEndResult> r = async_->take()) {
       out.ba = r->summary;
@@ -402,13 +480,20 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
     out.initializing = first_;
     out.keyframe = !first_;
     if (first_) points_.clear(), out.triangulated = 0;
+    if (!first_) {
+      ++reset_counter_;
+      init_frame_ = frame_index_;
+      anchor_cov_ = last_measured_cov_ = PoseCovariance::Zero();
+      last_measured_t_ = t_s;
+    }
   } else {
     const Eigen::Isometry3d predicted = c.motion_prior ? prior_.predict(t_s) : pose_;
     points_ = track(points_, prev_pyramid_, pyramid, predicted);
     out.tracked = static_cast<int>(points_.size());
     Eigen::Isometry3d T;
     std::vector<int> inliers;
-    bool measured = measure(points_, predicted, &T, &inliers) && (T.translation() - pose_.translation()).norm() <= c.max_step_m;
+    bool measured = measure(points_, predicted, &T, &inliers, &measurement_cov_) &&
+                    (T.translation() - pose_.translation()).norm() <= c.max_step_m;
     if (measured && c.motion_prior && !prior_.consistent(T, t_s)) {
       measured = false;
       out.rejected_jump = true;
@@ -427,6 +512,7 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
       std::vector<MapPoint> in;
       for (int k : inliers) in.push_back(points_[static_cast<std::size_t>(k)]);
       points_ = std::move(in);
+      score_inliers(T);
       out.matched = static_cast<int>(points_.size());
       if (out.matched < c.keyframe_min_matched) {
         out.triangulated = add_points(left, right, c.max_features - out.matched);
@@ -443,8 +529,10 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
       out.triangulated = add_points(left, right, c.max_features);
       out.keyframe = out.triangulated > 0;
     }
-    if (!out.lost && !snapshot_) last_good_ = {points_, pyramid, t_s};
+    if (!out.lost && !snapshot_) last_good_ = {points_, pyramid, t_s, anchor_cov_};
   }
+  fill_covariance(t_s, &out);
+  if (out.triangulated > 0 && frame_index_ != init_frame_) anchor_cov_ = out.pose_covariance;  // new points inherit its uncertainty
 
   out.T_world_cam = pose_;
   for (const MapPoint& p : points_) {
@@ -463,6 +551,9 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
   } else if (back_end && (out.keyframe || frame_index_ - last_keyframe_ >= c.ba_keyframe_interval)) {
     run_back_end(left, right, &out);
   }
+  out.reset_counter = reset_counter_;
+  out.landmarks_updated = out.keyframe || out.back_end_s > 0;
+  if (out.landmarks_updated) fill_landmarks(&out);
   prev_pyramid_ = std::move(pyramid);
   last_t_ = t_s;
   has_last_t_ = true;

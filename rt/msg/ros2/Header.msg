@@ -1,10 +1,11 @@
 # apace_msgs/Header: equivalent of apace_msgs::msg::dds_::Header_ in rt/msg/apace_msgs.idl
 # (the IDL is what the build compiles; keep both in step, rt_messages_test compares them).
 # Message-set constants (IDL module apace_msgs::msg).
-uint16 MSG_VERSION=1
+uint16 MSG_VERSION=2
 uint32 IMAGE_WIDTH_PX=640
 uint32 IMAGE_HEIGHT_PX=480
 uint32 MAX_FEATURES=256
+uint32 MAX_LANDMARKS=256
 uint32 MAX_CONTROL_POINTS=160
 uint32 HISTOGRAM_BUCKETS=24
 uint8 FRAME_MAP_ENU=0

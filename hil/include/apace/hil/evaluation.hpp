@@ -77,6 +77,11 @@ struct RunResult {
   long long wrong_inliers = 0;
   int rejected_jumps = 0;          // measured poses the VO's motion prior rejected
   int relocalizations = 0;         // losses the VO recovered from against its map from before
+  // Consistency of the VO's published position covariance (body, all estimated frames): the
+  // normalized estimation error squared e^T P^-1 e summed (3 on average when consistent), and
+  // how many frames fall within its 99 % chi-square bound (3 dof: 11.34).
+  long long nees_frames = 0, nees_within_99 = 0;
+  double nees_sum = 0.0;
   double render_s = 0.0, vo_s = 0.0, sim_s = 0.0;  // wall time spent
   double wrong_inlier_share() const noexcept {
     return inliers > 0 ? static_cast<double>(wrong_inliers) / static_cast<double>(inliers) : 0.0;
@@ -99,6 +104,8 @@ struct RunStatistics {
   double lost_share = 0.0;          // lost frames / frames, all runs
   int rejected_jumps = 0;           // summed over all runs
   int relocalizations = 0;          // summed over all runs
+  double nees_mean = 0.0;           // position NEES over all estimated frames of all runs (3: consistent)
+  double nees_99_share = 0.0;       // share of those frames within the 99 % bound (0.99: consistent)
   // Mean over the runs that did not fail of each run's mean RPE (NaN: none, or no segment).
   double rpe_1m = 0.0, rpe_5m = 0.0, rpe_10m = 0.0;
   double vo_front_ms = 0.0, vo_back_ms = 0.0;  // per frame, all runs

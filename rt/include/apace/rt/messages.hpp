@@ -16,6 +16,8 @@ using CameraFrames = apace_msgs_msg_dds__CameraFrames_;
 using Feature = apace_msgs_msg_dds__Feature_;
 using Features = apace_msgs_msg_dds__Features_;
 using Odometry = apace_msgs_msg_dds__Odometry_;
+using Landmark = apace_msgs_msg_dds__Landmark_;
+using Landmarks = apace_msgs_msg_dds__Landmarks_;
 using Goal = apace_msgs_msg_dds__Goal_;
 using Trajectory = apace_msgs_msg_dds__Trajectory_;
 using PlannerStatus = apace_msgs_msg_dds__PlannerStatus_;
@@ -30,6 +32,7 @@ inline constexpr std::uint16_t kVersion = apace_msgs_msg_MSG_VERSION;
 inline constexpr std::uint32_t kImageWidthPx = apace_msgs_msg_IMAGE_WIDTH_PX;
 inline constexpr std::uint32_t kImageHeightPx = apace_msgs_msg_IMAGE_HEIGHT_PX;
 inline constexpr std::uint32_t kMaxFeatures = apace_msgs_msg_MAX_FEATURES;
+inline constexpr std::uint32_t kMaxLandmarks = apace_msgs_msg_MAX_LANDMARKS;
 inline constexpr std::uint32_t kMaxControlPoints = apace_msgs_msg_MAX_CONTROL_POINTS;
 inline constexpr std::uint32_t kHistogramBuckets = apace_msgs_msg_HISTOGRAM_BUCKETS;
 inline constexpr std::uint8_t kFrameMapEnu = apace_msgs_msg_FRAME_MAP_ENU;
@@ -58,6 +61,7 @@ enum class AutopilotLinkState : std::uint8_t { kWaiting = 0, kConnected = 1, kSt
 APACE_RT_MESSAGE(msg::CameraFrames, apace_msgs_msg_dds__CameraFrames_, "rt/apace/camera/frames", QosProfile::kSharedMemoryStream)
 APACE_RT_MESSAGE(msg::Features, apace_msgs_msg_dds__Features_, "rt/apace/vio/features", QosProfile::kSensorData)
 APACE_RT_MESSAGE(msg::Odometry, apace_msgs_msg_dds__Odometry_, "rt/apace/vio/odometry", QosProfile::kSensorData)
+APACE_RT_MESSAGE(msg::Landmarks, apace_msgs_msg_dds__Landmarks_, "rt/apace/vio/landmarks", QosProfile::kStatus)
 APACE_RT_MESSAGE(msg::Goal, apace_msgs_msg_dds__Goal_, "rt/apace/goal", QosProfile::kLatchedState)
 APACE_RT_MESSAGE(msg::Trajectory, apace_msgs_msg_dds__Trajectory_, "rt/apace/planner/trajectory", QosProfile::kLatchedState)
 APACE_RT_MESSAGE(msg::PlannerStatus, apace_msgs_msg_dds__PlannerStatus_, "rt/apace/planner/status", QosProfile::kStatus)
@@ -80,6 +84,7 @@ Rejection check(const msg::Goal& m) noexcept;
 Rejection check(const msg::Trajectory& m) noexcept;
 Rejection check(const msg::Setpoint& m) noexcept;
 Rejection check(const msg::Features& m) noexcept;
+Rejection check(const msg::Landmarks& m) noexcept;
 Rejection check(const msg::CameraFrames& m) noexcept;
 Rejection check(const msg::AutopilotStatus& m) noexcept;
 Rejection check(const msg::FlightState& m) noexcept;

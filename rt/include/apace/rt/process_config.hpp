@@ -18,6 +18,15 @@ struct DdsSettings {
   bool operator==(const DdsSettings&) const = default;
 };
 
+// estimator window: its sliding-window bundle adjustment (modules/vio sliding_window_ba.hpp).
+struct VioWindowSettings {
+  int keyframes = 8;           // poses in the window
+  int max_iterations = 8;      // solver iterations per keyframe
+  int keyframe_interval = 4;   // a measured frame this many frames after the last keyframe is one
+  bool marginalize = false;    // marginalize the keyframe leaving the window (false: fixed-lag drop)
+  bool operator==(const VioWindowSettings&) const = default;
+};
+
 struct VioSettings {
   // simulated (perfect tracking of the last setpoint + noise) | camera_topic | directory | v4l2
   // (the last three: visual odometry, modules/vio StereoVo, on stereo pairs from that source)
@@ -32,6 +41,7 @@ struct VioSettings {
   // Visual sources: window (motion prior + sliding-window bundle adjustment) | prior (motion
   // prior, no back end) | frame_to_map (neither); see modules/vio/stereo_vo.hpp.
   std::string estimator = "window";
+  VioWindowSettings window;
   bool operator==(const VioSettings&) const = default;
 };
 

@@ -16,8 +16,11 @@
 // Odometry_ per processed pair: pose (body FLU -> map ENU), velocity and body rates by finite
 // differences between consecutive measured frames (zero after a lost frame), estimator_state
 // tracking / lost (StereoVo's lost-state policy; the first pair builds the map: initializing),
-// source = visual_odometry, and a nominal diagonal covariance (not estimated by this VO).
+// source = visual_odometry, reset_counter and pose covariance from StereoVo (carried from the
+// left camera to the body), and a velocity covariance from the two measurements the velocity
+// differences ((P1 + P2) / dt^2 of their PnP position covariances; nominal after a gap).
 // Features_: the live tracks of the last pair (left pixel, disparity from the map point's depth).
+// Landmarks_: after a keyframe, StereoVo's landmarks in at most kMaxLandmarkBatches batches.
 // Not real-time code: StereoVo allocates per frame; the loop that calls it is not hard real-time.
 #include <Eigen/Geometry>
 #include <memory>
@@ -42,6 +45,11 @@ class VisualOdometrySource final : public OdometrySource {
   bool estimate(std::uint64_t now_ns, msg::Odometry& out) noexcept override;
   // The tracks of the last processed pair.
   void features(std::uint64_t seq, msg::Features& out) const noexcept;
+  // Batches of landmarks the last processed pair has to publish (0: not a keyframe), and one
+  // of them; `snapshot` numbers the set.
+  static constexpr std::uint16_t kMaxLandmarkBatches = 4;  // the landmarks topic's history depth
+  std::uint16_t landmark_batches() const noexcept;
+  void landmarks(std::uint64_t seq, std::uint32_t snapshot, std::uint16_t batch, msg::Landmarks& out) const noexcept;
 
   // Set when the frame source or the estimator failed (the source produces nothing more).
   const Error* error() const noexcept { return failed_ ? &error_ : nullptr; }
@@ -57,6 +65,8 @@ class VisualOdometrySource final : public OdometrySource {
   VisualOdometrySource(std::unique_ptr<StereoFrameSource> frames, StereoVo vo, StereoRectifier rectifier,
                        const Eigen::Isometry3d& T_world_body_start);
   bool process(msg::Odometry& out);
+  Eigen::Matrix3d body_position_cov(const VoFrame& fr, const PoseCovariance& camera) const;
+  void fill_covariances(const VoFrame& fr, bool measured, double dt, msg::Odometry& out) const;
 
   std::unique_ptr<StereoFrameSource> frames_;
   StereoVo vo_;
@@ -68,6 +78,8 @@ class VisualOdometrySource final : public OdometrySource {
   VoFrame last_;
   bool have_last_ = false;
   bool last_measured_ = false;
+  bool last_has_measurement_cov_ = false;
+  Eigen::Matrix3d last_measurement_position_cov_ = Eigen::Matrix3d::Zero();
   Eigen::Isometry3d last_T_world_body_ = Eigen::Isometry3d::Identity();
   std::uint64_t first_stamp_ns_ = 0, last_stamp_ns_ = 0, seq_ = 0;
   std::uint64_t frames_done_ = 0, lost_frames_ = 0, skipped_frames_ = 0;

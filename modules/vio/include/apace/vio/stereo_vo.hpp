@@ -46,6 +46,24 @@
 // the prediction, tracking resumes on it and the rebuilt map is dropped, so the error the
 // prediction made while lost is undone; otherwise it stays in the estimate.
 //
+// What it publishes besides the pose (the estimator owns their meaning):
+//   reset_counter   increments when a map is initialized (the first after reset(), or after
+//                   one) and at every relocalization (a discontinuous correction): whatever a
+//                   consumer built on the estimate before it is to be dropped
+//   covariance      pose_covariance (pose_covariance.hpp layout, the left camera): the anchor's
+//                   plus this frame's PnP measurement covariance. The anchor is the back end's
+//                   marginal of its newest keyframe relative to the window's gauge (the fixed
+//                   oldest keyframe; with ba.marginalize the epoch's first, whose knowledge the
+//                   prior carries) plus the covariance published for the gauge keyframe, or,
+//                   without a back end, the pose covariance of the keyframe that last
+//                   triangulated points (so it grows like the drift, keyframe to keyframe).
+//                   A lost frame grows the last measured covariance by lost_*_sigma_* (1
+//                   sigma per second); initializing frames and the one that starts
+//                   the map (the reset pose, not an estimate) carry kUnknownVariance.
+//   landmarks       on keyframes: the live map points (refined by the back end when there is
+//                   one) with their tracked-frame count, stereo depth sigma (0.5 px disparity)
+//                   and RMS reprojection error over the frames that measured them
+//
 // Camera frame: OpenCV optical frame (x right, y down, z forward); the right camera is
 // baseline_m along +x of the left one; pixel centres at integer coordinates.
 // Not real-time code: it allocates per frame. Bad input (empty or mismatched images,
@@ -53,6 +71,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -63,6 +82,7 @@
 #include "apace/vio/async_back_end.hpp"
 #include "apace/vio/back_end_job.hpp"
 #include "apace/vio/motion_prior.hpp"
+#include "apace/vio/pose_covariance.hpp"
 #include "apace/vio/sliding_window_ba.hpp"
 
 namespace apace {
@@ -99,6 +119,11 @@ struct StereoVoConfig {
   // After a loss, relocalize against the last measured frame's map for this long (0: never;
   // needs motion_prior) before settling on the map rebuilt at the prediction.
   double relocalize_s = 0.5;
+  // While lost, the published pose's 1-sigma grows by these per second (per axis) from the
+  // last measured covariance: a prediction's error from an unmodelled acceleration of about
+  // 2 m/s^2 over half a second.
+  double lost_position_sigma_mps = 0.5;
+  double lost_rotation_sigma_dps = 10.0;
   BaConfig ba;
 
   Status validate() const;
@@ -110,6 +135,14 @@ struct VoTrack {
   Eigen::Vector3f point_world = Eigen::Vector3f::Zero();  // its map point
   bool inlier = false;           // PnP inlier in this frame
   bool created = false;          // triangulated in this frame
+};
+
+struct VoLandmark {
+  std::int64_t id = 0;           // its track's id
+  Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
+  double depth_sigma_m = 0.0;    // 1 sigma along the ray at its triangulation (0.5 px disparity)
+  double reprojection_px = 0.0;  // RMS over the frames that measured it (0 until one did)
+  int observations = 0;          // frames it was tracked in, its triangulation included
 };
 
 struct VoFrame {
@@ -128,11 +161,20 @@ struct VoFrame {
   bool ba_posted = false;        // threaded: this keyframe was handed to the back end (false: it was busy)
   double front_end_s = 0.0;      // wall time of this frame's tracking, pose and triangulation
   double back_end_s = 0.0;       // wall time of the back end's solve after it (0 without one)
+  std::uint32_t reset_counter = 0;  // see the header comment
+  PoseCovariance pose_covariance = PoseCovariance::Zero();  // the left camera's, see the header comment
+  bool has_measurement_covariance = false;
+  PoseCovariance measurement_covariance = PoseCovariance::Zero();  // this frame's PnP alone
+  bool landmarks_updated = false;  // a keyframe: `landmarks` is the current set
+  std::vector<VoLandmark> landmarks;
   std::vector<VoTrack> tracks;   // live tracks after this frame
 };
 
 class StereoVo {
  public:
+  static constexpr double kUnknownVariance = 1.0e6;  // initializing: not an estimate
+  static constexpr double kDisparitySigmaPx = 0.5;   // of a stereo match (landmark depth sigma)
+  static constexpr double kMinPixelSigmaPx = 0.3;    // floor of the PnP residual sigma
   static Result<StereoVo> create(const StereoVoConfig& config);
 
   // Starts (or restarts) at a known left-camera pose; initializing until a frame can build the
@@ -151,6 +193,10 @@ class StereoVo {
     cv::Point3f world;
     bool created;
     float u_right;  // right-image column where the point was created (this frame only)
+    float depth_sigma_m = 0.0f;
+    int seen = 1;            // frames tracked in, the creating one included
+    int measured = 0;        // frames whose pose it was an inlier of
+    float sq_error_px2 = 0;  // sum of its squared reprojection errors over those frames
   };
   StereoVo() = default;
   int add_points(const cv::Mat& left, const cv::Mat& right, int max_new);
@@ -158,13 +204,17 @@ class StereoVo {
                               const std::vector<cv::Mat>& to, const Eigen::Isometry3d& predicted) const;
   // The measured pose and its inliers' indices into points, or false.
   bool measure(const std::vector<MapPoint>& points, const Eigen::Isometry3d& start, Eigen::Isometry3d* T,
-               std::vector<int>* inliers) const;
+               std::vector<int>* inliers, std::optional<PoseCovariance>* covariance = nullptr) const;
+  void score_inliers(const Eigen::Isometry3d& T);
+  void fill_covariance(double t_s, VoFrame* out);
+  void fill_landmarks(VoFrame* out) const;
   bool relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted, double t_s,
                   Eigen::Isometry3d* T, std::vector<int>* inliers);
   std::vector<float> right_columns(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Point2f>& pl) const;
   BackEndJob make_job(const cv::Mat& left, const cv::Mat& right) const;
   bool apply(const BackEndResult& r, bool cull);
   void clear_back_end();
+  PoseCovariance gauge_covariance(std::int64_t keyframe_id) const;
   void run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* out);
 
   StereoVoConfig config_;
@@ -181,6 +231,7 @@ class StereoVo {
     std::vector<MapPoint> points;
     std::vector<cv::Mat> pyramid;
     double t_s = -1.0;
+    PoseCovariance anchor = PoseCovariance::Zero();
   };
   Snapshot last_good_;                      // the last measured frame (while not recovering)
   std::optional<Snapshot> snapshot_;        // recovering from a loss: what to relocalize against
@@ -189,6 +240,14 @@ class StereoVo {
   std::vector<MapPoint> points_;
   std::vector<cv::Mat> prev_pyramid_;
   std::int64_t next_id_ = 0;
+  std::uint32_t reset_counter_ = 0;
+  std::int64_t init_frame_ = -1;  // the frame that started the map
+  std::optional<PoseCovariance> measurement_cov_;  // this frame's (cleared per frame)
+  PoseCovariance anchor_cov_ = PoseCovariance::Zero();      // see the header comment
+  PoseCovariance last_measured_cov_ = PoseCovariance::Zero();
+  double last_measured_t_ = 0.0;
+  std::deque<std::pair<std::int64_t, PoseCovariance>> posted_;  // keyframes in the back end's epoch, their covariance
+  PoseCovariance epoch_first_cov_ = PoseCovariance::Zero();
 };
 
 }  // namespace apace
