@@ -61,7 +61,7 @@ enum class AutopilotLinkState : std::uint8_t { kWaiting = 0, kConnected = 1, kSt
 APACE_RT_MESSAGE(msg::CameraFrames, apace_msgs_msg_dds__CameraFrames_, "rt/apace/camera/frames", QosProfile::kSharedMemoryStream)
 APACE_RT_MESSAGE(msg::Features, apace_msgs_msg_dds__Features_, "rt/apace/vio/features", QosProfile::kSensorData)
 APACE_RT_MESSAGE(msg::Odometry, apace_msgs_msg_dds__Odometry_, "rt/apace/vio/odometry", QosProfile::kSensorData)
-APACE_RT_MESSAGE(msg::Landmarks, apace_msgs_msg_dds__Landmarks_, "rt/apace/vio/landmarks", QosProfile::kStatus)
+APACE_RT_MESSAGE(msg::Landmarks, apace_msgs_msg_dds__Landmarks_, "rt/apace/vio/landmarks", QosProfile::kSensorData)
 APACE_RT_MESSAGE(msg::Goal, apace_msgs_msg_dds__Goal_, "rt/apace/goal", QosProfile::kLatchedState)
 APACE_RT_MESSAGE(msg::Trajectory, apace_msgs_msg_dds__Trajectory_, "rt/apace/planner/trajectory", QosProfile::kLatchedState)
 APACE_RT_MESSAGE(msg::PlannerStatus, apace_msgs_msg_dds__PlannerStatus_, "rt/apace/planner/status", QosProfile::kStatus)

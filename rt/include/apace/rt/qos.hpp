@@ -12,7 +12,7 @@ enum class QosProfile {
   kSharedMemoryStream,  // reliable, volatile, keep last 1: large frames (a lost fragment never half-delivers a
                         // frame); the writer QoS Cyclone's shared-memory documentation lists
   kLatchedState,    // reliable, transient local, keep last 1: a late joiner gets the latest (trajectory, goal)
-  kStatus,          // reliable, volatile, keep last 4 (planner and loop status; a landmark set of <= 4 batches)
+  kStatus,          // reliable, volatile, keep last 4 (planner and loop status)
   kSensorDataLatched,  // best effort, transient local, keep last 1: what PX4's uXRCE-DDS client
                        // writes on fmu/out (our readers of vehicle_status / vehicle_odometry)
   kClock,           // reliable, transient local, keep last 16: lock-step Clock_ / ClockAck_

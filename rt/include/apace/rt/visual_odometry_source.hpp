@@ -47,7 +47,7 @@ class VisualOdometrySource final : public OdometrySource {
   void features(std::uint64_t seq, msg::Features& out) const noexcept;
   // Batches of landmarks the last processed pair has to publish (0: not a keyframe), and one
   // of them; `snapshot` numbers the set.
-  static constexpr std::uint16_t kMaxLandmarkBatches = 4;  // the landmarks topic's history depth
+  static constexpr std::uint16_t kMaxLandmarkBatches = 4;
   std::uint16_t landmark_batches() const noexcept;
   void landmarks(std::uint64_t seq, std::uint32_t snapshot, std::uint16_t batch, msg::Landmarks& out) const noexcept;
 
