@@ -1,7 +1,11 @@
 // The VO's sliding-window bundle adjustment on synthetic windows: exact observations of a
 // perturbed window are recovered to 1 mm and 0.1 deg (the oldest pose is the gauge), a wrong
 // match does not pull the solution (Huber), the window drops its oldest keyframe and the
-// landmarks only it saw, and the same window gives the same bits.
+// landmarks only it saw, and the same window gives the same bits. Marginalizing: a sequence
+// longer than the window is recovered exactly in the prior's gauge, deterministically, and
+// against fixed-lag on noisy observations (numbers in the test). The newest pose's covariance:
+// positive definite, shrinking with more landmarks, matching a Monte-Carlo spread, proper in
+// the prior's gauge too.
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
