@@ -39,3 +39,4 @@ setpoint:
   max_jump_m: 0.5                         # a larger discontinuity is rejoined at rejoin_speed_mps
   rejoin_speed_mps: 1.0                   # closing speed of a rejoin
   max_rejoin_distance_m: 1.5              # a trajectory further than this from the setpoints: hold
+  hold_deceleration_mps2: 3.0             # a hold brakes a moving setpoint stream this hard, then stands

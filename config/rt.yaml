@@ -83,6 +83,9 @@ setpoint:
                                           # rejoin_speed_mps / rate_hz must not exceed max_jump_m
   max_rejoin_distance_m: 1.5              # [0.01, 5] a trajectory further than this from the setpoints is not
                                           # rejoined (the straight line is not collision-checked): hold
+  hold_deceleration_mps2: 3.0             # [0.2, 20] a hold first brakes a moving setpoint stream this hard (along
+                                          # the trajectory it followed when that went stale, else straight on),
+                                          # then holds where it stands
   link:                                   # apace-setpoint also hands every setpoint to an autopilot link
     kind: none                            # none | cyphal | px4 (drivers/README.md)
     status_rate_hz: 10.0                  # rt/apace/autopilot/status while a link is on [0.5, 100]

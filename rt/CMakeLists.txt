@@ -23,7 +23,7 @@ target_include_directories(apace_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 # Transport and runtime: DDS wrappers, QoS table, RouDi probe, syscalls, scheduling, loops.
 apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.cpp
   src/histogram.cpp src/periodic_loop.cpp src/schedule.cpp src/messages.cpp
-  src/trajectory_sampler.cpp src/setpoint_generator.cpp src/flight_state.cpp
+  src/trajectory_sampler.cpp src/braking_stop.cpp src/setpoint_generator.cpp src/flight_state.cpp
   DEPS apace_msgs apace::bspline apace::core Threads::Threads)
 
 # Process bodies (mains in apps/ are thin): planner, setpoint publisher, launcher, the

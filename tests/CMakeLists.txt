@@ -90,6 +90,7 @@ apace_test_if(apace_rt_processes rt_runtime_test SOURCES rt_runtime_test.cpp DEP
 apace_test_if(apace_rt rt_dds_test SOURCES rt_dds_test.cpp DEPS apace::rt TIMEOUT 60)
 apace_test_if(apace_rt_processes rt_clocked_loop_test SOURCES rt_clocked_loop_test.cpp DEPS apace::rt_processes TIMEOUT 60)
 apace_test_if(apace_rt_processes rt_setpoint_test SOURCES rt_setpoint_test.cpp DEPS apace::rt_processes)
+apace_test_if(apace_rt_processes braking_stop_test SOURCES braking_stop_test.cpp DEPS apace::rt_processes)
 apace_test_if(apace_rt rt_alloc_test SOURCES rt_alloc_test.cpp DEPS apace::rt apace_test_support TIMEOUT 60)
 if(NOT APACE_SANITIZER)
   apace_test_if(apace_rt rt_loop_timing_test SOURCES rt_loop_timing_test.cpp DEPS apace::rt LABELS timing TIMEOUT 60)

@@ -45,7 +45,7 @@ TEST(RtProcesses, PlannerKilledHoldsThenResumes) {
   const std::uint64_t kill_ns = monotonic_ns();
   obs.clear();
   ASSERT_TRUE(obs.wait_for([&] { return obs.first_hold_index() >= 0; }, kMaxTrajAgeS + scaled(3.0))) << h.all_logs();
-  obs.collect_for(0.3);
+  obs.collect_for(1.0);  // braking from the test's speeds takes well under that
   const auto sps = obs.setpoints();
   const int hold = obs.first_hold_index();
   ASSERT_GE(hold, 0);
@@ -55,15 +55,20 @@ TEST(RtProcesses, PlannerKilledHoldsThenResumes) {
   ASSERT_LT(last_traj_ns, kill_ns);
   const double hold_after_s = static_cast<double>(sps[hold].header.stamp_ns - last_traj_ns) * 1e-9;
   EXPECT_GT(hold_after_s, kMaxTrajAgeS);
-  // Held: one position, zero velocity, from then on.
+  // Held from then on: braking (setpoint.hold_deceleration_mps2, 3 m/s²: the speed falls by
+  // about that per second, never steps to zero), then standing at one point.
+  const auto speed = [](const msg::Setpoint& s) { return std::hypot(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]); };
   for (std::size_t i = static_cast<std::size_t>(hold); i < sps.size(); ++i) {
     EXPECT_EQ(sps[i].mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
-    for (int d = 0; d < 3; ++d) {
-      EXPECT_DOUBLE_EQ(sps[i].position_m[d], sps[hold].position_m[d]);
-      EXPECT_EQ(sps[i].velocity_mps[d], 0.0);
-    }
+    if (i == static_cast<std::size_t>(hold)) continue;
+    const double dt = static_cast<double>(sps[i].header.stamp_ns - sps[i - 1].header.stamp_ns) * 1e-9;
+    EXPECT_LE(speed(sps[i]), speed(sps[i - 1]) + 1e-9) << i;
+    EXPECT_LE(speed(sps[i - 1]) - speed(sps[i]), 3.0 * std::fmin(dt, 0.25) + 1e-6) << i;
   }
-  const double held_x = sps[hold].position_m[0];
+  const msg::Setpoint& stood = sps.back();
+  EXPECT_EQ(speed(stood), 0.0);
+  for (int d = 0; d < 3; ++d) EXPECT_DOUBLE_EQ(sps[sps.size() - 2].position_m[d], stood.position_m[d]);
+  const double held_x = stood.position_m[0];
 
   // Restart: the planner gets the goal again (transient local, the observer's writer lives on)
   // and plans from the odometry at the held point; tracking resumes towards the goal.

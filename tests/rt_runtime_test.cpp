@@ -292,6 +292,14 @@ TEST(RtProcessConfig, RejoinKeysAndTheirConsistency) {
     const std::string e = error_of(bad);
     EXPECT_NE(e.find("setpoint.rejoin_speed_mps"), std::string::npos) << e;
   }
+  for (const char* bad : {"setpoint: {hold_deceleration_mps2: 0}\n", "setpoint: {hold_deceleration_mps2: 25}\n"}) {
+    const std::string e = error_of(bad);
+    EXPECT_NE(e.find("setpoint.hold_deceleration_mps2"), std::string::npos) << e;
+  }
+  auto braking = parse_process_config(base + "setpoint: {hold_deceleration_mps2: 1.5}\n", "rt.yaml", "");
+  ASSERT_TRUE(braking) << braking.error().message;
+  EXPECT_DOUBLE_EQ(braking->setpoint.hold_deceleration_mps2, 1.5);
+  EXPECT_DOUBLE_EQ(d->setpoint.hold_deceleration_mps2, 3.0);
   const std::string far = error_of("setpoint: {max_rejoin_distance_m: 6}\n");
   EXPECT_NE(far.find("setpoint.max_rejoin_distance_m"), std::string::npos) << far;
   // A restart from the odometry the rejoin could not reach.

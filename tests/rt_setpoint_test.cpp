@@ -141,20 +141,28 @@ TEST(RtSetpointGenerator, TracksThenHoldsWhenTrajectoryIsStale) {
     EXPECT_GE(s.position_m[0], last_x);
     last_x = s.position_m[0];
   }
-  EXPECT_GT(s.velocity_mps[0], 0.1);
-  // One period after the age limit: holding where it was, zero velocity.
+  const double v_last = s.velocity_mps[0];
+  const double speed = std::hypot(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]);
+  EXPECT_GT(v_last, 0.1);
+  // One period after the age limit: holding, braking at hold_deceleration_mps2 on.
   now = t0 + kSec + kSec / 100;
   g.set_odometry(odometry_at(0.0, now));
   ASSERT_TRUE(g.step(now, s));
   EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
   EXPECT_EQ(g.last_reason(), HoldReason::kStaleTrajectory);
-  EXPECT_DOUBLE_EQ(s.position_m[0], last_x);
+  EXPECT_GT(s.position_m[0], last_x);
+  EXPECT_LT(s.velocity_mps[0], v_last);
+  EXPECT_GT(s.velocity_mps[0], v_last - 3.0 * 0.01 - 0.02);  // the trajectory itself also slows a little
+  EXPECT_LT(s.acceleration_mps2[0], 0.0);
+  // Standing a second later (100 Hz steps), within the braking distance, and there after that.
+  for (int k = 1; k <= 100; ++k) ASSERT_TRUE(g.step(now + k * kSec / 100, s));
+  const double stood = s.position_m[0];
   EXPECT_EQ(s.velocity_mps[0], 0.0);
   EXPECT_EQ(s.acceleration_mps2[0], 0.0);
   EXPECT_EQ(s.yaw_rate_radps, 0.0);
-  // Still holding the same point later.
-  ASSERT_TRUE(g.step(now + kSec, s));
-  EXPECT_DOUBLE_EQ(s.position_m[0], last_x);
+  EXPECT_LE(stood, last_x + speed * speed / (2 * 3.0) + 1e-3);
+  ASSERT_TRUE(g.step(now + 2 * kSec, s));
+  EXPECT_DOUBLE_EQ(s.position_m[0], stood);
   EXPECT_GT(g.counters().held_stale, 0u);
 }
 
@@ -188,13 +196,17 @@ TEST(RtSetpointGenerator, RefusesJumpsAndNonFiniteSamples) {
   g.set_trajectory(message_of(line_trajectory(), t0, t0));
   msg::Setpoint s{};
   ASSERT_TRUE(g.step(t0, s));
-  const double x = s.position_m[0];
-  // A trajectory 2 m away (> max_jump_m 0.3): hold instead of jumping.
+  const double x = s.position_m[0], v = s.velocity_mps[0];
+  const double speed = std::hypot(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]);
+  // A trajectory 2 m away (> max_jump_m 0.3): hold instead of jumping (braking straight on
+  // from the sample's velocity: the new trajectory is not the path it was on).
   g.set_trajectory(message_of(line_trajectory(2.0), t0, t0, 2));
   ASSERT_TRUE(g.step(t0 + kSec / 100, s));
   EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
   EXPECT_EQ(g.last_reason(), HoldReason::kJump);
-  EXPECT_DOUBLE_EQ(s.position_m[0], x);
+  const double slowed = 1.0 - 3.0 * 0.01 / speed;  // one period at 3 m/s²
+  EXPECT_NEAR(s.velocity_mps[0], v * slowed, 1e-9);
+  EXPECT_NEAR(s.position_m[0], x + 0.01 * 0.5 * (v + v * slowed), 1e-9);
   // A trajectory that slipped past the checks with a NaN: held, and no NaN emitted.
   msg::Trajectory bad = message_of(line_trajectory(), t0, t0, 3);
   bad.position_m[0] = std::numeric_limits<double>::quiet_NaN();
@@ -202,7 +214,8 @@ TEST(RtSetpointGenerator, RefusesJumpsAndNonFiniteSamples) {
   ASSERT_TRUE(g.step(t0 + kSec / 50, s));
   EXPECT_EQ(g.last_reason(), HoldReason::kNonFinite);
   expect_finite(s);
-  EXPECT_DOUBLE_EQ(s.position_m[0], x);
+  EXPECT_GT(s.position_m[0], x);
+  EXPECT_LE(s.position_m[0], x + v * v / (2 * 3.0) + 1e-9);
   EXPECT_EQ(g.counters().held_jump, 1u);
   EXPECT_EQ(g.counters().held_nonfinite, 1u);
 }

@@ -150,6 +150,8 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     c.setpoint.rejoin_speed_mps = sp->number_or("rejoin_speed_mps", c.setpoint.rejoin_speed_mps, 0.05, 5.0);
     c.setpoint.max_rejoin_distance_m =
         sp->number_or("max_rejoin_distance_m", c.setpoint.max_rejoin_distance_m, 0.01, 5.0);
+    c.setpoint.hold_deceleration_mps2 =
+        sp->number_or("hold_deceleration_mps2", c.setpoint.hold_deceleration_mps2, 0.2, 20.0);
     if (auto link = sp->optional("link")) read_link(*link, c.setpoint.link);
     sp->finish();
   }
@@ -269,6 +271,7 @@ std::string format_process_config_yaml(const ProcessConfig& c) {
     << "\n  max_odometry_age_s: " << n(c.setpoint.max_odometry_age_s) << "\n  max_jump_m: " << n(c.setpoint.max_jump_m)
     << "\n  rejoin_speed_mps: " << n(c.setpoint.rejoin_speed_mps)
     << "\n  max_rejoin_distance_m: " << n(c.setpoint.max_rejoin_distance_m)
+    << "\n  hold_deceleration_mps2: " << n(c.setpoint.hold_deceleration_mps2)
     << "\n  link:\n    kind: " << c.setpoint.link.kind << "\n    status_rate_hz: " << n(c.setpoint.link.status_rate_hz)
     << "\n    cyphal:\n      interface: " << q(c.setpoint.link.cyphal.interface)
     << "\n      node_id: " << unsigned{c.setpoint.link.cyphal.node_id}

@@ -23,21 +23,35 @@ void SetpointGenerator::set_odometry(const msg::Odometry& o) noexcept {
   has_odom_ = true;
 }
 
-void SetpointGenerator::hold(msg::Setpoint& out, msg::SetpointMode mode) noexcept {
+// Entering a hold while moving: brake along the trajectory the stream followed when it is
+// still the current one and only went stale; else (a jump, a bad sample) on a straight line.
+void SetpointGenerator::start_braking() noexcept {
+  const bool stale = reason_ == HoldReason::kStaleTrajectory || reason_ == HoldReason::kStaleOdometry;
+  if (following_ && stale && has_traj_ && traj_.plan_id == followed_plan_id_) {
+    braking_.start_along(traj_, followed_t_s_, last_pos_, last_yaw_);
+  } else {
+    braking_.start_straight(last_pos_, last_vel_, last_yaw_);
+  }
+}
+
+void SetpointGenerator::hold(msg::Setpoint& out, msg::SetpointMode mode, double dt) noexcept {
   if (!holding_) {
     holding_ = true;
-    for (int d = 0; d < 3; ++d) hold_pos_[d] = last_pos_[d];
+    start_braking();
   }
+  following_ = false;
+  BrakingSample b;
+  braking_.step(dt, b);
   for (int d = 0; d < 3; ++d) {
-    out.position_m[d] = hold_pos_[d];
-    out.velocity_mps[d] = 0.0;
-    out.acceleration_mps2[d] = 0.0;
+    out.position_m[d] = b.position_m[d];
+    out.velocity_mps[d] = b.velocity_mps[d];
+    out.acceleration_mps2[d] = b.acceleration_mps2[d];
+    last_pos_[d] = b.position_m[d], last_vel_[d] = b.velocity_mps[d];
   }
-  out.yaw_rad = last_yaw_;
-  out.yaw_rate_radps = 0.0;
+  out.yaw_rad = last_yaw_ = b.yaw_rad;
+  out.yaw_rate_radps = b.yaw_rate_radps;
   out.mode = static_cast<std::uint8_t>(mode);
   rejoining_ = false;
-  for (int d = 0; d < 3; ++d) last_pos_[d] = hold_pos_[d], last_vel_[d] = 0.0;
 }
 
 bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept {
@@ -62,13 +76,13 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
   if (!has_traj_) {
     reason_ = HoldReason::kNoTrajectory;
     ++counters_.idle;
-    hold(out, msg::SetpointMode::kIdle);
+    hold(out, msg::SetpointMode::kIdle, dt);
     return true;
   }
   if (!traj_fresh || !odom_fresh) {
     reason_ = !traj_fresh ? HoldReason::kStaleTrajectory : HoldReason::kStaleOdometry;
     ++counters_.held_stale;
-    hold(out, msg::SetpointMode::kHolding);
+    hold(out, msg::SetpointMode::kHolding, dt);
     return true;
   }
   const TrajectorySample s = sample_trajectory(traj_, now_ns);
@@ -79,7 +93,7 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
   if (!finite) {
     reason_ = HoldReason::kNonFinite;
     ++counters_.held_nonfinite;
-    hold(out, msg::SetpointMode::kHolding);
+    hold(out, msg::SetpointMode::kHolding, dt);
     return true;
   }
 
@@ -101,7 +115,7 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
     if (n2 > limits_.max_rejoin_distance_m * limits_.max_rejoin_distance_m) {
       reason_ = HoldReason::kJump;
       ++counters_.held_jump;
-      hold(out, msg::SetpointMode::kHolding);
+      hold(out, msg::SetpointMode::kHolding, dt);
       return true;
     }
     // Tracking (or held) and the step to the sample within max_jump_m: take it. Else rejoin
@@ -117,6 +131,10 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
   const double n = std::sqrt(n2);
   const double close_m = limits_.rejoin_speed_mps * dt;
   holding_ = false;
+  braking_.cancel();
+  following_ = true;
+  followed_plan_id_ = traj_.plan_id;
+  followed_t_s_ = s.t_s;
   reason_ = HoldReason::kNone;
   if (rejoining_ && n > close_m) {
     const double scale = (n - close_m) / n;

@@ -67,6 +67,7 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   limits.max_jump_m = cfg->setpoint.max_jump_m;
   limits.rejoin_speed_mps = cfg->setpoint.rejoin_speed_mps;
   limits.max_rejoin_distance_m = cfg->setpoint.max_rejoin_distance_m;
+  limits.hold_deceleration_mps2 = cfg->setpoint.hold_deceleration_mps2;
   SetpointGenerator generator(limits);
   msg::Trajectory traj{};
   msg::Odometry odom{};

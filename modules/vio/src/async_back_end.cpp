@@ -19,7 +19,7 @@ AsyncBackEnd::~AsyncBackEnd() {
 bool AsyncBackEnd::post(BackEndJob job) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (busy_ || job_) {
+    if (busy_ || job_ || result_) {  // a job posted before the result is applied would carry the uncorrected map
       ++dropped_;
       return false;
     }

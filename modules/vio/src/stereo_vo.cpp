@@ -295,8 +295,8 @@ BackEndJob StereoVo::make_job(const cv::Mat& left, const cv::Mat& right) const {
 
 // A result that moves the keyframe by more than the prior's frame gate is not applied (a
 // window gone wrong must not teleport the estimate); the window is emptied. Otherwise the
-// current pose and the prior follow the keyframe's correction and the live map points move
-// to their refined positions; with `cull` (the keyframe is this frame), tracks the window
+// current pose and the prior follow the keyframe's correction, the live map points move to
+// their refined positions and the others with the correction; with `cull` (the keyframe is this frame), tracks the window
 // does not explain are dropped.
 bool StereoVo::apply(const BackEndResult& r, bool cull) {
   if (!r.usable || r.epoch != epoch_) return false;
@@ -314,8 +314,10 @@ bool StereoVo::apply(const BackEndResult& r, bool cull) {
   std::vector<MapPoint> kept;
   for (MapPoint& p : points_) {
     const auto it = refined.find(p.id);
-    if (it != refined.end()) p.world = cv::Point3f(static_cast<float>(it->second.x()), static_cast<float>(it->second.y()),
-                                                   static_cast<float>(it->second.z()));
+    // A point the window did not refine was triangulated from a pose of the uncorrected map
+    // (threaded: at a frame after the keyframe was posted); it moves with that pose.
+    const Eigen::Vector3d x = it != refined.end() ? it->second : delta * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
+    p.world = cv::Point3f(static_cast<float>(x.x()), static_cast<float>(x.y()), static_cast<float>(x.z()));
     const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
     const double du = config_.fx * pc.x() / pc.z() + config_.cx - p.uv.x, dv = config_.fy * pc.y() / pc.z() + config_.cy - p.uv.y;
     const double limit = config_.ransac_reprojection_px;

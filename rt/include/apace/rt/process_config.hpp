@@ -112,6 +112,7 @@ struct SetpointSettings {
   double max_jump_m = 0.5;             // largest discontinuity stepped over
   double rejoin_speed_mps = 1.0;       // closing speed towards a trajectory further than max_jump_m
   double max_rejoin_distance_m = 1.5;  // a trajectory further than this from the setpoints: hold
+  double hold_deceleration_mps2 = 3.0; // a hold brakes a moving setpoint stream this hard, then stands
   LinkSettings link;
   bool operator==(const SetpointSettings&) const = default;
 };

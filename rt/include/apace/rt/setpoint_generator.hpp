@@ -9,12 +9,15 @@
 //   closing velocity, which is the exact rate of change of the emitted position); once the
 //   offset is within one closing step it tracks the sample exactly again. A step between
 //   consecutive setpoints is then at most (|v_sample| + rejoin_speed_mps)·dt.
-// - Holding (the last emitted position, zero velocity): the trajectory or the odometry is
-//   older than its limit, a sample is non-finite, or a trajectory starts further than
-//   max_rejoin_distance_m away (a straight line that long is not collision-checked).
+// - Holding: the trajectory or the odometry is older than its limit, a sample is non-finite,
+//   or a trajectory starts further than max_rejoin_distance_m away (a straight line that long
+//   is not collision-checked). A moving stream first brakes at hold_deceleration_mps2 (along
+//   the trajectory it followed when that only went stale, else straight on; BrakingStop),
+//   then holds the point where it stands with zero velocity.
 // Never emits NaN; never allocates.
 #include <cstdint>
 
+#include "apace/rt/braking_stop.hpp"
 #include "apace/rt/messages.hpp"
 
 namespace apace::rt {
@@ -25,6 +28,7 @@ struct SetpointLimits {
   double max_jump_m = 0.5;              // largest discontinuity stepped over between setpoints
   double rejoin_speed_mps = 1.0;        // closing speed towards a farther trajectory
   double max_rejoin_distance_m = 1.5;   // farther than this: hold
+  double hold_deceleration_mps2 = 3.0;  // a hold brakes the moving stream this hard, then stands
 };
 
 struct SetpointCounters {
@@ -41,7 +45,8 @@ enum class HoldReason : std::uint8_t { kNone, kNoTrajectory, kStaleTrajectory, k
 
 class SetpointGenerator {
  public:
-  explicit SetpointGenerator(const SetpointLimits& limits) noexcept : limits_(limits) {}
+  explicit SetpointGenerator(const SetpointLimits& limits) noexcept
+      : limits_(limits), braking_(limits.hold_deceleration_mps2) {}
 
   // Both expect samples that passed check().
   void set_trajectory(const msg::Trajectory& t) noexcept;
@@ -58,7 +63,8 @@ class SetpointGenerator {
   bool rejoining() const noexcept { return rejoining_; }
 
  private:
-  void hold(msg::Setpoint& out, msg::SetpointMode mode) noexcept;
+  void hold(msg::Setpoint& out, msg::SetpointMode mode, double dt) noexcept;
+  void start_braking() noexcept;
 
   SetpointLimits limits_;
   msg::Trajectory traj_{};
@@ -71,7 +77,10 @@ class SetpointGenerator {
   double last_yaw_ = 0.0;
   std::uint64_t last_ns_ = 0;
   bool holding_ = false;
-  double hold_pos_[3] = {0, 0, 0};
+  BrakingStop braking_;
+  bool following_ = false;  // the last setpoint sampled traj_ (tracking or rejoining)
+  std::uint32_t followed_plan_id_ = 0;
+  double followed_t_s_ = 0.0;  // that sample's time on the trajectory
   bool rejoining_ = false;
   double offset_[3] = {0, 0, 0};  // emitted position minus the sample, while rejoining
   std::uint32_t rejoin_plan_id_ = 0;

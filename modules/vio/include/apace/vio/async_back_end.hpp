@@ -23,7 +23,7 @@ class AsyncBackEnd {
   AsyncBackEnd(const AsyncBackEnd&) = delete;
   AsyncBackEnd& operator=(const AsyncBackEnd&) = delete;
 
-  // Hands the job to the thread; false (job dropped) while a solve is running.
+  // Hands the job to the thread; false (job dropped) while a solve runs or its result waits.
   bool post(BackEndJob job);
   // The newest finished result, if any (never blocks on a running solve).
   std::optional<BackEndResult> take();

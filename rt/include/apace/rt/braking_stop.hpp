@@ -1,0 +1,54 @@
+#pragma once
+// How apace-setpoint stops a moving setpoint stream when it must hold: the stream decelerates
+// at a bounded rate until it stands, then holds that point (the setpoint's velocity never
+// steps to zero, which would make the autopilot brake as hard as it can and pitch the camera
+// away from its features). Along the trajectory it was following when that is known (the
+// path the planner validated, time-scaled to a falling speed), else on a straight line in the
+// last velocity's direction. The trajectory is copied into a fixed-size member: no allocation.
+#include <cstdint>
+
+#include "apace/rt/messages.hpp"
+
+namespace apace::rt {
+
+struct BrakingSample {
+  double position_m[3] = {0, 0, 0};
+  double velocity_mps[3] = {0, 0, 0};
+  double acceleration_mps2[3] = {0, 0, 0};
+  double yaw_rad = 0.0;
+  double yaw_rate_radps = 0.0;
+};
+
+class BrakingStop {
+ public:
+  explicit BrakingStop(double deceleration_mps2) noexcept : deceleration_mps2_(deceleration_mps2) {}
+
+  // Along `traj` from t_s after its start; the setpoint stream was at position_m (the sample
+  // plus an offset, kept while braking). traj must have passed check().
+  void start_along(const msg::Trajectory& traj, double t_s, const double position_m[3], double yaw_rad) noexcept;
+  // On the straight line from position_m along velocity_mps.
+  void start_straight(const double position_m[3], const double velocity_mps[3], double yaw_rad) noexcept;
+  // The setpoint dt_s later. Returns false once the stream stands (out: the stop point at
+  // rest), and from then on; a non-finite sample also ends the braking at the last point.
+  bool step(double dt_s, BrakingSample& out) noexcept;
+  bool moving() const noexcept { return moving_; }
+  void cancel() noexcept { moving_ = false; }
+
+ private:
+  bool step_along(double dt_s, BrakingSample& out) noexcept;
+  bool step_straight(double dt_s, BrakingSample& out) noexcept;
+  void stand(BrakingSample& out) noexcept;
+
+  double deceleration_mps2_;
+  bool moving_ = false;
+  bool along_ = false;
+  msg::Trajectory traj_{};
+  double t_s_ = 0.0;       // along: time on the trajectory
+  double rate_ = 1.0;      // along: trajectory seconds per second, falling to 0
+  double offset_[3] = {0, 0, 0};
+  double position_[3] = {0, 0, 0};  // the last emitted point
+  double velocity_[3] = {0, 0, 0};  // straight: the current velocity
+  double yaw_rad_ = 0.0;
+};
+
+}  // namespace apace::rt
