@@ -27,6 +27,7 @@ void MotionPrior::reset(const Eigen::Isometry3d& T_world_cam, double t_s) {
   has_last_ = true;
   t_measured_ = t_s;
   has_velocity_ = false;
+  has_rotation_ = false;
   v_world_.setZero();
   w_cam_.setZero();
 }
@@ -41,11 +42,19 @@ void MotionPrior::measured(const Eigen::Isometry3d& T_world_cam, double t_s) {
   last_ = T_world_cam;
   t_last_ = t_measured_ = t_s;
   has_last_ = true;
+  has_rotation_ = false;
 }
 
 void MotionPrior::anchored(const Eigen::Isometry3d& P, double t_s) {
   last_ = P;
   t_last_ = t_s;
+  has_rotation_ = false;
+}
+
+void MotionPrior::measured_rotation(double t_s, const Eigen::Matrix3d& dR_cam) {
+  has_rotation_ = true;
+  rotation_t_ = t_s;
+  rotation_ = dR_cam;
 }
 
 void MotionPrior::correct(const Eigen::Isometry3d& delta) {
@@ -56,9 +65,12 @@ void MotionPrior::correct(const Eigen::Isometry3d& delta) {
 Eigen::Isometry3d MotionPrior::predict(double t_s) const {
   const double dt = std::max(0.0, std::min(t_s, t_measured_ + config_.max_predict_s) - t_last_);
   Eigen::Isometry3d T = last_;
-  if (!has_velocity_ || dt == 0) return T;
-  T.translation() += dt * v_world_;
-  T.linear() = last_.linear() * exp_rotation(dt * w_cam_);
+  const bool gyro = has_rotation_ && t_s == rotation_t_;
+  if (has_velocity_ && dt > 0) {
+    T.translation() += dt * v_world_;
+    if (!gyro) T.linear() = last_.linear() * exp_rotation(dt * w_cam_);
+  }
+  if (gyro) T.linear() = last_.linear() * rotation_;
   return T;
 }
 

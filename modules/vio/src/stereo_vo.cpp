@@ -72,6 +72,8 @@ Status StereoVoConfig::validate() const {
     return bad("lost_position_sigma_mps and lost_rotation_sigma_dps must be >= 0");
   }
   if (auto s = ba.validate(); !s) return bad(s.error().message);
+  if (!R_body_cam.allFinite() || !(R_body_cam.transpose() * R_body_cam).isIdentity(1e-6) || !(R_body_cam.determinant() > 0))
+    return bad("R_body_cam must be a rotation");
   if (!(prior.max_predict_s >= 0) || !(prior.gate_m > 0) || !(prior.gate_deg > 0) || !(prior.gate_growth_mps >= 0) ||
       !(prior.gate_growth_dps >= 0)) {
     return bad("prior: max_predict_s, gate_growth_* >= 0 and gate_m, gate_deg > 0 required");
@@ -327,6 +329,16 @@ bool StereoVo::apply(const BackEndResult& r, bool cull) {
   return true;
 }
 
+// The gyroscope's rotation since the last frame, in the camera frame, for the prediction.
+bool StereoVo::predict_rotation(double t_s) {
+  const std::optional<Eigen::Matrix3d> dR_body = gyro_.rotation(last_t_, t_s);
+  gyro_.discard_before(t_s);
+  if (!dR_body) return false;
+  const Eigen::Matrix3d& R_bc = config_.R_body_cam;
+  prior_.measured_rotation(t_s, R_bc.transpose() * *dR_body * R_bc);
+  return true;
+}
+
 // The inliers' reprojection errors at the measured pose go into their RMS.
 void StereoVo::score_inliers(const Eigen::Isometry3d& T) {
   const Eigen::Isometry3d T_cw = T.inverse();
@@ -489,6 +501,7 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
       last_measured_t_ = t_s;
     }
   } else {
+    if (c.motion_prior) out.gyro_predicted = predict_rotation(t_s);
     const Eigen::Isometry3d predicted = c.motion_prior ? prior_.predict(t_s) : pose_;
     points_ = track(points_, prev_pyramid_, pyramid, predicted);
     out.tracked = static_cast<int>(points_.size());

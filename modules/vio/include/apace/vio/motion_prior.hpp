@@ -37,6 +37,10 @@ class MotionPrior {
   // The estimate was corrected by T_new = delta * T_old (the back end): the last pose and the
   // velocity move with it.
   void correct(const Eigen::Isometry3d& delta);
+  // The camera's rotation from the last pose's time to t_s as measured (a gyroscope):
+  // predict(t_s) turns by it instead of extrapolating the rate, also past max_predict_s.
+  // Forgotten at the next measured, anchored or reset pose.
+  void measured_rotation(double t_s, const Eigen::Matrix3d& dR_cam);
 
   Eigen::Isometry3d predict(double t_s) const;
   // Whether a measured pose at t_s is consistent with the prediction (always true until a
@@ -58,6 +62,9 @@ class MotionPrior {
   bool has_last_ = false;
   bool has_velocity_ = false;
   double t_measured_ = 0.0;  // the last real measurement (the prediction horizon starts there)
+  bool has_rotation_ = false;  // measured_rotation() for rotation_t_
+  double rotation_t_ = 0.0;
+  Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d v_world_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_cam_ = Eigen::Vector3d::Zero();
 };

@@ -81,6 +81,7 @@
 #include "apace/core/error.hpp"
 #include "apace/vio/async_back_end.hpp"
 #include "apace/vio/back_end_job.hpp"
+#include "apace/vio/gyro_integrator.hpp"
 #include "apace/vio/motion_prior.hpp"
 #include "apace/vio/pose_covariance.hpp"
 #include "apace/vio/sliding_window_ba.hpp"
@@ -124,6 +125,9 @@ struct StereoVoConfig {
   // 2 m/s^2 over half a second.
   double lost_position_sigma_mps = 0.5;
   double lost_rotation_sigma_dps = 10.0;
+  // The left camera's orientation in the frame of the gyroscope samples given to add_gyro()
+  // (the body's): with them the prediction turns by the measured rotation between frames.
+  Eigen::Matrix3d R_body_cam = Eigen::Matrix3d::Identity();
   BaConfig ba;
 
   Status validate() const;
@@ -152,6 +156,7 @@ struct VoFrame {
   bool keyframe = false;         // new map points were added in this frame
   bool rejected_jump = false;    // the measured pose left the prior's gate (then lost)
   bool relocalized = false;      // measured against the map from before a loss (tracking resumed)
+  bool gyro_predicted = false;   // the prediction turned by the gyroscope's rotation since the last frame
   Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
   int tracked = 0;               // map points tracked into this frame
   int matched = 0;               // PnP inliers (0 when lost)
@@ -183,6 +188,10 @@ class StereoVo {
 
   // One rectified stereo pair (CV_8UC1, the configured size), time strictly increasing.
   Result<VoFrame> process(const cv::Mat& left, const cv::Mat& right, double t_s);
+  // A gyroscope sample (the body's rate, R_body_cam's frame; time on the frames' clock,
+  // increasing). Samples reaching past the next frame's time let its prediction turn by the
+  // measured rotation. Errors: non-finite values, time not increasing.
+  Status add_gyro(double t_s, const Eigen::Vector3d& rate_body_radps) { return gyro_.add(t_s, rate_body_radps); }
 
   const StereoVoConfig& config() const noexcept { return config_; }
 
@@ -206,6 +215,7 @@ class StereoVo {
   bool measure(const std::vector<MapPoint>& points, const Eigen::Isometry3d& start, Eigen::Isometry3d* T,
                std::vector<int>* inliers, std::optional<PoseCovariance>* covariance = nullptr) const;
   void score_inliers(const Eigen::Isometry3d& T);
+  bool predict_rotation(double t_s);
   void fill_covariance(double t_s, VoFrame* out);
   void fill_landmarks(VoFrame* out) const;
   bool relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted, double t_s,
@@ -224,6 +234,7 @@ class StereoVo {
   bool has_last_t_ = false;
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
   MotionPrior prior_;
+  GyroIntegrator gyro_;
   std::optional<SlidingWindowBa> ba_;       // inline back end
   std::unique_ptr<AsyncBackEnd> async_;     // threaded back end
   std::uint64_t epoch_ = 0;                 // map epoch: a loss or reset starts a new one
