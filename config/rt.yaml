@@ -45,6 +45,8 @@ vio:
     max_iterations: 8                     # [1, 100] solver iterations per keyframe
     keyframe_interval: 4                  # [1, 100] a measured frame this many frames after the last keyframe is one
     marginalize: false                    # true: the keyframe leaving the window becomes a prior; false: dropped (fixed lag)
+  gyro: true                              # visual: rt/apace/imu's body rates turn the prediction between frames (through a
+                                          # loss too); without samples (no IMU, a gap) the constant-rate prediction stays
 
 sim:                                      # apace-sim (simulated vehicle + rendered stereo camera)
   camera_rate_hz: 0.0                     # [0, 120] rendered pairs (and ground truth) per second; 0: the scenario's camera rate
@@ -52,6 +54,7 @@ sim:                                      # apace-sim (simulated vehicle + rende
   disturbance_sigma_mps2: 0.3             # [0, 5] random force on the vehicle
   seed: 1                                 # disturbance and image noise
   texture_seed: 1                         # scene texture
+  imu: true                               # a simulated IMU (consumer MEMS noise, seeded) on rt/apace/imu at the vehicle's 500 Hz
   setpoint_input: dds                     # dds: rt/apace/setpoint; cyphal: as the autopilot on setpoint.link.cyphal.interface
                                           # (apace.SetpointNed in, Heartbeat of autopilot_node_id out; needs link.kind cyphal)
 

@@ -29,7 +29,7 @@ using namespace apace::hil;
 using namespace apace::testing;
 
 TEST(McapLog, EveryTopicHasAGeneratedRos2Schema) {
-  ASSERT_EQ(log_topics().size(), 12u);
+  ASSERT_EQ(log_topics().size(), 13u);
   for (const auto& t : log_topics()) {
     const std::string text(ros2_schema_text(t));
     const std::string msg = read_text(std::string(APACE_SOURCE_DIR) + "/rt/msg/ros2/" + std::string(t.type) + ".msg");
@@ -122,7 +122,7 @@ TEST(McapLog, InfoAndCsv) {
   std::stringstream info;
   ASSERT_TRUE(log_info(path, info));
   EXPECT_NE(info.str().find("read from: summary"), std::string::npos) << info.str();
-  EXPECT_NE(info.str().find("messages:  48 in "), std::string::npos) << info.str();
+  EXPECT_NE(info.str().find("messages:  52 in "), std::string::npos) << info.str();
   EXPECT_NE(info.str().find("rt/apace/vio/odometry"), std::string::npos);
   std::stringstream csv;
   ASSERT_TRUE(log_export_csv(path, "", csv));
@@ -170,7 +170,7 @@ TEST(McapLog, RecoverAnUnclosedAndCutFile) {
     EXPECT_FALSE(rep->stopped_at.empty());
     EXPECT_EQ(rep->stopped_at.rfind("offset ", 0), 0u) << rep->stopped_at;
     if (fraction == 1.0) {
-      EXPECT_EQ(rep->messages, 12u * 12u);
+      EXPECT_EQ(rep->messages, 13u * 12u);
     } else {
       EXPECT_LT(rep->messages, previous);
     }
@@ -180,7 +180,7 @@ TEST(McapLog, RecoverAnUnclosedAndCutFile) {
     auto summary = rr->read_summary();
     ASSERT_TRUE(summary) << summary.error().message;
     EXPECT_EQ(summary->statistics->message_count, rep->messages);
-    EXPECT_EQ(summary->channels.size(), 12u);
+    EXPECT_EQ(summary->channels.size(), 13u);
     std::uint64_t n = 0;
     ASSERT_TRUE(rr->scan({nullptr, nullptr, [&](const mcap::MessageView&) { return ++n, true; }}));
     EXPECT_EQ(n, rep->messages);

@@ -31,6 +31,7 @@ TEST(RtMessages, FixedSizeRos2Names) {
   expect_named<msg::Features>("apace_msgs::msg::dds_::Features_");
   expect_named<msg::Odometry>("apace_msgs::msg::dds_::Odometry_");
   expect_named<msg::Landmarks>("apace_msgs::msg::dds_::Landmarks_");
+  expect_named<msg::Imu>("apace_msgs::msg::dds_::Imu_");
   expect_named<msg::Goal>("apace_msgs::msg::dds_::Goal_");
   expect_named<msg::Trajectory>("apace_msgs::msg::dds_::Trajectory_");
   expect_named<msg::PlannerStatus>("apace_msgs::msg::dds_::PlannerStatus_");
@@ -51,6 +52,8 @@ TEST(RtMessages, ArraySizesMatchConstants) {
   EXPECT_EQ(sizeof ft.features / sizeof ft.features[0], msg::kMaxFeatures);
   msg::Landmarks lm{};
   EXPECT_EQ(sizeof lm.landmarks / sizeof lm.landmarks[0], msg::kMaxLandmarks);
+  msg::Imu imu{};
+  EXPECT_EQ(sizeof imu.samples / sizeof imu.samples[0], msg::kMaxImuSamples);
   msg::Trajectory t{};
   EXPECT_EQ(sizeof t.position_m / sizeof(double), 3u * msg::kMaxControlPoints);
   EXPECT_EQ(sizeof t.yaw_rad / sizeof(double), msg::kMaxControlPoints);
@@ -150,6 +153,23 @@ TEST(RtMessages, ChecksRejectVersionNaNAndRange) {
   lm.count = msg::kMaxLandmarks + 1;
   EXPECT_EQ(check(lm), Rejection::kRange);
 
+  msg::Imu imu{};
+  stamp(imu.header, msg::kFrameBodyFlu, 1, 3);
+  imu.count = 2;
+  imu.samples[0].stamp_ns = 2, imu.samples[1].stamp_ns = 3;
+  EXPECT_EQ(check(imu), Rejection::kNone);
+  imu.samples[1].linear_acceleration_mps2[1] = kNaN;
+  EXPECT_EQ(check(imu), Rejection::kNonFinite);
+  imu.samples[1].linear_acceleration_mps2[1] = 0.0;
+  imu.samples[1].stamp_ns = 2;  // not after the previous sample
+  EXPECT_EQ(check(imu), Rejection::kRange);
+  imu.samples[1].stamp_ns = 3;
+  imu.header.frame = msg::kFrameMapEnu;  // the body's rates only
+  EXPECT_EQ(check(imu), Rejection::kRange);
+  imu.header.frame = msg::kFrameBodyFlu;
+  imu.count = msg::kMaxImuSamples + 1;
+  EXPECT_EQ(check(imu), Rejection::kRange);
+
   msg::FlightState fs{};
   stamp(fs.header, msg::kFrameMapEnu, 1, 1);
   fs.state = 5;
@@ -176,7 +196,7 @@ TEST(RtMessages, RoudiMempoolsHoldEveryMessage) {
   ASSERT_FALSE(pools.empty());
   constexpr std::size_t kHeaderAllowance = 256;
   for (std::size_t p : pools) EXPECT_EQ(p % 64, 0u) << p;
-  for (std::size_t size : {sizeof(msg::CameraFrames), sizeof(msg::Features), sizeof(msg::Odometry), sizeof(msg::Landmarks), sizeof(msg::Goal),
+  for (std::size_t size : {sizeof(msg::CameraFrames), sizeof(msg::Features), sizeof(msg::Odometry), sizeof(msg::Landmarks), sizeof(msg::Imu), sizeof(msg::Goal),
                            sizeof(msg::Trajectory), sizeof(msg::PlannerStatus), sizeof(msg::Setpoint),
                            sizeof(msg::LoopStatus), sizeof(msg::AutopilotStatus), sizeof(msg::FlightState),
                            sizeof(msg::Clock), sizeof(msg::ClockAck)}) {
@@ -226,7 +246,7 @@ std::vector<std::string> msg_fields(const std::string& text) {
 TEST(RtMessages, Ros2MsgFilesMatchIdl) {
   const std::filesystem::path src(APACE_SOURCE_DIR);
   const std::string idl = read_text(src / "rt/msg/apace_msgs.idl");
-  for (const char* name : {"Header", "CameraFrames", "Feature", "Features", "Odometry", "Landmark", "Landmarks", "Goal", "Trajectory",
+  for (const char* name : {"Header", "CameraFrames", "Feature", "Features", "Odometry", "Landmark", "Landmarks", "ImuSample", "Imu", "Goal", "Trajectory",
                            "PlannerStatus", "Setpoint", "LoopStatus", "AutopilotStatus", "FlightState", "Clock",
                            "ClockAck"}) {
     const auto path = src / "rt/msg/ros2" / (std::string(name) + ".msg");

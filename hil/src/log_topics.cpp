@@ -19,6 +19,7 @@ const std::vector<LogTopic>& table() {
   static const std::vector<LogTopic> t = {
       entry<rt::msg::CameraFrames>("CameraFrames"), entry<rt::msg::Features>("Features"),
       entry<rt::msg::Odometry>("Odometry"),         entry<rt::msg::Landmarks>("Landmarks"),
+      entry<rt::msg::Imu>("Imu"),
       entry<rt::msg::Goal>("Goal"),
       entry<rt::msg::Trajectory>("Trajectory"),     entry<rt::msg::PlannerStatus>("PlannerStatus"),
       entry<rt::msg::Setpoint>("Setpoint"),         entry<rt::msg::LoopStatus>("LoopStatus"),

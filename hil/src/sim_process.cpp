@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "apace/drivers/cyphal_autopilot.hpp"
+#include "apace/hil/imu_sim.hpp"
 #include "apace/hil/renderer.hpp"
 #include "apace/hil/vehicle.hpp"
 #include "apace/rt/messages.hpp"
@@ -80,12 +81,14 @@ int run_sim(const rt::CommonOptions& options) {
   auto frames_topic = Topic<msg::CameraFrames>::create(pp);
   auto gt_topic = Topic<msg::Odometry>::create(pp, kGroundTruthTopic);
   auto status_topic = Topic<msg::LoopStatus>::create(pp);
-  if (log_failure(kName, first_error(sp_topic, frames_topic, gt_topic, status_topic))) return 1;
+  auto imu_topic = Topic<msg::Imu>::create(pp);
+  if (log_failure(kName, first_error(sp_topic, frames_topic, gt_topic, status_topic, imu_topic))) return 1;
   auto sp_reader = Reader<msg::Setpoint>::create(pp, *sp_topic);
   auto frames_writer = Writer<msg::CameraFrames>::create(pp, *frames_topic);
   auto gt_writer = Writer<msg::Odometry>::create(pp, *gt_topic);
   auto status_writer = Writer<msg::LoopStatus>::create(pp, *status_topic);
-  if (log_failure(kName, first_error(sp_reader, frames_writer, gt_writer, status_writer))) return 1;
+  auto imu_writer = Writer<msg::Imu>::create(pp, *imu_topic);
+  if (log_failure(kName, first_error(sp_reader, frames_writer, gt_writer, status_writer, imu_writer))) return 1;
   // sim.setpoint_input: cyphal: the simulated autopilot on the CAN bus apace-setpoint's link uses.
   const bool cyphal_input = cfg->sim.setpoint_input == "cyphal";
   drivers::CyphalAutopilot autopilot;
@@ -112,6 +115,10 @@ int run_sim(const rt::CommonOptions& options) {
   Rng seeds(cfg->sim.seed);
   QuadrotorSim sim(vp, ControllerGains{}, seeds.next_u64());
   Rng image_noise(seeds.next_u64());
+  ImuNoiseConfig imu_config;
+  imu_config.rate_hz = 1.0 / kSimDtS;  // one sample per vehicle step
+  auto imu = ImuSimulator::create(imu_config, seeds.next_u64());
+  if (log_failure(kName, imu)) return 2;
   sim.reset(scenario->start_position_m, scenario->start_yaw_rad);
   const StereoRig rig;
   const Eigen::Isometry3d T_bl = rig.T_body_left(), T_br = rig.T_body_right();
@@ -121,6 +128,8 @@ int run_sim(const rt::CommonOptions& options) {
 
   msg::Setpoint sp{};
   msg::Odometry gt{};
+  msg::Imu imu_batch{};
+  std::uint64_t imu_seq = 0;
   msg::LoopStatus status{};
   ReceiveCounters sp_rx;
   std::uint64_t dds_errors = 0, frames_seq = 0, gt_seq = 0, status_seq = 0;
@@ -145,10 +154,26 @@ int run_sim(const rt::CommonOptions& options) {
     }
     if (sim_ns == 0) sim_ns = now_ns;
     sim_ns = std::max(sim_ns, now_ns - std::min(now_ns - sim_ns, kMaxCatchUpNs));
+    // The IMU samples each step (the acceleration the step applied); batches go out when full
+    // and after the steps. A catch-up cut leaves a gap in them, as a stalled driver would.
+    const auto publish_imu = [&] {
+      stamp(imu_batch.header, msg::kFrameBodyFlu, ++imu_seq, imu_batch.samples[imu_batch.count - 1].stamp_ns);
+      if (!imu_writer->write(imu_batch)) ++dds_errors;
+      imu_batch.count = 0;
+    };
     while (sim_ns + static_cast<std::uint64_t>(kSimDtS * 1e9) <= now_ns) {
+      const Eigen::Vector3d v_before = sim.state().v;
       sim.step(ref, kSimDtS);
       sim_ns += static_cast<std::uint64_t>(kSimDtS * 1e9);
+      if (!cfg->sim.imu) continue;
+      auto s = imu->sample(static_cast<double>(sim_ns) * 1e-9, sim.state(), (sim.state().v - v_before) / kSimDtS);
+      if (!s) continue;  // a diverged state: caught below
+      msg::ImuSample& out = imu_batch.samples[imu_batch.count++];
+      out.stamp_ns = sim_ns;
+      for (int d = 0; d < 3; ++d) out.angular_velocity_radps[d] = s->gyro_body_radps[d], out.linear_acceleration_mps2[d] = s->accel_body_mps2[d];
+      if (imu_batch.count == msg::kMaxImuSamples) publish_imu();
     }
+    if (imu_batch.count > 0) publish_imu();
     const VehicleState& st = sim.state();
     if (!st.p.allFinite() || !st.R.allFinite()) {
       failed = true, failure = "vehicle state diverged";

@@ -97,6 +97,17 @@ Rejection check(const msg::Landmarks& m) noexcept {
   return Rejection::kNone;
 }
 
+Rejection check(const msg::Imu& m) noexcept {
+  if (m.header.version != msg::kVersion) return Rejection::kVersion;
+  if (m.header.frame != msg::kFrameBodyFlu || m.count > msg::kMaxImuSamples) return Rejection::kRange;
+  for (std::uint32_t i = 0; i < m.count; ++i) {
+    const auto& s = m.samples[i];
+    if (!finite(s.angular_velocity_radps) || !finite(s.linear_acceleration_mps2)) return Rejection::kNonFinite;
+    if (i > 0 && s.stamp_ns <= m.samples[i - 1].stamp_ns) return Rejection::kRange;
+  }
+  return Rejection::kNone;
+}
+
 Rejection check(const msg::CameraFrames& m) noexcept {
   if (m.header.version != msg::kVersion) return Rejection::kVersion;
   if (m.width_px != msg::kImageWidthPx || m.height_px != msg::kImageHeightPx) return Rejection::kRange;

@@ -101,6 +101,7 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     if (auto n = vio->optional("estimator"))
       c.vio.estimator = n->choice<std::string>({{"window", "window"}, {"prior", "prior"}, {"frame_to_map", "frame_to_map"}});
     if (auto w = vio->optional("window")) read_vio_window(*w, c.vio.window);
+    if (auto n = vio->optional("gyro")) c.vio.gyro = n->boolean();
     vio->finish();
   }
   if (c.vio.calibration.empty()) c.vio.calibration = resolve("camera_calibration.yaml", base_dir);
@@ -110,6 +111,7 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     c.sim.disturbance_sigma_mps2 = sim->number_or("disturbance_sigma_mps2", c.sim.disturbance_sigma_mps2, 0.0, 5.0);
     if (auto n = sim->optional("seed")) c.sim.seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
     if (auto n = sim->optional("texture_seed")) c.sim.texture_seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
+    if (auto n = sim->optional("imu")) c.sim.imu = n->boolean();
     if (auto n = sim->optional("setpoint_input"))
       c.sim.setpoint_input = n->choice<std::string>({{"dds", "dds"}, {"cyphal", "cyphal"}});
     sim->finish();
@@ -255,10 +257,11 @@ std::string format_process_config_yaml(const ProcessConfig& c) {
   y << "  device: " << q(c.vio.device) << "\n  estimator: " << c.vio.estimator << "\n"
     << "  window:\n    keyframes: " << c.vio.window.keyframes << "\n    max_iterations: " << c.vio.window.max_iterations
     << "\n    keyframe_interval: " << c.vio.window.keyframe_interval << "\n    marginalize: " << b(c.vio.window.marginalize)
-    << "\n"
+    << "\n  gyro: " << b(c.vio.gyro) << "\n"
     << "sim:\n  camera_rate_hz: " << n(c.sim.camera_rate_hz) << "\n  image_noise_sigma: " << n(c.sim.image_noise_sigma)
     << "\n  disturbance_sigma_mps2: " << n(c.sim.disturbance_sigma_mps2) << "\n  seed: " << c.sim.seed
-    << "\n  texture_seed: " << c.sim.texture_seed << "\n  setpoint_input: " << c.sim.setpoint_input << "\n"
+    << "\n  texture_seed: " << c.sim.texture_seed << "\n  setpoint_input: " << c.sim.setpoint_input
+    << "\n  imu: " << b(c.sim.imu) << "\n"
     << "planner:\n  method: " << c.planner.method << "\n";
   if (!c.planner.planner_config.empty()) y << "  planner_config: " << q(c.planner.planner_config) << "\n";
   y << "  replan_period_s: " << n(c.planner.replan_period_s) << "\n  expected_latency_s: " << n(c.planner.expected_latency_s)

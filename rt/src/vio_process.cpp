@@ -8,7 +8,9 @@
 //                 one odometry and one features sample per processed pair; the loop looks
 //                 at the frame source at vio.rate_hz and, on camera_topic, also the moment
 //                 a pair arrives (ClockedLoop::wake_on)
-// The map frame is the scenario's: the estimate starts from its start pose.
+// With vio.gyro, the body rates of rt/apace/imu (every batch, before each pair) turn the
+// visual odometry's prediction. The map frame is the scenario's: the estimate starts from
+// its start pose.
 #include <sstream>
 
 #include "apace/rt/odometry_source.hpp"
@@ -24,6 +26,23 @@ Result<std::unique_ptr<StereoFrameSource>> make_frame_source(const ProcessConfig
   if (cfg.vio.source == "camera_topic") return make_camera_topic_source(pp, cal.width_px, cal.height_px);
   if (cfg.vio.source == "directory") return make_directory_source(cfg.vio.directory, cal.width_px, cal.height_px);
   return make_v4l2_source(cfg.vio.device, cal.width_px, cal.height_px);
+}
+
+// Every waiting IMU batch, oldest first, into the estimator (bounded: a reliable depth-4 history).
+void feed_gyro(Reader<msg::Imu>& reader, VisualOdometrySource& visual, ReceiveCounters& rx, std::uint64_t& dds_errors) noexcept {
+  for (int i = 0; i < 16; ++i) {
+    auto r = reader.take_visit([&](const msg::Imu& m) {
+      const Rejection why = check(m);
+      if (why != Rejection::kNone) {
+        ++(why == Rejection::kVersion ? rx.rejected_version : rx.rejected_invalid);
+        return;
+      }
+      ++rx.accepted;
+      for (std::uint32_t k = 0; k < m.count; ++k) visual.add_gyro(m.samples[k].stamp_ns, m.samples[k].angular_velocity_radps);
+    });
+    if (!r) ++dds_errors;
+    if (!r || *r == 0) return;
+  }
 }
 }  // namespace
 
@@ -50,13 +69,15 @@ int run_vio(const CommonOptions& options) {
   auto feat_topic = Topic<msg::Features>::create(pp);
   auto status_topic = Topic<msg::LoopStatus>::create(pp);
   auto lm_topic = Topic<msg::Landmarks>::create(pp);
-  if (log_failure(kName, first_error(sp_topic, odom_topic, feat_topic, status_topic, lm_topic))) return 1;
+  auto imu_topic = Topic<msg::Imu>::create(pp);
+  if (log_failure(kName, first_error(sp_topic, odom_topic, feat_topic, status_topic, lm_topic, imu_topic))) return 1;
   auto sp_reader = Reader<msg::Setpoint>::create(pp, *sp_topic);
   auto odom_writer = Writer<msg::Odometry>::create(pp, *odom_topic);
   auto feat_writer = Writer<msg::Features>::create(pp, *feat_topic);
   auto status_writer = Writer<msg::LoopStatus>::create(pp, *status_topic);
   auto lm_writer = Writer<msg::Landmarks>::create(pp, *lm_topic);
-  if (log_failure(kName, first_error(sp_reader, odom_writer, feat_writer, status_writer, lm_writer))) return 1;
+  auto imu_reader = Reader<msg::Imu>::create(pp, *imu_topic);
+  if (log_failure(kName, first_error(sp_reader, odom_writer, feat_writer, status_writer, lm_writer, imu_reader))) return 1;
 
   const double start[3] = {scenario->start_position_m.x(), scenario->start_position_m.y(),
                            scenario->start_position_m.z()};
@@ -92,7 +113,7 @@ int run_vio(const CommonOptions& options) {
   msg::Setpoint sp{};
   msg::Odometry odom{};
   msg::LoopStatus status{};
-  ReceiveCounters sp_rx;
+  ReceiveCounters sp_rx, imu_rx;
   std::uint64_t dds_errors = 0, status_seq = 0, feat_seq = 0, lm_seq = 0, tick = 0;
   std::uint32_t lm_snapshot = 0;
   int exit_code = 0;
@@ -130,6 +151,7 @@ int run_vio(const CommonOptions& options) {
       if (!r) ++dds_errors;
       else if (*r) simulated_source.track(sp);
     }
+    if (visual && cfg->vio.gyro) feed_gyro(*imu_reader, *visual, imu_rx, dds_errors);
     if (odometry.estimate(now_ns, odom)) {
       if (!odom_writer->publish([&](msg::Odometry& out) noexcept { out = odom; })) ++dds_errors;
       if (visual) {
@@ -180,7 +202,9 @@ int run_vio(const CommonOptions& options) {
         << ",\"copied\":" << odom_writer->counters().copied << "},\"dds_errors\":" << dds_errors;
   if (visual)
     extra << ",\"frames\":" << visual->frames() << ",\"lost_frames\":" << visual->lost_frames()
-          << ",\"rejected_frames\":" << visual->rejected_frames() << ",\"landmark_sets\":" << lm_snapshot;
+          << ",\"rejected_frames\":" << visual->rejected_frames() << ",\"landmark_sets\":" << lm_snapshot
+          << ",\"imu_batches\":" << imu_rx.accepted << ",\"imu_rejected\":" << imu_rx.rejected()
+          << ",\"gyro_samples\":" << visual->gyro_samples() << ",\"gyro_rejected\":" << visual->gyro_rejected();
   auto path = write_histograms(cfg->log_dir, kName, "loop", loop.stats(), extra.str());
   if (path) log_line(kName, "info", "histograms: " + *path);
   else log_line(kName, "warn", path.error().message);

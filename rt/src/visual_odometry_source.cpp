@@ -17,7 +17,9 @@ Result<std::unique_ptr<VisualOdometrySource>> VisualOdometrySource::create(std::
   if (!frames) return make_error(ErrorCode::kInvalidArgument, "visual odometry: no frame source");
   auto rect = StereoRectifier::create(calibration);
   if (!rect) return Unexpected<Error>{rect.error()};
-  auto est = StereoVo::create(rect->vo_config(vo));
+  StereoVoConfig config = rect->vo_config(vo);
+  config.R_body_cam = rect->T_body_left().linear();  // the rectified left camera in the body (and IMU) frame
+  auto est = StereoVo::create(config);
   if (!est) return Unexpected<Error>{est.error()};
   if (auto s = est->reset(T_world_body_start * rect->T_body_left()); !s) return Unexpected<Error>{s.error()};
   return std::unique_ptr<VisualOdometrySource>(
@@ -34,6 +36,18 @@ VisualOdometrySource::VisualOdometrySource(std::unique_ptr<StereoFrameSource> fr
   if (!rectifier_.identity()) {
     rect_left_.create(rectifier_.height_px(), rectifier_.width_px(), CV_8UC1);
     rect_right_.create(rectifier_.height_px(), rectifier_.width_px(), CV_8UC1);
+  }
+}
+
+void VisualOdometrySource::add_gyro(std::uint64_t stamp_ns, const double rate_body_radps[3]) noexcept {
+  if (!have_last_ || stamp_ns < first_stamp_ns_) return;
+  const double t_s = static_cast<double>(stamp_ns - first_stamp_ns_) * 1e-9;
+  const Eigen::Vector3d w(rate_body_radps[0], rate_body_radps[1], rate_body_radps[2]);
+  try {
+    if (vo_.add_gyro(t_s, w)) ++gyro_samples_;
+    else ++gyro_rejected_;
+  } catch (const std::exception&) {  // the refusal's message could not be built
+    ++gyro_rejected_;
   }
 }
 

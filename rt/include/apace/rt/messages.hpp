@@ -18,6 +18,8 @@ using Features = apace_msgs_msg_dds__Features_;
 using Odometry = apace_msgs_msg_dds__Odometry_;
 using Landmark = apace_msgs_msg_dds__Landmark_;
 using Landmarks = apace_msgs_msg_dds__Landmarks_;
+using ImuSample = apace_msgs_msg_dds__ImuSample_;
+using Imu = apace_msgs_msg_dds__Imu_;
 using Goal = apace_msgs_msg_dds__Goal_;
 using Trajectory = apace_msgs_msg_dds__Trajectory_;
 using PlannerStatus = apace_msgs_msg_dds__PlannerStatus_;
@@ -33,6 +35,7 @@ inline constexpr std::uint32_t kImageWidthPx = apace_msgs_msg_IMAGE_WIDTH_PX;
 inline constexpr std::uint32_t kImageHeightPx = apace_msgs_msg_IMAGE_HEIGHT_PX;
 inline constexpr std::uint32_t kMaxFeatures = apace_msgs_msg_MAX_FEATURES;
 inline constexpr std::uint32_t kMaxLandmarks = apace_msgs_msg_MAX_LANDMARKS;
+inline constexpr std::uint32_t kMaxImuSamples = apace_msgs_msg_MAX_IMU_SAMPLES;
 inline constexpr std::uint32_t kMaxControlPoints = apace_msgs_msg_MAX_CONTROL_POINTS;
 inline constexpr std::uint32_t kHistogramBuckets = apace_msgs_msg_HISTOGRAM_BUCKETS;
 inline constexpr std::uint8_t kFrameMapEnu = apace_msgs_msg_FRAME_MAP_ENU;
@@ -62,6 +65,9 @@ APACE_RT_MESSAGE(msg::CameraFrames, apace_msgs_msg_dds__CameraFrames_, "rt/apace
 APACE_RT_MESSAGE(msg::Features, apace_msgs_msg_dds__Features_, "rt/apace/vio/features", QosProfile::kSensorData)
 APACE_RT_MESSAGE(msg::Odometry, apace_msgs_msg_dds__Odometry_, "rt/apace/vio/odometry", QosProfile::kSensorData)
 APACE_RT_MESSAGE(msg::Landmarks, apace_msgs_msg_dds__Landmarks_, "rt/apace/vio/landmarks", QosProfile::kSensorData)
+// Reliable, depth 4: every batch reaches a reader that is busy with a frame (a lost batch is
+// a gap in the gyro's rotation).
+APACE_RT_MESSAGE(msg::Imu, apace_msgs_msg_dds__Imu_, "rt/apace/imu", QosProfile::kStatus)
 APACE_RT_MESSAGE(msg::Goal, apace_msgs_msg_dds__Goal_, "rt/apace/goal", QosProfile::kLatchedState)
 APACE_RT_MESSAGE(msg::Trajectory, apace_msgs_msg_dds__Trajectory_, "rt/apace/planner/trajectory", QosProfile::kLatchedState)
 APACE_RT_MESSAGE(msg::PlannerStatus, apace_msgs_msg_dds__PlannerStatus_, "rt/apace/planner/status", QosProfile::kStatus)
@@ -85,6 +91,7 @@ Rejection check(const msg::Trajectory& m) noexcept;
 Rejection check(const msg::Setpoint& m) noexcept;
 Rejection check(const msg::Features& m) noexcept;
 Rejection check(const msg::Landmarks& m) noexcept;
+Rejection check(const msg::Imu& m) noexcept;
 Rejection check(const msg::CameraFrames& m) noexcept;
 Rejection check(const msg::AutopilotStatus& m) noexcept;
 Rejection check(const msg::FlightState& m) noexcept;

@@ -42,6 +42,9 @@ struct VioSettings {
   // prior, no back end) | frame_to_map (neither); see modules/vio/stereo_vo.hpp.
   std::string estimator = "window";
   VioWindowSettings window;
+  // Visual sources: the body rates of rt/apace/imu turn the prediction between frames (the
+  // rotation through a loss included); without samples the constant-rate prediction stays.
+  bool gyro = true;
   bool operator==(const VioSettings&) const = default;
 };
 
@@ -55,6 +58,7 @@ struct SimSettings {
   // Where the setpoints come from: dds (rt/apace/setpoint) or cyphal (the simulated
   // autopilot on setpoint.link.cyphal's interface: apace.SetpointNed in, heartbeats out).
   std::string setpoint_input = "dds";
+  bool imu = true;                   // a simulated IMU (hil/imu_sim) on rt/apace/imu, one sample per vehicle step
   bool operator==(const SimSettings&) const = default;
 };
 

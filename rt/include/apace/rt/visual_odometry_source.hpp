@@ -51,6 +51,13 @@ class VisualOdometrySource final : public OdometrySource {
   std::uint16_t landmark_batches() const noexcept;
   void landmarks(std::uint64_t seq, std::uint32_t snapshot, std::uint16_t batch, msg::Landmarks& out) const noexcept;
 
+  // A gyroscope sample of the body (FLU, the IMU taken as aligned with the body), stamped on
+  // the frames' clock. Samples before the first pair are dropped (its own prediction needs
+  // none); a sample the estimator refuses (not after the previous one) is counted.
+  void add_gyro(std::uint64_t stamp_ns, const double rate_body_radps[3]) noexcept;
+  std::uint64_t gyro_samples() const noexcept { return gyro_samples_; }
+  std::uint64_t gyro_rejected() const noexcept { return gyro_rejected_; }
+
   // Set when the frame source or the estimator failed (the source produces nothing more).
   const Error* error() const noexcept { return failed_ ? &error_ : nullptr; }
   bool finished() const noexcept { return frames_->finished(); }
@@ -78,6 +85,7 @@ class VisualOdometrySource final : public OdometrySource {
   VoFrame last_;
   bool have_last_ = false;
   bool last_measured_ = false;
+  std::uint64_t gyro_samples_ = 0, gyro_rejected_ = 0;
   bool last_has_measurement_cov_ = false;
   Eigen::Matrix3d last_measurement_position_cov_ = Eigen::Matrix3d::Zero();
   Eigen::Isometry3d last_T_world_body_ = Eigen::Isometry3d::Identity();
