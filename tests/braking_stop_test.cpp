@@ -64,7 +64,7 @@ TEST(BrakingStop, AlongTheTrajectoryStopsOnItsPathAtTheBoundedDeceleration) {
   double last_p[3] = {s0.position_m[0], s0.position_m[1], s0.position_m[2]};
   double travelled = 0.0;
   int steps = 0;
-  BrakingSample out;
+  TrajectorySample out;
   while (b.step(kDt, out)) {
     ++steps;
     ASSERT_LT(steps, 1000);
@@ -94,7 +94,7 @@ TEST(BrakingStop, KeepsTheStartOffsetFromThePath) {
   const double start[3] = {s0.position_m[0], s0.position_m[1], s0.position_m[2] + 0.4};
   BrakingStop b(kDecel);
   b.start_along(m, 0.6, start, 0.0);
-  BrakingSample out;
+  TrajectorySample out;
   while (b.step(kDt, out)) EXPECT_NEAR(out.position_m[2], 1.4, 1e-9);
   EXPECT_NEAR(out.position_m[2], 1.4, 1e-9);
 }
@@ -103,7 +103,7 @@ TEST(BrakingStop, StraightOnIsTheConstantDecelerationStop) {
   const double p0[3] = {1.0, 2.0, 1.5}, v0[3] = {1.2, -1.6, 0.0};  // 2 m/s
   BrakingStop b(kDecel);
   b.start_straight(p0, v0, 0.3);
-  BrakingSample out;
+  TrajectorySample out;
   int steps = 0;
   while (b.step(kDt, out)) {
     ++steps;
@@ -124,7 +124,7 @@ TEST(BrakingStop, StandingOrNonFiniteInputStandsAtTheStart) {
   BrakingStop b(kDecel);
   b.start_straight(p0, still, 0.0);
   EXPECT_FALSE(b.moving());
-  BrakingSample out;
+  TrajectorySample out;
   EXPECT_FALSE(b.step(kDt, out));
   EXPECT_EQ(out.position_m[0], 1.0);
   const double nan = std::numeric_limits<double>::quiet_NaN();

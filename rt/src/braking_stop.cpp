@@ -12,13 +12,6 @@ constexpr double kStandingMps = 1e-3;
 
 double norm3(const double v[3]) noexcept { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
-bool finite(const TrajectorySample& s) noexcept {
-  bool ok = std::isfinite(s.yaw_rad) && std::isfinite(s.yaw_rate_radps);
-  for (int d = 0; d < 3; ++d)
-    ok = ok && std::isfinite(s.position_m[d]) && std::isfinite(s.velocity_mps[d]) && std::isfinite(s.acceleration_mps2[d]);
-  return ok;
-}
-
 }  // namespace
 
 void BrakingStop::start_along(const msg::Trajectory& traj, double t_s, const double position_m[3], double yaw_rad) noexcept {
@@ -29,7 +22,7 @@ void BrakingStop::start_along(const msg::Trajectory& traj, double t_s, const dou
   for (int d = 0; d < 3; ++d) offset_[d] = position_m[d] - s.position_m[d], position_[d] = position_m[d];
   yaw_rad_ = s.has_yaw ? s.yaw_rad : yaw_rad;
   along_ = true;
-  moving_ = finite(s) && norm3(s.velocity_mps) > kStandingMps;
+  moving_ = is_finite(s) && norm3(s.velocity_mps) > kStandingMps;
 }
 
 void BrakingStop::start_straight(const double position_m[3], const double velocity_mps[3], double yaw_rad) noexcept {
@@ -39,13 +32,13 @@ void BrakingStop::start_straight(const double position_m[3], const double veloci
   moving_ = norm3(velocity_) > kStandingMps && std::isfinite(norm3(velocity_));
 }
 
-bool BrakingStop::step(double dt_s, BrakingSample& out) noexcept {
+bool BrakingStop::step(double dt_s, TrajectorySample& out) noexcept {
   if (moving_) moving_ = along_ ? step_along(dt_s, out) : step_straight(dt_s, out);
   if (!moving_) stand(out);
   return moving_;
 }
 
-void BrakingStop::stand(BrakingSample& out) noexcept {
+void BrakingStop::stand(TrajectorySample& out) noexcept {
   for (int d = 0; d < 3; ++d) out.position_m[d] = position_[d], out.velocity_mps[d] = 0.0, out.acceleration_mps2[d] = 0.0;
   out.yaw_rad = yaw_rad_;
   out.yaw_rate_radps = 0.0;
@@ -53,15 +46,15 @@ void BrakingStop::stand(BrakingSample& out) noexcept {
 
 // The trajectory's time advances at rate r; r falls by a·dt/|v| so the speed r·|v| falls by a
 // per second. The acceleration feed-forward is d(r·v)/dt = r²·a_traj + r'·v.
-bool BrakingStop::step_along(double dt_s, BrakingSample& out) noexcept {
+bool BrakingStop::step_along(double dt_s, TrajectorySample& out) noexcept {
   const TrajectorySample s0 = sample_trajectory_at(traj_, t_s_);
   const double speed0 = norm3(s0.velocity_mps);
-  if (!finite(s0) || speed0 <= kStandingMps) return false;
+  if (!is_finite(s0) || speed0 <= kStandingMps) return false;
   const double rate = std::fmax(0.0, rate_ - deceleration_mps2_ * dt_s / speed0);
   t_s_ += 0.5 * (rate_ + rate) * dt_s;
   rate_ = rate;
   const TrajectorySample s = sample_trajectory_at(traj_, t_s_);
-  if (!finite(s)) return false;
+  if (!is_finite(s)) return false;
   for (int d = 0; d < 3; ++d) position_[d] = s.position_m[d] + offset_[d];
   if (s.has_yaw) yaw_rad_ = s.yaw_rad;
   const double speed = norm3(s.velocity_mps);
@@ -76,7 +69,7 @@ bool BrakingStop::step_along(double dt_s, BrakingSample& out) noexcept {
   return true;
 }
 
-bool BrakingStop::step_straight(double dt_s, BrakingSample& out) noexcept {
+bool BrakingStop::step_straight(double dt_s, TrajectorySample& out) noexcept {
   const double speed = norm3(velocity_);
   const double next = std::fmax(0.0, speed - deceleration_mps2_ * dt_s);
   const double scale = next / speed;

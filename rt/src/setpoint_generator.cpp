@@ -40,7 +40,7 @@ void SetpointGenerator::hold(msg::Setpoint& out, msg::SetpointMode mode, double 
     start_braking();
   }
   following_ = false;
-  BrakingSample b;
+  TrajectorySample b;
   braking_.step(dt, b);
   for (int d = 0; d < 3; ++d) {
     out.position_m[d] = b.position_m[d];
@@ -86,11 +86,7 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
     return true;
   }
   const TrajectorySample s = sample_trajectory(traj_, now_ns);
-  bool finite = std::isfinite(s.yaw_rad) && std::isfinite(s.yaw_rate_radps);
-  for (int d = 0; d < 3; ++d)
-    finite = finite && std::isfinite(s.position_m[d]) && std::isfinite(s.velocity_mps[d]) &&
-             std::isfinite(s.acceleration_mps2[d]);
-  if (!finite) {
+  if (!is_finite(s)) {
     reason_ = HoldReason::kNonFinite;
     ++counters_.held_nonfinite;
     hold(out, msg::SetpointMode::kHolding, dt);

@@ -1,6 +1,7 @@
 #include "apace/rt/trajectory_sampler.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "apace/bspline/uniform_bspline.hpp"
 
@@ -52,6 +53,13 @@ TrajectorySample sample_trajectory(const msg::Trajectory& m, std::uint64_t now_n
   const double t_s = now_ns >= m.start_time_ns ? static_cast<double>(now_ns - m.start_time_ns) * 1e-9
                                                : -static_cast<double>(m.start_time_ns - now_ns) * 1e-9;
   return sample_trajectory_at(m, t_s);
+}
+
+bool is_finite(const TrajectorySample& s) noexcept {
+  bool ok = std::isfinite(s.yaw_rad) && std::isfinite(s.yaw_rate_radps);
+  for (int d = 0; d < 3; ++d)
+    ok = ok && std::isfinite(s.position_m[d]) && std::isfinite(s.velocity_mps[d]) && std::isfinite(s.acceleration_mps2[d]);
+  return ok;
 }
 
 }  // namespace apace::rt

@@ -298,8 +298,8 @@ BackEndJob StereoVo::make_job(const cv::Mat& left, const cv::Mat& right) const {
 // A result that moves the keyframe by more than the prior's frame gate is not applied (a
 // window gone wrong must not teleport the estimate); the window is emptied. Otherwise the
 // current pose and the prior follow the keyframe's correction, the live map points move to
-// their refined positions and the others with the correction; with `cull` (the keyframe is this frame), tracks the window
-// does not explain are dropped.
+// their refined positions and the others with the correction; with `cull` (the keyframe is
+// this frame), tracks the window does not explain are dropped.
 bool StereoVo::apply(const BackEndResult& r, bool cull) {
   if (!r.usable || r.epoch != epoch_) return false;
   const Eigen::Isometry3d delta = r.T_after * r.T_before.inverse();

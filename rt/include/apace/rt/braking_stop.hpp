@@ -8,16 +8,9 @@
 #include <cstdint>
 
 #include "apace/rt/messages.hpp"
+#include "apace/rt/trajectory_sampler.hpp"
 
 namespace apace::rt {
-
-struct BrakingSample {
-  double position_m[3] = {0, 0, 0};
-  double velocity_mps[3] = {0, 0, 0};
-  double acceleration_mps2[3] = {0, 0, 0};
-  double yaw_rad = 0.0;
-  double yaw_rate_radps = 0.0;
-};
 
 class BrakingStop {
  public:
@@ -30,14 +23,15 @@ class BrakingStop {
   void start_straight(const double position_m[3], const double velocity_mps[3], double yaw_rad) noexcept;
   // The setpoint dt_s later. Returns false once the stream stands (out: the stop point at
   // rest), and from then on; a non-finite sample also ends the braking at the last point.
-  bool step(double dt_s, BrakingSample& out) noexcept;
+  // Of `out`, the kinematics and yaw are set (has_yaw, t_s and finished are left alone).
+  bool step(double dt_s, TrajectorySample& out) noexcept;
   bool moving() const noexcept { return moving_; }
   void cancel() noexcept { moving_ = false; }
 
  private:
-  bool step_along(double dt_s, BrakingSample& out) noexcept;
-  bool step_straight(double dt_s, BrakingSample& out) noexcept;
-  void stand(BrakingSample& out) noexcept;
+  bool step_along(double dt_s, TrajectorySample& out) noexcept;
+  bool step_straight(double dt_s, TrajectorySample& out) noexcept;
+  void stand(TrajectorySample& out) noexcept;
 
   double deceleration_mps2_;
   bool moving_ = false;

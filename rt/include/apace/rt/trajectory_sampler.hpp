@@ -20,6 +20,8 @@ struct TrajectorySample {
 };
 
 double trajectory_duration_s(const msg::Trajectory& m) noexcept;
+// Every number of the sample is finite (a trajectory that slipped past check() with a NaN).
+bool is_finite(const TrajectorySample& s) noexcept;
 // m must have passed check(). Before the start the start state is returned; after the end
 // the end position with zero velocity and acceleration.
 TrajectorySample sample_trajectory(const msg::Trajectory& m, std::uint64_t now_ns) noexcept;
