@@ -26,7 +26,7 @@ find_package(NLopt REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 # Renderer (hil/) and visual odometry (modules/vio); both are skipped when OpenCV is missing.
-find_package(OpenCV 4 QUIET COMPONENTS core imgproc video calib3d features2d imgcodecs videoio)
+find_package(OpenCV 4 QUIET COMPONENTS core imgproc video calib3d features2d imgcodecs)
 if(NOT OpenCV_FOUND)
   message(STATUS "OpenCV not found: modules/vio, hil/ and apace-eval are not built (scripts/install-deps)")
 endif()

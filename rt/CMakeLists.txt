@@ -21,7 +21,8 @@ target_link_libraries(apace_msgs PRIVATE apace_msgs_idl PUBLIC CycloneDDS::ddsc)
 target_include_directories(apace_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 
 # Transport and runtime: DDS wrappers, QoS table, RouDi probe, syscalls, scheduling, loops.
-apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.cpp
+apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.cpp src/v4l2_syscalls.cpp
+  src/v4l2_capture.cpp
   src/histogram.cpp src/periodic_loop.cpp src/schedule.cpp src/messages.cpp
   src/trajectory_sampler.cpp src/braking_stop.cpp src/setpoint_generator.cpp src/flight_state.cpp
   DEPS apace_msgs apace::bspline apace::core Threads::Threads)
@@ -36,7 +37,7 @@ apace_library(rt_processes SOURCES src/process_config.cpp src/process_common.cpp
 # on stereo pairs from DDS, a directory or a V4L2 camera). The only rt/ library that uses
 # OpenCV (through modules/vio); without OpenCV apace-vio is not built.
 if(TARGET apace_vio)
-  apace_library(rt_vio SOURCES src/stereo_frame_source.cpp src/visual_odometry_source.cpp src/vio_process.cpp
+  apace_library(rt_vio SOURCES src/stereo_frame_source.cpp src/v4l2_frame_source.cpp src/visual_odometry_source.cpp src/vio_process.cpp
     DEPS apace::rt_processes apace::vio ${OpenCV_LIBS})
 else()
   message(WARNING "rt/: OpenCV not found: apace-vio (visual odometry) is not built")

@@ -19,6 +19,7 @@
 #include "apace/rt/visual_odometry_source.hpp"
 #include "apace/scenario/scenario.hpp"
 #include "apace/vio/camera_calibration.hpp"
+#include "support/emulated_v4l2_device.hpp"
 #include "support/raw_stereo.hpp"
 
 namespace apace::rt {
@@ -392,7 +393,14 @@ class ScriptedSource final : public StereoFrameSource {
   std::size_t i_ = 0;
 };
 
-TEST(VisualOdometrySource, SkipsPairsThatAreNotNewer) {
+// A rendered pair of a small richly textured room, from its start pose.
+struct RenderedPair {
+  StereoCalibration cal;
+  Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+  cv::Mat left, right;
+};
+RenderedPair render_textured_box() {
+  RenderedPair p;
   auto scenario = parse_scenario(R"(version: 1
 name: textured_box
 world: {min_m: [-3.0, -3.0, 0.0], max_m: [3.0, 3.0, 3.0], resolution_m: 0.1, walls_texture: rich}
@@ -403,20 +411,31 @@ goal: {position_m: [1.0, 0.0, 1.3]}
 limits: {v_max_mps: 1.0, a_max_mps2: 1.0, yaw_rate_max_radps: 1.0}
 camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz: 20.0, depth_m: 5.0}
 )", "textured_box", "");
-  ASSERT_TRUE(scenario) << scenario.error().message;
+  EXPECT_TRUE(scenario) << scenario.error().message;
   auto cal = load_stereo_calibration(kCalibration);
-  ASSERT_TRUE(cal);
+  EXPECT_TRUE(cal);
+  if (!scenario || !cal) return p;
+  p.cal = *cal;
   auto renderer = Renderer::create(*scenario, PinholeCamera::from_spec(scenario->camera), RenderConfig{});
-  ASSERT_TRUE(renderer);
-  Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
-  T_wb.translation() = scenario->start_position_m;
-  cv::Mat left, right;
-  ASSERT_TRUE(renderer->render(T_wb * cal->T_body_left, nullptr, &left, nullptr));
-  ASSERT_TRUE(renderer->render(T_wb * cal->T_body_right(), nullptr, &right, nullptr));
+  EXPECT_TRUE(renderer);
+  if (!renderer) return p;
+  p.T_wb.translation() = scenario->start_position_m;
+  EXPECT_TRUE(renderer->render(p.T_wb * cal->T_body_left, nullptr, &p.left, nullptr));
+  EXPECT_TRUE(renderer->render(p.T_wb * cal->T_body_right(), nullptr, &p.right, nullptr));
+  return p;
+}
+
+TEST(VisualOdometrySource, SkipsPairsThatAreNotNewer) {
+  const RenderedPair p = render_textured_box();
+  ASSERT_FALSE(p.left.empty());
+  const auto& cal = p.cal;
+  const auto& T_wb = p.T_wb;
+  const auto& left = p.left;
+  const auto& right = p.right;
   const std::uint64_t s = 1'000'000'000ull;
   auto vo = VisualOdometrySource::create(std::make_unique<ScriptedSource>(left, right, std::vector<std::uint64_t>{
                                                                               2 * s, 2 * s, s, 3 * s}),
-                                         *cal, T_wb);
+                                         cal, T_wb);
   ASSERT_TRUE(vo) << vo.error().message;
   msg::Odometry odom{};
   int published = 0;
@@ -427,6 +446,63 @@ camera: {hfov_deg: 86.0, vfov_deg: 57.0, width_px: 640, height_px: 480, rate_hz:
   EXPECT_EQ(odom.header.stamp_ns, 3 * s);
   EXPECT_EQ(odom.estimator_state, static_cast<std::uint8_t>(msg::EstimatorState::kTracking));
   EXPECT_NEAR(odom.position_m[0], -1.0, 1e-3);
+}
+
+// A camera that goes away mid-flight (ENODEV through the V4L2 seam): the estimator publishes
+// its last estimate flagged lost, with a growing position variance and no tracks, and takes the
+// camera back when it returns.
+TEST(VisualOdometrySource, SaysLostWhileTheCameraIsGone) {
+  const RenderedPair p = render_textured_box();
+  ASSERT_FALSE(p.left.empty());
+  test::EmulatedV4l2Device dev(2 * 640, 480, V4L2_PIX_FMT_GREY);
+  auto push = [&](std::uint64_t stamp_ns) {
+    test::EmulatedV4l2Device::Frame f;
+    cv::Mat sbs;
+    cv::hconcat(p.left, p.right, sbs);
+    f.bytes.assign(sbs.data, sbs.data + sbs.total());
+    f.stamp_ns = stamp_ns;
+    dev.push(std::move(f));
+  };
+  auto frames = make_v4l2_source("/dev/video-emulated", 640, 480, dev, 0.5);
+  ASSERT_TRUE(frames) << frames.error().message;
+  auto vo = VisualOdometrySource::create(std::move(*frames), p.cal, p.T_wb);
+  ASSERT_TRUE(vo) << vo.error().message;
+  VisualOdometrySource& src = **vo;
+  const std::uint64_t ms = 1'000'000ull;
+  msg::Odometry odom{};
+  msg::Features feats{};
+  push(1000 * ms), push(1050 * ms);
+  ASSERT_TRUE(src.estimate(1000 * ms, odom));
+  ASSERT_TRUE(src.estimate(1050 * ms, odom));
+  EXPECT_EQ(odom.estimator_state, static_cast<std::uint8_t>(msg::EstimatorState::kTracking));
+  const double tracked_var = odom.pose_covariance[0];
+  dev.unplug();
+  double last_var = tracked_var;
+  for (std::uint64_t t = 1100; t <= 1300; t += 50) {
+    ASSERT_TRUE(src.estimate(t * ms, odom)) << "t " << t << " ms";
+    EXPECT_EQ(check(odom), Rejection::kNone);
+    EXPECT_EQ(odom.estimator_state, static_cast<std::uint8_t>(msg::EstimatorState::kLost));
+    EXPECT_EQ(odom.header.stamp_ns, t * ms);
+    EXPECT_NEAR(odom.position_m[0], -1.0, 1e-3);
+    EXPECT_EQ(odom.velocity_mps[0], 0.0);
+    EXPECT_GT(odom.pose_covariance[0], last_var);
+    last_var = odom.pose_covariance[0];
+    src.features(1, feats);
+    EXPECT_EQ(feats.count, 0u);
+    EXPECT_EQ(src.landmark_batches(), 0);
+  }
+  EXPECT_EQ(src.error(), nullptr);
+  EXPECT_TRUE(src.frame_source().device_lost());
+  dev.plug();
+  push(1700 * ms);
+  ASSERT_TRUE(src.estimate(1700 * ms, odom));
+  EXPECT_FALSE(src.frame_source().device_lost());
+  EXPECT_EQ(src.frame_source().device_counters().reopens, 1u);
+  EXPECT_EQ(odom.header.stamp_ns, 1700 * ms);
+  EXPECT_NE(odom.estimator_state, static_cast<std::uint8_t>(msg::EstimatorState::kLost));
+  EXPECT_NEAR(odom.position_m[0], -1.0, 1e-2);
+  src.features(2, feats);
+  EXPECT_GT(feats.count, 20u);
 }
 
 }  // namespace

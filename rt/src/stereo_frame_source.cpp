@@ -8,11 +8,8 @@
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "apace/rt/messages.hpp"
-#include "apace/rt/periodic_loop.hpp"
 
 namespace apace::rt {
 
@@ -88,33 +85,6 @@ class DirectorySource final : public StereoFrameSource {
   int w_, h_;
 };
 
-class V4l2Source final : public StereoFrameSource {
- public:
-  V4l2Source(cv::VideoCapture cap, std::string device, int w, int h) : cap_(std::move(cap)), device_(std::move(device)), w_(w), h_(h) {}
-  Result<bool> next(std::uint64_t, StereoFrame& out) override {
-    // Blocks until the device delivers the next frame (at most a frame period).
-    if (!cap_.read(raw_) || raw_.empty()) return make_error(ErrorCode::kIoError, "v4l2: " + device_ + ": read failed");
-    const std::uint64_t stamp = monotonic_ns();
-    if (raw_.channels() == 3) cv::cvtColor(raw_, grey_, cv::COLOR_BGR2GRAY);
-    else if (raw_.channels() == 1) grey_ = raw_;
-    else return make_error(ErrorCode::kInvalidArgument, "v4l2: " + device_ + ": unsupported pixel format");
-    if (grey_.cols != 2 * w_ || grey_.rows != h_)
-      return make_error(ErrorCode::kInvalidArgument, "v4l2: " + device_ + ": frame is " + std::to_string(grey_.cols) + "x" +
-                                                         std::to_string(grey_.rows) + ", expected a side-by-side pair of " +
-                                                         std::to_string(2 * w_) + "x" + std::to_string(h_));
-    out.left = grey_(cv::Rect(0, 0, w_, h_)).clone();
-    out.right = grey_(cv::Rect(w_, 0, w_, h_)).clone();
-    out.stamp_ns = stamp;
-    return true;
-  }
-
- private:
-  cv::VideoCapture cap_;
-  std::string device_;
-  cv::Mat raw_, grey_;
-  int w_, h_;
-};
-
 }  // namespace
 
 Result<std::unique_ptr<StereoFrameSource>> make_camera_topic_source(const Participant& participant, int width_px,
@@ -159,23 +129,6 @@ Result<std::unique_ptr<StereoFrameSource>> make_directory_source(const std::stri
     if (!std::filesystem::is_directory(root / side))
       return make_error(ErrorCode::kIoError, "directory: " + (root / side).string() + " is not a folder");
   return std::unique_ptr<StereoFrameSource>(std::make_unique<DirectorySource>(root, std::move(entries), width_px, height_px));
-}
-
-Result<std::unique_ptr<StereoFrameSource>> make_v4l2_source(const std::string& device, int width_px, int height_px) {
-  std::error_code ec;
-  if (!std::filesystem::exists(device, ec))
-    return make_error(ErrorCode::kIoError, "v4l2: cannot open camera " + device + ": no such device");
-  cv::VideoCapture cap;
-  bool opened = false;
-  try {
-    opened = cap.open(device, cv::CAP_V4L2) && cap.isOpened();
-  } catch (const cv::Exception& e) {
-    return make_error(ErrorCode::kIoError, "v4l2: cannot open camera " + device + ": " + e.what());
-  }
-  if (!opened) return make_error(ErrorCode::kIoError, "v4l2: cannot open camera " + device + ": not a V4L2 capture device");
-  cap.set(cv::CAP_PROP_FRAME_WIDTH, 2.0 * width_px);
-  cap.set(cv::CAP_PROP_FRAME_HEIGHT, height_px);
-  return std::unique_ptr<StereoFrameSource>(std::make_unique<V4l2Source>(std::move(cap), device, width_px, height_px));
 }
 
 }  // namespace apace::rt

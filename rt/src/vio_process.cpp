@@ -8,6 +8,7 @@
 //                 one odometry and one features sample per processed pair; the loop looks
 //                 at the frame source at vio.rate_hz and, on camera_topic, also the moment
 //                 a pair arrives (ClockedLoop::wake_on)
+// A V4L2 camera that goes away is reopened every second; meanwhile the odometry says lost.
 // With vio.gyro, the body rates of rt/apace/imu (every batch, before each pair) turn the
 // visual odometry's prediction. The map frame is the scenario's: the estimate starts from
 // its start pose.
@@ -117,6 +118,7 @@ int run_vio(const CommonOptions& options) {
   std::uint64_t dds_errors = 0, status_seq = 0, feat_seq = 0, lm_seq = 0, tick = 0;
   std::uint32_t lm_snapshot = 0;
   int exit_code = 0;
+  bool camera_down = false;
 
   // Lockstep: the simulated source, or camera_topic frames (the loop waits on the camera
   // reader); a directory or a V4L2 camera keeps its own time.
@@ -165,6 +167,12 @@ int run_vio(const CommonOptions& options) {
         }
       }
     }
+    if (visual && visual->frame_source().device_lost() != camera_down) {  // rare: a log line is affordable
+      camera_down = !camera_down;
+      log_line(kName, camera_down ? "error" : "info",
+               camera_down ? "camera " + cfg->vio.device + " went away: odometry says lost until it is back (reopened every 1 s)"
+                           : "camera " + cfg->vio.device + " is back");
+    }
     if (visual && (visual->error() || visual->finished())) {
       done.store(true, std::memory_order_relaxed);
       return;
@@ -204,7 +212,10 @@ int run_vio(const CommonOptions& options) {
     extra << ",\"frames\":" << visual->frames() << ",\"lost_frames\":" << visual->lost_frames()
           << ",\"rejected_frames\":" << visual->rejected_frames() << ",\"landmark_sets\":" << lm_snapshot
           << ",\"imu_batches\":" << imu_rx.accepted << ",\"imu_rejected\":" << imu_rx.rejected()
-          << ",\"gyro_samples\":" << visual->gyro_samples() << ",\"gyro_rejected\":" << visual->gyro_rejected();
+          << ",\"gyro_samples\":" << visual->gyro_samples() << ",\"gyro_rejected\":" << visual->gyro_rejected()
+          << ",\"camera_read_errors\":" << visual->frame_source().device_counters().read_errors
+          << ",\"camera_losses\":" << visual->frame_source().device_counters().device_losses
+          << ",\"camera_reopens\":" << visual->frame_source().device_counters().reopens;
   auto path = write_histograms(cfg->log_dir, kName, "loop", loop.stats(), extra.str());
   if (path) log_line(kName, "info", "histograms: " + *path);
   else log_line(kName, "warn", path.error().message);

@@ -59,12 +59,34 @@ bool VisualOdometrySource::estimate(std::uint64_t now_ns, msg::Odometry& out) no
       failed_ = true, error_ = r.error();
       return false;
     }
-    if (!*r) return false;
+    if (!*r) return frames_->device_lost() && publish_camera_down(now_ns, out);
     return process(out);
   } catch (const std::exception& e) {  // OpenCV or allocation failure: this source stops, the process reports it
     failed_ = true, error_ = Error{ErrorCode::kIoError, std::string("visual odometry: ") + e.what()};
     return false;
   }
+}
+
+// The last estimate, flagged lost, its position uncertainty grown by the nominal velocity over
+// the time since: consumers see that the estimator has nothing, not a silent gap.
+bool VisualOdometrySource::publish_camera_down(std::uint64_t now_ns, msg::Odometry& out) noexcept {
+  if (!have_last_ || now_ns <= last_stamp_ns_) return false;
+  camera_down_ = true;
+  const Eigen::Quaterniond q = Eigen::Quaterniond(last_T_world_body_.linear()).normalized();
+  out = msg::Odometry{};
+  stamp(out.header, msg::kFrameMapEnu, ++seq_, now_ns);
+  for (int d = 0; d < 3; ++d) out.position_m[d] = last_T_world_body_.translation()[d];
+  out.orientation_xyzw[0] = q.x(), out.orientation_xyzw[1] = q.y(), out.orientation_xyzw[2] = q.z(), out.orientation_xyzw[3] = q.w();
+  const double age_s = static_cast<double>(now_ns - last_stamp_ns_) * 1e-9;
+  std::copy(std::begin(last_pose_covariance_), std::end(last_pose_covariance_), std::begin(out.pose_covariance));
+  for (int d = 0; d < 3; ++d) {
+    out.pose_covariance[7 * d] += kNominalVelocityVar_m2ps2 * age_s * age_s;
+    out.velocity_covariance[4 * d] = kNominalVelocityVar_m2ps2;
+  }
+  out.reset_counter = last_.reset_counter;
+  out.estimator_state = static_cast<std::uint8_t>(msg::EstimatorState::kLost);
+  out.source = static_cast<std::uint8_t>(msg::OdometrySource::kVisualOdometry);
+  return check(out) == Rejection::kNone;
 }
 
 bool VisualOdometrySource::process(msg::Odometry& out) {
@@ -127,6 +149,8 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
   if (last_has_measurement_cov_) last_measurement_position_cov_ = body_position_cov(*fr, fr->measurement_covariance);
   last_ = std::move(*fr);
   have_last_ = true;
+  camera_down_ = false;
+  std::copy(std::begin(out.pose_covariance), std::end(out.pose_covariance), std::begin(last_pose_covariance_));
   last_measured_ = measured;
   last_T_world_body_ = T_wb;
   last_stamp_ns_ = frame_.stamp_ns;
@@ -149,7 +173,7 @@ void VisualOdometrySource::fill_covariances(const VoFrame& fr, bool measured, do
 }
 
 std::uint16_t VisualOdometrySource::landmark_batches() const noexcept {
-  if (!have_last_ || !last_.landmarks_updated) return 0;
+  if (!have_last_ || camera_down_ || !last_.landmarks_updated) return 0;
   const std::size_t n = (last_.landmarks.size() + msg::kMaxLandmarks - 1) / msg::kMaxLandmarks;
   return static_cast<std::uint16_t>(std::clamp<std::size_t>(n, 1, kMaxLandmarkBatches));
 }
@@ -178,7 +202,7 @@ void VisualOdometrySource::features(std::uint64_t seq, msg::Features& out) const
   stamp(out.header, msg::kFrameCameraLeft, seq, last_stamp_ns_);
   out.image_stamp_ns = last_stamp_ns_;
   out.count = 0;
-  if (!have_last_) return;
+  if (!have_last_ || camera_down_) return;
   const Eigen::Isometry3d T_cam_world = last_.T_world_cam.inverse();
   const double fb = rectifier_.fx() * rectifier_.baseline_m();
   for (const VoTrack& t : last_.tracks) {

@@ -19,6 +19,9 @@
 // source = visual_odometry, reset_counter and pose covariance from StereoVo (carried from the
 // left camera to the body), and a velocity covariance from the two measurements the velocity
 // differences ((P1 + P2) / dt^2 of their PnP position covariances; nominal after a gap).
+// While the camera is down (a V4L2 device that went away: StereoFrameSource::device_lost()),
+// every call publishes the last estimate flagged lost (state kLost, zero velocity, position
+// variance grown by the nominal velocity over the time since), and no features or landmarks.
 // Features_: the live tracks of the last pair (left pixel, disparity from the map point's depth).
 // Landmarks_: after a keyframe, StereoVo's landmarks in at most kMaxLandmarkBatches batches.
 // Not real-time code: StereoVo allocates per frame; the loop that calls it is not hard real-time.
@@ -72,6 +75,7 @@ class VisualOdometrySource final : public OdometrySource {
   VisualOdometrySource(std::unique_ptr<StereoFrameSource> frames, StereoVo vo, StereoRectifier rectifier,
                        const Eigen::Isometry3d& T_world_body_start);
   bool process(msg::Odometry& out);
+  bool publish_camera_down(std::uint64_t now_ns, msg::Odometry& out) noexcept;
   Eigen::Matrix3d body_position_cov(const VoFrame& fr, const PoseCovariance& camera) const;
   void fill_covariances(const VoFrame& fr, bool measured, double dt, msg::Odometry& out) const;
 
@@ -85,6 +89,8 @@ class VisualOdometrySource final : public OdometrySource {
   VoFrame last_;
   bool have_last_ = false;
   bool last_measured_ = false;
+  bool camera_down_ = false;  // the last odometry said so: no tracks to publish
+  double last_pose_covariance_[36] = {};
   std::uint64_t gyro_samples_ = 0, gyro_rejected_ = 0;
   bool last_has_measurement_cov_ = false;
   Eigen::Matrix3d last_measurement_position_cov_ = Eigen::Matrix3d::Zero();
