@@ -4,7 +4,8 @@
 // -> rt/apace/setpoint -> apace-sim. A goal from apace-goal; checked: the odometry is visual
 // odometry and tracking, stays within kMaxErrorM of the simulator's ground truth (matched by
 // image stamp) for the whole flight window, and the setpoints and the true vehicle move
-// towards the goal. Textured room (rich walls) so tracking never depends on luck; 15 Hz
+// towards the goal, with bad IMU batches (NaN, out of range, wrong version, stale, from the
+// future) sent beside the simulator's and refused. Textured room (rich walls) so tracking never depends on luck; 15 Hz
 // camera to keep the CPU use modest (two renders + one VO step per frame); 0.6 m/s so the
 // motion between the pairs the VO gets stays small when a loaded machine makes it skip some.
 #include <gtest/gtest.h>
@@ -59,6 +60,56 @@ std::string write_hil_config(ProcessHarness& h, std::uint32_t domain, const std:
   return path;
 }
 
+// Bad Imu_ batches on rt/apace/imu beside the simulator's good ones, by kind in turn: NaN
+// rates, rates beyond any gyro's range, a wrong version (refused by the receiver check), and
+// samples a second old or ten seconds ahead (valid messages the estimator refuses).
+class BadImuSender {
+ public:
+  static constexpr std::uint32_t kSamples = 4;
+  explicit BadImuSender(std::uint32_t domain) {
+    auto p = Participant::create({domain, udp_config()});
+    if (!p) {
+      ADD_FAILURE() << p.error().message;
+      return;
+    }
+    p_ = std::move(*p);
+    topic_ = must(Topic<msg::Imu>::create(p_));
+    writer_ = must(Writer<msg::Imu>::create(p_, topic_));
+  }
+  void send() {
+    const int kind = sent_++ % 5;
+    msg::Imu m{};
+    const std::uint64_t now = monotonic_ns();
+    const std::uint64_t t0 = kind == 3 ? now - 1'000'000'000ull : kind == 4 ? now + 10'000'000'000ull : now;
+    m.count = kSamples;
+    for (std::uint32_t i = 0; i < kSamples; ++i) {
+      m.samples[i].stamp_ns = t0 + 2'000'000ull * i;
+      m.samples[i].linear_acceleration_mps2[2] = 9.81;
+      m.samples[i].angular_velocity_radps[2] = kind == 0 ? std::nan("") : kind == 1 ? 100.0 : 0.5;
+    }
+    stamp(m.header, msg::kFrameBodyFlu, static_cast<std::uint64_t>(sent_), m.samples[kSamples - 1].stamp_ns);
+    if (kind == 2) m.header.version = static_cast<std::uint16_t>(msg::kVersion + 1);
+    if (kind >= 3) estimator_refusable_ += kSamples;
+    EXPECT_TRUE(writer_.write(m));
+  }
+  int sent() const { return sent_; }
+  std::uint64_t estimator_refusable() const { return estimator_refusable_; }
+
+ private:
+  Participant p_;
+  Topic<msg::Imu> topic_;
+  Writer<msg::Imu> writer_;
+  int sent_ = 0;
+  std::uint64_t estimator_refusable_ = 0;
+};
+
+// The value of "key": in a process's stop line (-1 when absent).
+long long stop_line_count(const std::string& log, const std::string& key) {
+  const auto at = log.rfind("\"" + key + "\":");
+  if (at == std::string::npos) return -1;
+  return std::atoll(log.c_str() + at + key.size() + 3);
+}
+
 double distance_to(const double p[3], double x, double y, double z) {
   return std::sqrt((p[0] - x) * (p[0] - x) + (p[1] - y) * (p[1] - y) + (p[2] - z) * (p[2] - z));
 }
@@ -93,7 +144,11 @@ TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
   ASSERT_EQ(h.stop(g), 0) << h.all_logs();
 
   const std::size_t odom_from = w.odom.size(), sp_from = w.setpoints.size(), truth_from = w.truth.size();
-  w.wait_for([] { return false; }, kFlightWindowS);
+  BadImuSender bad_imu(domain);
+  for (int i = 0; i < static_cast<int>(kFlightWindowS / 0.05); ++i) {
+    bad_imu.send();
+    w.wait_for([] { return false; }, 0.05);
+  }
   // Half the 15 Hz camera as estimates; a sanitizer build's VO runs slower (ASan -O1: 6 Hz
   // measured at load 1-2), so there the rate asked is divided by the time scale and the
   // estimates' quality is still judged below.
@@ -138,6 +193,18 @@ TEST(HilLoop, SimVioPlannerSetpointClosesTheLoop) {
   std::printf("hil loop: %d frames compared, max |VO - truth| %.3f m, setpoint %.2f -> %.2f m from the goal\n", compared,
               max_err, start_to_goal, sp_to_goal);
   for (pid_t pid : {setpoint, planner, vio, sim}) EXPECT_EQ(h.stop(pid), 0) << h.all_logs();
+  // The bad IMU batches were refused and counted (the DDS history of depth 4 may drop some
+  // before apace-vio takes them), and none of the simulator's samples was refused with them:
+  // a batch from the future, once taken, would have refused every true sample for 10 s.
+  const std::string vio_log = h.log_of(vio);
+  EXPECT_GT(stop_line_count(vio_log, "imu_rejected"), 0) << vio_log;
+  EXPECT_GT(stop_line_count(vio_log, "gyro_rejected"), 0) << vio_log;
+  EXPECT_LE(stop_line_count(vio_log, "gyro_rejected"), static_cast<long long>(bad_imu.estimator_refusable())) << vio_log;
+  EXPECT_GT(stop_line_count(vio_log, "gyro_samples"), 1000) << vio_log;
+  std::printf("bad imu: %d batches sent, %lld refused by the check, %lld samples refused by the estimator (of %llu "
+              "refusable), %lld taken\n",
+              bad_imu.sent(), stop_line_count(vio_log, "imu_rejected"), stop_line_count(vio_log, "gyro_rejected"),
+              static_cast<unsigned long long>(bad_imu.estimator_refusable()), stop_line_count(vio_log, "gyro_samples"));
 }
 
 // apace-launch with launch.sim: the simulator starts first and stops cleanly with the rest.

@@ -167,6 +167,16 @@ TEST(RtMessages, ChecksRejectVersionNaNAndRange) {
   imu.header.frame = msg::kFrameMapEnu;  // the body's rates only
   EXPECT_EQ(check(imu), Rejection::kRange);
   imu.header.frame = msg::kFrameBodyFlu;
+  imu.samples[1].angular_velocity_radps[2] = -41.0;  // beyond any gyro's range
+  EXPECT_EQ(check(imu), Rejection::kRange);
+  imu.samples[1].angular_velocity_radps[2] = -39.0;
+  imu.samples[0].linear_acceleration_mps2[0] = 321.0;  // beyond 32 g
+  EXPECT_EQ(check(imu), Rejection::kRange);
+  imu.samples[0].linear_acceleration_mps2[0] = 0.0;
+  EXPECT_EQ(check(imu), Rejection::kNone);
+  imu.samples[0].stamp_ns = 0;
+  EXPECT_EQ(check(imu), Rejection::kRange);
+  imu.samples[0].stamp_ns = 2;
   imu.count = msg::kMaxImuSamples + 1;
   EXPECT_EQ(check(imu), Rejection::kRange);
 

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -113,6 +114,7 @@ class ProcessHarness {
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) return -1;
     children_.push_back({pid, log, false, 0});
+    logs_[pid] = log;
     return pid;
   }
 
@@ -155,10 +157,10 @@ class ProcessHarness {
     return false;
   }
 
+  // Also after stop(): a stopped process's stop line is in its log.
   std::string log_of(pid_t pid) const {
-    for (const auto& c : children_)
-      if (c.pid == pid) return read(c.log);
-    return "";
+    const auto it = logs_.find(pid);
+    return it == logs_.end() ? "" : read(it->second);
   }
   // Every log written so far (for failure messages).
   std::string all_logs() const {
@@ -183,6 +185,7 @@ class ProcessHarness {
   };
   std::filesystem::path dir_;
   std::vector<Child> children_;
+  std::map<pid_t, std::string> logs_;
   int starts_ = 0;
 };
 

@@ -448,6 +448,28 @@ TEST(VisualOdometrySource, SkipsPairsThatAreNotNewer) {
   EXPECT_NEAR(odom.position_m[0], -1.0, 1e-3);
 }
 
+// Gyro samples from before the first pair are dropped; one from the future (a bad clock) is
+// refused and counted, so the true samples after it are still taken.
+TEST(VisualOdometrySource, RefusesGyroSamplesFromTheFuture) {
+  const RenderedPair p = render_textured_box();
+  ASSERT_FALSE(p.left.empty());
+  const std::uint64_t s = 1'000'000'000ull;
+  auto vo = VisualOdometrySource::create(
+      std::make_unique<ScriptedSource>(p.left, p.right, std::vector<std::uint64_t>{2 * s}), p.cal, p.T_wb);
+  ASSERT_TRUE(vo) << vo.error().message;
+  const double w[3] = {0.0, 0.0, 0.1};
+  (*vo)->add_gyro(s, w, s);
+  EXPECT_EQ((*vo)->gyro_samples() + (*vo)->gyro_rejected(), 0u);
+  msg::Odometry odom{};
+  ASSERT_TRUE((*vo)->estimate(2 * s, odom));
+  (*vo)->add_gyro(12 * s, w, 2 * s + s / 100);
+  EXPECT_EQ((*vo)->gyro_rejected(), 1u);
+  (*vo)->add_gyro(2 * s + s / 100, w, 2 * s + s / 100);
+  (*vo)->add_gyro(2 * s + s / 50, w, 2 * s + s / 50);
+  EXPECT_EQ((*vo)->gyro_samples(), 2u);
+  EXPECT_EQ((*vo)->gyro_rejected(), 1u);
+}
+
 // A camera that goes away mid-flight (ENODEV through the V4L2 seam): the estimator publishes
 // its last estimate flagged lost, with a growing position variance and no tracks, and takes the
 // camera back when it returns.

@@ -103,7 +103,11 @@ Rejection check(const msg::Imu& m) noexcept {
   for (std::uint32_t i = 0; i < m.count; ++i) {
     const auto& s = m.samples[i];
     if (!finite(s.angular_velocity_radps) || !finite(s.linear_acceleration_mps2)) return Rejection::kNonFinite;
-    if (i > 0 && s.stamp_ns <= m.samples[i - 1].stamp_ns) return Rejection::kRange;
+    if (s.stamp_ns == 0 || (i > 0 && s.stamp_ns <= m.samples[i - 1].stamp_ns)) return Rejection::kRange;
+    for (int d = 0; d < 3; ++d)
+      if (std::abs(s.angular_velocity_radps[d]) > msg::kMaxImuRate_radps ||
+          std::abs(s.linear_acceleration_mps2[d]) > msg::kMaxImuAcceleration_mps2)
+        return Rejection::kRange;
   }
   return Rejection::kNone;
 }

@@ -30,7 +30,8 @@ Result<std::unique_ptr<StereoFrameSource>> make_frame_source(const ProcessConfig
 }
 
 // Every waiting IMU batch, oldest first, into the estimator (bounded: a reliable depth-4 history).
-void feed_gyro(Reader<msg::Imu>& reader, VisualOdometrySource& visual, ReceiveCounters& rx, std::uint64_t& dds_errors) noexcept {
+void feed_gyro(Reader<msg::Imu>& reader, VisualOdometrySource& visual, ReceiveCounters& rx, std::uint64_t& dds_errors,
+               std::uint64_t now_ns) noexcept {
   for (int i = 0; i < 16; ++i) {
     auto r = reader.take_visit([&](const msg::Imu& m) {
       const Rejection why = check(m);
@@ -39,7 +40,7 @@ void feed_gyro(Reader<msg::Imu>& reader, VisualOdometrySource& visual, ReceiveCo
         return;
       }
       ++rx.accepted;
-      for (std::uint32_t k = 0; k < m.count; ++k) visual.add_gyro(m.samples[k].stamp_ns, m.samples[k].angular_velocity_radps);
+      for (std::uint32_t k = 0; k < m.count; ++k) visual.add_gyro(m.samples[k].stamp_ns, m.samples[k].angular_velocity_radps, now_ns);
     });
     if (!r) ++dds_errors;
     if (!r || *r == 0) return;
@@ -153,7 +154,7 @@ int run_vio(const CommonOptions& options) {
       if (!r) ++dds_errors;
       else if (*r) simulated_source.track(sp);
     }
-    if (visual && cfg->vio.gyro) feed_gyro(*imu_reader, *visual, imu_rx, dds_errors);
+    if (visual && cfg->vio.gyro) feed_gyro(*imu_reader, *visual, imu_rx, dds_errors, now_ns);
     if (odometry.estimate(now_ns, odom)) {
       if (!odom_writer->publish([&](msg::Odometry& out) noexcept { out = odom; })) ++dds_errors;
       if (visual) {

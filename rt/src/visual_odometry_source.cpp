@@ -39,8 +39,12 @@ VisualOdometrySource::VisualOdometrySource(std::unique_ptr<StereoFrameSource> fr
   }
 }
 
-void VisualOdometrySource::add_gyro(std::uint64_t stamp_ns, const double rate_body_radps[3]) noexcept {
+void VisualOdometrySource::add_gyro(std::uint64_t stamp_ns, const double rate_body_radps[3], std::uint64_t now_ns) noexcept {
   if (!have_last_ || stamp_ns < first_stamp_ns_) return;
+  if (stamp_ns > now_ns + kMaxGyroLead_ns) {  // from the future: taken, it would refuse every true sample after it
+    ++gyro_rejected_;
+    return;
+  }
   const double t_s = static_cast<double>(stamp_ns - first_stamp_ns_) * 1e-9;
   const Eigen::Vector3d w(rate_body_radps[0], rate_body_radps[1], rate_body_radps[2]);
   try {

@@ -83,6 +83,12 @@ APACE_RT_MESSAGE(msg::ClockAck, apace_msgs_msg_dds__ClockAck_, "rt/apace/clock/a
 enum class Rejection : std::uint8_t { kNone = 0, kVersion, kNonFinite, kRange };
 std::string_view rejection_name(Rejection r) noexcept;
 
+namespace msg {
+// Above the range of any real IMU (Imu_ receivers refuse such samples: see the IDL).
+inline constexpr double kMaxImuRate_radps = 40.0;
+inline constexpr double kMaxImuAcceleration_mps2 = 320.0;
+}  // namespace msg
+
 // Receiver checks: header version, every floating-point field finite, counts within capacity
 // (and a unit quaternion for odometry). No allocation.
 Rejection check(const msg::Odometry& m) noexcept;
