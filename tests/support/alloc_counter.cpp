@@ -1,20 +1,74 @@
+// The allocation counter: global operator new and, outside sanitizer builds, the C allocator
+// itself (malloc, calloc, realloc, aligned allocations) are replaced in the test binary, so
+// allocations made by libraries (Cyclone DDS, OpenCV, libstdc++) are counted too. Sanitizers
+// own the C allocator: there only operator new is counted (thread_allocation_sees_malloc()).
 #include "alloc_counter.hpp"
 
 #include <cstdlib>
 #include <new>
 
-namespace {
-thread_local std::size_t g_allocations = 0;
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define APACE_COUNT_MALLOC 0
+#else
+#define APACE_COUNT_MALLOC 1
+#endif
 
-void* counted_alloc(std::size_t n) {
+namespace {
+// initial-exec: no lazy TLS set-up (which could itself allocate) inside malloc.
+__attribute__((tls_model("initial-exec"))) thread_local std::size_t g_allocations = 0;
+}  // namespace
+
+#if APACE_COUNT_MALLOC
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t n) {
   ++g_allocations;
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  ++g_allocations;
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) {
+  ++g_allocations;
+  return __libc_realloc(p, n);
+}
+void free(void* p) { __libc_free(p); }
+void* aligned_alloc(std::size_t alignment, std::size_t n) {
+  ++g_allocations;
+  return __libc_memalign(alignment, n);
+}
+void* memalign(std::size_t alignment, std::size_t n) {
+  ++g_allocations;
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
+  if (alignment < sizeof(void*) || (alignment & (alignment - 1)) != 0) return 22;  // EINVAL
+  ++g_allocations;
+  void* p = __libc_memalign(alignment, n);
+  if (p == nullptr && n != 0) return 12;  // ENOMEM
+  *out = p;
+  return 0;
+}
+}  // extern "C"
+#endif
+
+namespace {
+// With the C allocator counted, operator new is counted once, by malloc.
+void* counted_alloc(std::size_t n) {
+  if (!APACE_COUNT_MALLOC) ++g_allocations;
   if (n == 0) n = 1;
   if (void* p = std::malloc(n)) return p;
   throw std::bad_alloc();
 }
 
 void* counted_aligned_alloc(std::size_t n, std::align_val_t al) {
-  ++g_allocations;
+  if (!APACE_COUNT_MALLOC) ++g_allocations;
   const auto a = static_cast<std::size_t>(al);
   const std::size_t rounded = (n + a - 1) / a * a;
   if (void* p = std::aligned_alloc(a, rounded == 0 ? a : rounded)) return p;
@@ -24,6 +78,7 @@ void* counted_aligned_alloc(std::size_t n, std::align_val_t al) {
 
 namespace apace::testing {
 std::size_t thread_allocation_count() noexcept { return g_allocations; }
+bool thread_allocation_sees_malloc() noexcept { return APACE_COUNT_MALLOC != 0; }
 }  // namespace apace::testing
 
 void* operator new(std::size_t n) { return counted_alloc(n); }
