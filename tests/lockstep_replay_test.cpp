@@ -86,6 +86,7 @@ std::string hex(std::uint64_t v) {
 struct RunOutput {
   std::vector<std::vector<std::uint8_t>> trajectories, setpoints;
   std::string summary;  // apace-replay's JSON line
+  std::string vio_log;  // apace-vio's log (with its stop line), when it ran
   double real_time_factor = 0;
 };
 
@@ -174,6 +175,7 @@ RunOutput run_once(ProcessHarness& h, const std::string& cfg, std::uint32_t doma
   if (with_vio) {
     EXPECT_TRUE(wait_exit(h, vio, 20)) << h.all_logs();
     EXPECT_EQ(h.stop(vio), 0) << h.all_logs();
+    out.vio_log = h.log_of(vio);
   }
   std::smatch m;
   if (std::regex_search(replay_log, m, std::regex(R"(\{"steps".*\})"))) out.summary = m[0].str();
@@ -292,8 +294,9 @@ TEST(LockstepReplay, ClosedLoopWithSimulatedVioIsBitIdentical) {
 }
 
 // A small camera log: the paper room's stereo pairs rendered (seeded noise) along the start
-// heading at 0.5 m/s, 20 Hz for 2 s, and the scenario's fly-to goal; every byte derives
-// from constants, so the file is the same each time.
+// heading at 0.5 m/s, 20 Hz for 2 s, IMU batches of five 2 ms samples every 10 ms (level,
+// not turning), and the scenario's fly-to goal; every byte derives from constants, so the
+// file is the same each time.
 void write_frames_log(const std::string& path) {
   using namespace apace;
   using namespace apace::hil;
@@ -314,7 +317,8 @@ void write_frames_log(const std::string& path) {
   };
   const auto frames_ch = add(MessageTraits<msg::CameraFrames>::kTopic);
   const auto goal_ch = add(MessageTraits<msg::Goal>::kTopic);
-  ASSERT_TRUE(frames_ch.first && goal_ch.first);
+  const auto imu_ch = add(MessageTraits<msg::Imu>::kTopic);
+  ASSERT_TRUE(frames_ch.first && goal_ch.first && imu_ch.first);
   CdrWriter cdr;
   std::uint32_t sequence = 0;
   auto put = [&](const std::pair<const LogTopic*, std::uint16_t>& ch, const void* sample, std::uint64_t t_ns) {
@@ -343,6 +347,17 @@ void write_frames_log(const std::string& path) {
     T_wb.linear() = Eigen::AngleAxisd(scenario->start_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T_wb.translation() = scenario->start_position_m + 0.5 * t * dir;
     const std::uint64_t t_ns = static_cast<std::uint64_t>(i) * 50'000'000ull;
+    for (std::uint64_t b = 1; i > 0 && b <= 5; ++b) {  // the 50 ms before this pair
+      msg::Imu imu{};
+      const std::uint64_t batch_ns = t_ns - 50'000'000ull + b * 10'000'000ull;
+      imu.count = 5;
+      for (std::uint32_t k = 0; k < 5; ++k) {
+        imu.samples[k].stamp_ns = 1'000'000'000ull + batch_ns - (4 - k) * 2'000'000ull;
+        imu.samples[k].linear_acceleration_mps2[2] = 9.81;
+      }
+      stamp(imu.header, msg::kFrameBodyFlu, static_cast<std::uint64_t>(5 * i + b), imu.samples[4].stamp_ns);
+      put(imu_ch, &imu, batch_ns);
+    }
     stamp(f->header, msg::kFrameCameraLeft, static_cast<std::uint64_t>(i + 1), 1'000'000'000ull + t_ns);
     f->width_px = msg::kImageWidthPx;
     f->height_px = msg::kImageHeightPx;
@@ -355,8 +370,8 @@ void write_frames_log(const std::string& path) {
 }
 
 // The frames path: camera pairs -> apace-vio (StereoVo on camera_topic, lock-stepped on the
-// camera reader) -> apace-planner -> apace-setpoint, twice with fresh processes: the same
-// odometry-driven trajectories and setpoints, bit for bit.
+// camera reader, its gyro batches gated too) -> apace-planner -> apace-setpoint, twice with
+// fresh processes: the same odometry-driven trajectories and setpoints, bit for bit.
 TEST(LockstepReplay, CameraFramesThroughVisualOdometryAreBitIdentical) {
   ProcessHarness h;
   const std::uint32_t domain = test_domain(24);
@@ -367,7 +382,7 @@ TEST(LockstepReplay, CameraFramesThroughVisualOdometryAreBitIdentical) {
   const std::string cfg = h.write_config(domain, "clock:\n  source: lockstep\n  timeout_s: 120\n"
                                                  "vio:\n  source: camera_topic\n  rate_hz: 200\n  calibration: " +
                                                      src + "/config/camera_calibration.yaml\n");
-  const std::vector<std::string> extra{"--topics", "rt/apace/camera/frames,rt/apace/goal", "--tail", "1"};
+  const std::vector<std::string> extra{"--topics", "rt/apace/camera/frames,rt/apace/goal,rt/apace/imu", "--tail", "1"};
   const RunOutput a = run_once(h, cfg, domain, true, extra, log);
   const RunOutput b = run_once(h, cfg, domain, true, extra, log);
   ASSERT_FALSE(a.summary.empty()) << h.all_logs();
@@ -378,6 +393,16 @@ TEST(LockstepReplay, CameraFramesThroughVisualOdometryAreBitIdentical) {
   EXPECT_EQ(digest(a), digest(b)) << a.summary << "\n" << b.summary;
   EXPECT_EQ(a.trajectories, b.trajectories);
   EXPECT_EQ(a.setpoints, b.setpoints);
+  // Every IMU sample after the first processed pair reached the estimator, in both runs: 25
+  // per pair after it.
+  const auto gyro = [](const std::string& log, const std::string& key) {
+    std::smatch m;
+    return std::regex_search(log, m, std::regex("\"" + key + "\":([0-9]+)")) ? std::stoll(m[1]) : -1ll;
+  };
+  const auto after_first = static_cast<long long>(last_seq(a.summary, "odometry")) - 1;
+  EXPECT_EQ(gyro(a.vio_log, "gyro_samples"), 25 * after_first) << a.vio_log;
+  EXPECT_EQ(gyro(b.vio_log, "gyro_samples"), 25 * after_first) << b.vio_log;
+  EXPECT_EQ(gyro(a.vio_log, "gyro_rejected"), 0) << a.vio_log;
   std::printf("[ lockstep ] camera frames: %zu trajectories, %zu setpoints, %s\n", a.trajectories.size(),
               a.setpoints.size(), a.summary.c_str());
 }

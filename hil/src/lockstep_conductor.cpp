@@ -1,6 +1,9 @@
 // The lock-step conductor (apace-replay --deterministic). Simulated time starts at
 // rt::kClockStartNs and advances by step_s; a message logged at log time L is due at
-// kClockStartNs + (L - first log time), re-stamped to that time and re-sequenced per topic.
+// kClockStartNs + (L - first log time) and re-sequenced per topic. Its stamp is mapped by
+// the same shift when the recorded stamp is on the log's clock (an image stamped at its
+// capture, up to 1 s before it was logged), else set to the due time (see replay_stamp);
+// an Imu_ batch's sample stamps move with its header.
 // Before step k (time T_k) every message due at or before T_k is published; then each
 // process, in the given order, gets a Clock_ {step, T_k, required_seq} and is waited for
 // (its ClockAck_); required_seq holds, per gated topic, the last seq published so far by the
@@ -34,6 +37,7 @@ int clock_index(std::string_view topic) {
   if (topic == MessageTraits<m::Trajectory>::kTopic) return static_cast<int>(m::ClockTopic::kTrajectory);
   if (topic == MessageTraits<m::Setpoint>::kTopic) return static_cast<int>(m::ClockTopic::kSetpoint);
   if (topic == MessageTraits<m::AutopilotStatus>::kTopic) return static_cast<int>(m::ClockTopic::kAutopilotStatus);
+  if (topic == MessageTraits<m::Imu>::kTopic) return static_cast<int>(m::ClockTopic::kImu);
   return -1;
 }
 
@@ -47,8 +51,18 @@ const char* topic_of(int clock_index) {
     case m::ClockTopic::kTrajectory: return MessageTraits<m::Trajectory>::kTopic;
     case m::ClockTopic::kSetpoint: return MessageTraits<m::Setpoint>::kTopic;
     case m::ClockTopic::kAutopilotStatus: return MessageTraits<m::AutopilotStatus>::kTopic;
+    case m::ClockTopic::kImu: return MessageTraits<m::Imu>::kTopic;
   }
   return "?";
+}
+
+// A recorded stamp on the log's clock moves with the log; one from elsewhere (a synthetic or
+// foreign clock) becomes the due time. Never after the due time, never more than 1 s before it.
+std::uint64_t replay_stamp(std::uint64_t recorded, std::uint64_t first_log, std::uint64_t due) {
+  constexpr std::uint64_t kMaxLatencyNs = 1'000'000'000ull;
+  if (recorded == 0 || recorded + rt::kClockStartNs < first_log) return due;
+  const std::uint64_t mapped = recorded + rt::kClockStartNs - first_log;
+  return mapped <= due && due - mapped <= kMaxLatencyNs ? mapped : due;
 }
 
 class Conductor {
@@ -92,8 +106,11 @@ class Conductor {
         return false;
       }
       auto* header = static_cast<rt::msg::Header*>(sample);
-      header->stamp_ns = due;
+      const std::uint64_t recorded = header->stamp_ns;
+      header->stamp_ns = replay_stamp(recorded, first_log, due);
       header->seq = ++channel_seq[msg.channel_id];
+      if (out.topic->topic == std::string_view(rt::MessageTraits<rt::msg::Imu>::kTopic))
+        shift_imu_samples(*static_cast<rt::msg::Imu*>(sample), recorded, header->stamp_ns);
       if (const dds_return_t rc = dds_write(out.writer.get(), sample); rc != DDS_RETCODE_OK) {
         failure = make_error(ErrorCode::kIoError, "dds_write " + std::string(out.topic->topic) + ": " + dds_strretcode(rc));
         return false;

@@ -20,10 +20,20 @@ std::uint64_t mono_ns() {
 }
 }  // namespace
 
+void shift_imu_samples(rt::msg::Imu& m, std::uint64_t recorded, std::uint64_t replayed) noexcept {
+  const std::uint32_t n = std::min<std::uint32_t>(m.count, rt::msg::kMaxImuSamples);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    std::uint64_t& s = m.samples[i].stamp_ns;
+    const std::uint64_t before = recorded >= s ? recorded - s : 0;  // the recorded spacing to the header
+    s = replayed > before ? replayed - before : i + 1;
+  }
+}
+
 std::vector<std::string> default_replay_topics(const std::vector<std::string>& in_file) {
   std::vector<std::string> out;
   for (const auto& t : in_file)
-    if (t == rt::MessageTraits<rt::msg::CameraFrames>::kTopic || t.find("ground_truth") != std::string::npos)
+    if (t == rt::MessageTraits<rt::msg::CameraFrames>::kTopic || t == rt::MessageTraits<rt::msg::Imu>::kTopic ||
+        t.find("ground_truth") != std::string::npos)
       out.push_back(t);
   return out;
 }
@@ -34,6 +44,7 @@ std::vector<std::string> default_lockstep_topics(const std::vector<std::string>&
   std::vector<std::string> out;
   for (const auto& t : in_file)
     if (t == rt::MessageTraits<rt::msg::CameraFrames>::kTopic || t == rt::MessageTraits<rt::msg::Goal>::kTopic ||
+        (with_vio && t == rt::MessageTraits<rt::msg::Imu>::kTopic) ||
         (!with_vio && t == rt::MessageTraits<rt::msg::Odometry>::kTopic))
       out.push_back(t);
   return out;
@@ -166,7 +177,13 @@ Status Replayer::run(const std::atomic<bool>& stop) {
                                                          ": " + st.error().message);
         return false;
       }
-      if (m.options.restamp) static_cast<rt::msg::Header*>(sample)->stamp_ns = mono_ns();
+      if (m.options.restamp) {
+        auto* header = static_cast<rt::msg::Header*>(sample);
+        const std::uint64_t recorded = header->stamp_ns;
+        header->stamp_ns = mono_ns();
+        if (out.topic->topic == std::string_view(rt::MessageTraits<rt::msg::Imu>::kTopic))
+          shift_imu_samples(*static_cast<rt::msg::Imu*>(sample), recorded, header->stamp_ns);
+      }
       if (const dds_return_t rc = dds_write(out.writer.get(), sample); rc != DDS_RETCODE_OK) {
         failure = make_error(ErrorCode::kIoError, "dds_write " + std::string(out.topic->topic) + ": " + dds_strretcode(rc));
         return false;

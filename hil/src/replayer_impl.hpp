@@ -9,6 +9,7 @@
 #include "apace/hil/log_topics.hpp"
 #include "apace/hil/mcap_reader.hpp"
 #include "apace/hil/replayer.hpp"
+#include "apace/rt/messages.hpp"
 
 namespace apace::hil {
 
@@ -27,6 +28,9 @@ struct Replayer::Impl {
   std::size_t sample_size = 0;
 };
 
+// A replayed Imu_ batch whose header stamp moved from `recorded` to `replayed`: its samples
+// move by as much (their spacing kept).
+void shift_imu_samples(rt::msg::Imu& m, std::uint64_t recorded, std::uint64_t replayed) noexcept;
 
 // apace-replay --deterministic: the messages on the simulated clock, the processes stepped in
 // lock-step (lockstep_conductor.cpp).

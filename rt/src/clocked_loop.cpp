@@ -19,6 +19,7 @@ const char* topic_name(msg::ClockTopic t) {
     case msg::ClockTopic::kTrajectory: return MessageTraits<msg::Trajectory>::kTopic;
     case msg::ClockTopic::kSetpoint: return MessageTraits<msg::Setpoint>::kTopic;
     case msg::ClockTopic::kAutopilotStatus: return MessageTraits<msg::AutopilotStatus>::kTopic;
+    case msg::ClockTopic::kImu: return MessageTraits<msg::Imu>::kTopic;
   }
   return "?";
 }

@@ -135,6 +135,8 @@ int run_vio(const CommonOptions& options) {
     if (auto g = loop.gate_input(msg::ClockTopic::kSetpoint, *sp_reader); log_failure(kName, g)) return 1;
   } else if (camera_reader != nullptr) {
     if (auto g = loop.gate_input(msg::ClockTopic::kCameraFrames, *camera_reader); log_failure(kName, g)) return 1;
+    if (cfg->vio.gyro)  // the batches due before a step are fed before its pair, whatever DDS's timing
+      if (auto g = loop.gate_input(msg::ClockTopic::kImu, *imu_reader); log_failure(kName, g)) return 1;
     if (auto w = loop.wake_on(*camera_reader); log_failure(kName, w)) return 1;
   }
   loop.report_output(msg::ClockTopic::kOdometry, [&] { return odom.header.seq; });

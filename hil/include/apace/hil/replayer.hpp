@@ -18,12 +18,12 @@
 
 namespace apace::hil {
 
-// Topics replayed by default: the sensor side of a flight (camera frames) and any ground
+// Topics replayed by default: the sensor side of a flight (camera frames, the IMU) and any ground
 // truth topic (names containing "ground_truth"), which scoring uses.
 std::vector<std::string> default_replay_topics(const std::vector<std::string>& topics_in_file);
 
 // Deterministic replay's default: camera frames, the goal, and the odometry unless apace-vio
-// is one of the stepped processes (it makes the odometry then).
+// is one of the stepped processes (it makes the odometry then, and gets the IMU).
 std::vector<std::string> default_lockstep_topics(const std::vector<std::string>& topics_in_file,
                                                  const std::vector<std::string>& processes);
 

@@ -49,6 +49,7 @@ enum class ClockTopic : std::uint8_t {
   kTrajectory = apace_msgs_msg_CLOCK_TOPIC_TRAJECTORY,
   kSetpoint = apace_msgs_msg_CLOCK_TOPIC_SETPOINT,
   kAutopilotStatus = apace_msgs_msg_CLOCK_TOPIC_AUTOPILOT_STATUS,
+  kImu = apace_msgs_msg_CLOCK_TOPIC_IMU,
 };
 enum class ClockCommand : std::uint8_t { kStep = apace_msgs_msg_CLOCK_COMMAND_STEP, kEnd = apace_msgs_msg_CLOCK_COMMAND_END };
 
