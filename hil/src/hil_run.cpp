@@ -516,7 +516,8 @@ int run_hil_replay(const HilReplayOptions& o) {
   bool frames = false;
   for (const auto& c : summary->channels) {
     if (c.topic == "rt/apace/camera/frames") frames = true;
-    if (c.topic == "rt/apace/camera/frames" || c.topic == rt::kGroundTruthTopic || c.topic == "rt/apace/goal")
+    if (c.topic == "rt/apace/camera/frames" || c.topic == rt::kGroundTruthTopic || c.topic == "rt/apace/goal" ||
+        c.topic == rt::MessageTraits<rt::msg::Imu>::kTopic)
       topics.push_back(c.topic);
   }
   if (!frames) {

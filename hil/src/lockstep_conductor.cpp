@@ -1,9 +1,8 @@
 // The lock-step conductor (apace-replay --deterministic). Simulated time starts at
 // rt::kClockStartNs and advances by step_s; a message logged at log time L is due at
-// kClockStartNs + (L - first log time) and re-sequenced per topic. Its stamp is mapped by
-// the same shift when the recorded stamp is on the log's clock (an image stamped at its
-// capture, up to 1 s before it was logged), else set to the due time (see replay_stamp);
-// an Imu_ batch's sample stamps move with its header.
+// kClockStartNs + (L - first log time) and re-sequenced per topic; its stamps move by the one
+// offset of the whole log (LogRestamp: capture times kept, and an image's IMU samples beside
+// it), or to the due time when they are on another clock.
 // Before step k (time T_k) every message due at or before T_k is published; then each
 // process, in the given order, gets a Clock_ {step, T_k, required_seq} and is waited for
 // (its ClockAck_); required_seq holds, per gated topic, the last seq published so far by the
@@ -56,15 +55,6 @@ const char* topic_of(int clock_index) {
   return "?";
 }
 
-// A recorded stamp on the log's clock moves with the log; one from elsewhere (a synthetic or
-// foreign clock) becomes the due time. Never after the due time, never more than 1 s before it.
-std::uint64_t replay_stamp(std::uint64_t recorded, std::uint64_t first_log, std::uint64_t due) {
-  constexpr std::uint64_t kMaxLatencyNs = 1'000'000'000ull;
-  if (recorded == 0 || recorded + rt::kClockStartNs < first_log) return due;
-  const std::uint64_t mapped = recorded + rt::kClockStartNs - first_log;
-  return mapped <= due && due - mapped <= kMaxLatencyNs ? mapped : due;
-}
-
 class Conductor {
  public:
   Conductor(Replayer::Impl& m, const std::atomic<bool>& stop) : m_(m), stop_(stop) {}
@@ -77,6 +67,7 @@ class Conductor {
     bool first = true;
     Status failure;
     std::map<std::uint16_t, std::uint64_t> channel_seq;
+    LogRestamp restamp;
     const std::uint64_t wall_start = wall_ns();
     mcap::ScanCallbacks cb;
     cb.message = [&](const mcap::MessageView& msg) {
@@ -106,11 +97,8 @@ class Conductor {
         return false;
       }
       auto* header = static_cast<rt::msg::Header*>(sample);
-      const std::uint64_t recorded = header->stamp_ns;
-      header->stamp_ns = replay_stamp(recorded, first_log, due);
+      move_stamps(*out.topic, sample, restamp.replayed(header->stamp_ns, due));
       header->seq = ++channel_seq[msg.channel_id];
-      if (out.topic->topic == std::string_view(rt::MessageTraits<rt::msg::Imu>::kTopic))
-        shift_imu_samples(*static_cast<rt::msg::Imu*>(sample), recorded, header->stamp_ns);
       if (const dds_return_t rc = dds_write(out.writer.get(), sample); rc != DDS_RETCODE_OK) {
         failure = make_error(ErrorCode::kIoError, "dds_write " + std::string(out.topic->topic) + ": " + dds_strretcode(rc));
         return false;

@@ -20,13 +20,27 @@ std::uint64_t mono_ns() {
 }
 }  // namespace
 
-void shift_imu_samples(rt::msg::Imu& m, std::uint64_t recorded, std::uint64_t replayed) noexcept {
-  const std::uint32_t n = std::min<std::uint32_t>(m.count, rt::msg::kMaxImuSamples);
-  for (std::uint32_t i = 0; i < n; ++i) {
-    std::uint64_t& s = m.samples[i].stamp_ns;
-    const std::uint64_t before = recorded >= s ? recorded - s : 0;  // the recorded spacing to the header
-    s = replayed > before ? replayed - before : i + 1;
+void move_stamps(const LogTopic& topic, void* sample, std::uint64_t replayed) noexcept {
+  auto* header = static_cast<rt::msg::Header*>(sample);
+  const auto delta = static_cast<std::int64_t>(replayed - header->stamp_ns);  // two's complement: signed
+  header->stamp_ns = replayed;
+  if (topic.topic != std::string_view(rt::MessageTraits<rt::msg::Imu>::kTopic)) return;
+  auto& m = *static_cast<rt::msg::Imu*>(sample);
+  for (std::uint32_t i = 0; i < std::min<std::uint32_t>(m.count, rt::msg::kMaxImuSamples); ++i) {
+    const std::int64_t moved = static_cast<std::int64_t>(m.samples[i].stamp_ns) + delta;
+    m.samples[i].stamp_ns = moved > 0 ? static_cast<std::uint64_t>(moved) : 1;
   }
+}
+
+std::uint64_t LogRestamp::replayed(std::uint64_t recorded, std::uint64_t due) noexcept {
+  constexpr std::int64_t kMaxSkewNs = 1'000'000'000;
+  if (!have_offset_) {
+    have_offset_ = true;
+    offset_ns_ = static_cast<std::int64_t>(due) - static_cast<std::int64_t>(recorded);
+  }
+  const std::int64_t mapped = static_cast<std::int64_t>(recorded) + offset_ns_;
+  const std::int64_t skew = mapped - static_cast<std::int64_t>(due);
+  return mapped > 0 && skew <= kMaxSkewNs && skew >= -kMaxSkewNs ? static_cast<std::uint64_t>(mapped) : due;
 }
 
 std::vector<std::string> default_replay_topics(const std::vector<std::string>& in_file) {
@@ -177,13 +191,7 @@ Status Replayer::run(const std::atomic<bool>& stop) {
                                                          ": " + st.error().message);
         return false;
       }
-      if (m.options.restamp) {
-        auto* header = static_cast<rt::msg::Header*>(sample);
-        const std::uint64_t recorded = header->stamp_ns;
-        header->stamp_ns = mono_ns();
-        if (out.topic->topic == std::string_view(rt::MessageTraits<rt::msg::Imu>::kTopic))
-          shift_imu_samples(*static_cast<rt::msg::Imu*>(sample), recorded, header->stamp_ns);
-      }
+      if (m.options.restamp) move_stamps(*out.topic, sample, mono_ns());
       if (const dds_return_t rc = dds_write(out.writer.get(), sample); rc != DDS_RETCODE_OK) {
         failure = make_error(ErrorCode::kIoError, "dds_write " + std::string(out.topic->topic) + ": " + dds_strretcode(rc));
         return false;

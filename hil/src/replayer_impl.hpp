@@ -28,9 +28,23 @@ struct Replayer::Impl {
   std::size_t sample_size = 0;
 };
 
-// A replayed Imu_ batch whose header stamp moved from `recorded` to `replayed`: its samples
-// move by as much (their spacing kept).
-void shift_imu_samples(rt::msg::Imu& m, std::uint64_t recorded, std::uint64_t replayed) noexcept;
+// The stamps of a replayed sample: its header stamp moved to `replayed`, and an Imu_ batch's
+// sample stamps by as much.
+void move_stamps(const LogTopic& topic, void* sample, std::uint64_t replayed) noexcept;
+
+// The lock-step replay's stamps: every recorded stamp moves by one offset (the first
+// message's recorded stamp to its due time), so capture times keep their spacing and their
+// order across topics (an image stamped at capture, its IMU samples beside it); a stamp that
+// offset would put more than 1 s from the message's due time (another clock: a synthetic log)
+// becomes the due time.
+class LogRestamp {
+ public:
+  std::uint64_t replayed(std::uint64_t recorded, std::uint64_t due) noexcept;
+
+ private:
+  bool have_offset_ = false;
+  std::int64_t offset_ns_ = 0;
+};
 
 // apace-replay --deterministic: the messages on the simulated clock, the processes stepped in
 // lock-step (lockstep_conductor.cpp).
