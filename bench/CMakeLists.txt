@@ -4,8 +4,8 @@ if(TARGET apace_planner)
     DEPS apace::planner apace::scenario apace::tracing benchmark::benchmark WITH_SOURCE_DIR)
 endif()
 if(TARGET apace_hil)
-  apace_executable(apace-render-bench SOURCES render_bench.cpp rectify_bench.cpp
-    DEPS apace::hil apace::vio benchmark::benchmark WITH_SOURCE_DIR)
+  apace_executable(apace-render-bench SOURCES render_bench.cpp rectify_bench.cpp vo_bench.cpp
+    DEPS apace::hil apace::vio apace::planner benchmark::benchmark WITH_SOURCE_DIR)
 endif()
 if(TARGET apace_cyphal)
   apace_executable(apace-can-bench SOURCES cyphal_bench.cpp DEPS apace::cyphal benchmark::benchmark)

@@ -47,6 +47,8 @@ vio:
     marginalize: false                    # true: the keyframe leaving the window becomes a prior; false: dropped (fixed lag)
   gyro: true                              # visual: rt/apace/imu's body rates turn the prediction between frames (through a
                                           # loss too); without samples (no IMU, a gap) the constant-rate prediction stays
+  opencv_threads: 1                       # visual: [0, 64] OpenCV worker threads in apace-vio; 0: OpenCV's default (one per
+                                          # core); 1 keeps the front end fast beside the planner on two cores (PERFORMANCE.md)
 
 sim:                                      # apace-sim (simulated vehicle + rendered stereo camera)
   camera_rate_hz: 0.0                     # [0, 120] rendered pairs (and ground truth) per second; 0: the scenario's camera rate

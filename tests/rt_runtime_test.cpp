@@ -215,6 +215,10 @@ TEST(RtProcessConfig, VioSimFlightAndLaunchSections) {
     ASSERT_FALSE(e) << bad;
     EXPECT_NE(e.error().message.find("vio.window"), std::string::npos) << e.error().message;
   }
+  EXPECT_EQ(d->vio.opencv_threads, 1);
+  auto threads = parse_process_config(base + "vio: {opencv_threads: 65}\n", "rt.yaml", "");
+  ASSERT_FALSE(threads);
+  EXPECT_NE(threads.error().message.find("vio.opencv_threads"), std::string::npos) << threads.error().message;
   auto no_dir = parse_process_config(base + "vio: {source: directory}\n", "rt.yaml", "");
   ASSERT_FALSE(no_dir);
   EXPECT_NE(no_dir.error().message.find("vio.directory"), std::string::npos) << no_dir.error().message;
@@ -401,7 +405,7 @@ launch: {sim: true, cyphal_bus: "unix:/tmp/bus.sock"}
 dds: {domain_id: 17, udp_config: /s/u.xml, shm_config: /s/m.xml, shared_memory: true, roudi_config: /s/r.toml}
 vio: {source: directory, rate_hz: 50, position_noise_m: 0.1, velocity_noise_mps: 0.2, seed: 9, calibration: /s/c.yaml,
       directory: /s/rec, device: /dev/video3, estimator: prior,
-      window: {keyframes: 12, max_iterations: 5, keyframe_interval: 3, marginalize: true}}
+      window: {keyframes: 12, max_iterations: 5, keyframe_interval: 3, marginalize: true}, gyro: false, opencv_threads: 3}
 sim: {camera_rate_hz: 15, image_noise_sigma: 3.3, disturbance_sigma_mps2: 0.5, seed: 7, texture_seed: 3,
       setpoint_input: cyphal}
 planner: {method: pag, planner_config: /s/p.yaml, replan_period_s: 0.4, expected_latency_s: 0.05, goal_tolerance_m: 0.3,

@@ -102,6 +102,7 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
       c.vio.estimator = n->choice<std::string>({{"window", "window"}, {"prior", "prior"}, {"frame_to_map", "frame_to_map"}});
     if (auto w = vio->optional("window")) read_vio_window(*w, c.vio.window);
     if (auto n = vio->optional("gyro")) c.vio.gyro = n->boolean();
+    if (auto n = vio->optional("opencv_threads")) c.vio.opencv_threads = static_cast<int>(n->integer(0, 64));
     vio->finish();
   }
   if (c.vio.calibration.empty()) c.vio.calibration = resolve("camera_calibration.yaml", base_dir);
@@ -257,7 +258,7 @@ std::string format_process_config_yaml(const ProcessConfig& c) {
   y << "  device: " << q(c.vio.device) << "\n  estimator: " << c.vio.estimator << "\n"
     << "  window:\n    keyframes: " << c.vio.window.keyframes << "\n    max_iterations: " << c.vio.window.max_iterations
     << "\n    keyframe_interval: " << c.vio.window.keyframe_interval << "\n    marginalize: " << b(c.vio.window.marginalize)
-    << "\n  gyro: " << b(c.vio.gyro) << "\n"
+    << "\n  gyro: " << b(c.vio.gyro) << "\n  opencv_threads: " << c.vio.opencv_threads << "\n"
     << "sim:\n  camera_rate_hz: " << n(c.sim.camera_rate_hz) << "\n  image_noise_sigma: " << n(c.sim.image_noise_sigma)
     << "\n  disturbance_sigma_mps2: " << n(c.sim.disturbance_sigma_mps2) << "\n  seed: " << c.sim.seed
     << "\n  texture_seed: " << c.sim.texture_seed << "\n  setpoint_input: " << c.sim.setpoint_input

@@ -14,6 +14,8 @@
 // its start pose.
 #include <sstream>
 
+#include <opencv2/core/utility.hpp>
+
 #include "apace/rt/odometry_source.hpp"
 #include "apace/rt/processes.hpp"
 #include "apace/rt/visual_odometry_source.hpp"
@@ -94,6 +96,7 @@ int run_vio(const CommonOptions& options) {
     Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
     T_wb.linear() = Eigen::AngleAxisd(scenario->start_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T_wb.translation() = scenario->start_position_m;
+    cv::setNumThreads(cfg->vio.opencv_threads > 0 ? cfg->vio.opencv_threads : -1);  // -1: OpenCV's default pool
     StereoVoConfig vo_config;
     vo_config.motion_prior = cfg->vio.estimator != "frame_to_map";
     vo_config.bundle_adjustment = cfg->vio.estimator == "window";
