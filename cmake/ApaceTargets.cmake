@@ -136,6 +136,6 @@ function(apace_toolchain_tests)
   add_test(NAME toolchain_sysroot_check
     COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
       -DWORK_DIR=${PROJECT_BINARY_DIR}/toolchain_sysroot_check -P ${PROJECT_SOURCE_DIR}/tests/cross/check_toolchain.cmake)
-  set_tests_properties(toolchain_sysroot_check PROPERTIES LABELS unit TIMEOUT 60 SKIP_RETURN_CODE 77)
+  set_tests_properties(toolchain_sysroot_check PROPERTIES LABELS unit TIMEOUT 60 SKIP_REGULAR_EXPRESSION "sysroot layouts not checked \\(skipped\\)")
 endfunction()
 cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL apace_toolchain_tests)

@@ -59,7 +59,7 @@ if(NOT cross_cxx OR NOT cross_cc OR NOT qemu_exe OR NOT timeout_exe)
     message(FATAL_ERROR "${failures} check(s) failed")
   endif()
   message(STATUS "aarch64-linux-gnu-gcc/g++ or qemu-aarch64 not installed: sysroot layouts not checked (skipped)")
-  cmake_language(EXIT 77)
+  return()  # skipped: ctest matches the message above (cmake_language(EXIT) needs CMake 3.29; bookworm has 3.25)
 endif()
 
 # 3. Debian layout (lib/ and usr/lib/ separate), as scripts/install-deps makes it.
