@@ -2,7 +2,7 @@
 // plans ONCE (PAW takes seconds per plan) and flies the plan --runs times; runs differ only by
 // their noise seeds (vehicle disturbance, image noise), never by hand-picked settings.
 //   apace-eval --scenario FILE [--planners pag,paw,apace] [--vmax 2,4] [--runs 10] [--seed S]
-//              [--texture-seeds T1,T2,..] [--exposure-ms E] [--vo KIND] [--out DIR] [--jobs N] [--config FILE]
+//              [--texture-seeds T1,T2,..] [--exposure-ms E] [--vo KIND] [--imu MODE] [--out DIR] [--jobs N] [--config FILE]
 //              [--no-plot]
 // Prints {"results": [...]} on stdout, progress on stderr. Exit 0 done, 1 a run could not be
 // simulated, 2 bad usage or input.
@@ -31,7 +31,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: apace-eval --scenario FILE [--planners pag,paw,apace] [--vmax 2,4] [--runs 10] [--seed S]\n"
-    "                  [--texture-seeds T1,T2,..] [--exposure-ms E] [--vo KIND] [--out DIR] [--jobs N]\n"
+    "                  [--texture-seeds T1,T2,..] [--exposure-ms E] [--vo KIND] [--imu MODE] [--out DIR] [--jobs N]\n"
     "                  [--config FILE] [--no-plot]\n"
     "  --scenario FILE     scenario YAML (see scenarios/README.md)\n"
     "  --planners LIST     comma-separated planners (default pag,paw,apace)\n"
@@ -45,6 +45,8 @@ constexpr const char* kUsage =
     "  --vo KIND           the estimator: window (default: the motion prior and the sliding-window\n"
     "                      bundle adjustment), prior (KLT guided and PnP gated by a constant-velocity\n"
     "                      prior, no back end) or frame_to_map (neither: the VO of Table I's first runs)\n"
+    "  --imu MODE          the simulated IMU (hil/imu_sim.hpp): off (default, the paper's protocol), gyro\n"
+    "                      (its rates turn the VO's prediction) or on (fused in the window's back end)\n"
     "  --out DIR           write table.md, results.json, per-run CSVs and plots there\n"
     "  --jobs N            runs simulated in parallel (default 1)\n"
     "  --config FILE       planner parameters YAML (see config/planner.yaml); default: the built-in\n"
@@ -159,7 +161,7 @@ int main(int argc, char** argv) {
   using namespace apace;
   const CliSpec spec{"apace-eval", kUsage,
                      {"--scenario", "--planners", "--vmax", "--runs", "--seed", "--texture-seed", "--texture-seeds",
-                      "--exposure-ms", "--out", "--jobs", "--config", "--vo"},
+                      "--exposure-ms", "--out", "--jobs", "--config", "--vo", "--imu"},
                      {"--no-plot"}};
   int code = 0;
   const auto args = parse_cli(argc, argv, spec, &code);
@@ -220,6 +222,15 @@ int main(int argc, char** argv) {
     econfig.vo.bundle_adjustment = false;
   } else if (vo_kind != "window") {
     return fail("--vo: 'window', 'prior' or 'frame_to_map', not '" + vo_kind + "'");
+  }
+  const std::string imu_kind = args->get("--imu").value_or("off");
+  if (imu_kind == "gyro") {
+    econfig.imu = EvalConfig::Imu::kGyro;
+  } else if (imu_kind == "on") {
+    if (vo_kind != "window") return fail("--imu on: needs --vo window (the back end fuses it)");
+    econfig.imu = EvalConfig::Imu::kFused;
+  } else if (imu_kind != "off") {
+    return fail("--imu: 'off', 'gyro' or 'on', not '" + imu_kind + "'");
   }
   if (!(econfig.exposure_s < 1.0 / scenario->camera.rate_hz)) return fail("--exposure-ms: longer than one camera frame");
 
@@ -342,7 +353,7 @@ int main(int argc, char** argv) {
   json.key("texture_seeds").begin_array();
   for (const std::uint64_t t : texture_seeds) json.value(static_cast<long long>(t));
   json.end_array();
-  json.field("seed", static_cast<long long>(seed)).field("exposure_ms", exposure_ms).field("vo", vo_kind);
+  json.field("seed", static_cast<long long>(seed)).field("exposure_ms", exposure_ms).field("vo", vo_kind).field("imu", imu_kind);
   json.field("total_time_s", total.elapsed_s());
   json.end_object();
   std::string text = json.str();

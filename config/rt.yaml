@@ -47,6 +47,8 @@ vio:
     marginalize: false                    # true: the keyframe leaving the window becomes a prior; false: dropped (fixed lag)
   gyro: true                              # visual: rt/apace/imu's body rates turn the prediction between frames (through a
                                           # loss too); without samples (no IMU, a gap) the constant-rate prediction stays
+  imu: off                                # visual, estimator window: on fuses rt/apace/imu's accelerometer and gyroscope
+                                          # in the bundle adjustment (preintegrated between keyframes); needs gyro: true
   opencv_threads: 1                       # visual: [0, 64] OpenCV worker threads in apace-vio; 0: OpenCV's default (one per
                                           # core); 1 keeps the front end fast beside the planner on two cores (PERFORMANCE.md)
 

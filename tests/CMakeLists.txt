@@ -71,6 +71,8 @@ apace_test_if(apace_vio sliding_window_ba_test SOURCES sliding_window_ba_test.cp
 apace_test_if(apace_vio marginalization_test SOURCES marginalization_test.cpp DEPS apace::vio)
 apace_test_if(apace_vio async_back_end_test SOURCES async_back_end_test.cpp DEPS apace::vio)
 apace_test_if(apace_vio imu_preintegration_test SOURCES imu_preintegration_test.cpp DEPS apace::vio apace_test_support)
+apace_test_if(apace_vio imu_factor_test SOURCES imu_factor_test.cpp DEPS apace::vio)
+apace_test_if(apace_vio visual_inertial_window_test SOURCES visual_inertial_window_test.cpp DEPS apace::vio)
 apace_test_if(apace_vio gyro_integrator_test SOURCES gyro_integrator_test.cpp DEPS apace::vio)
 apace_test_if(apace_hil imu_sim_test SOURCES imu_sim_test.cpp DEPS apace::hil)
 apace_test_if(apace_hil evaluation_test SOURCES evaluation_test.cpp DEPS apace::hil apace::planner)

@@ -219,6 +219,17 @@ TEST(RtProcessConfig, VioSimFlightAndLaunchSections) {
   auto threads = parse_process_config(base + "vio: {opencv_threads: 65}\n", "rt.yaml", "");
   ASSERT_FALSE(threads);
   EXPECT_NE(threads.error().message.find("vio.opencv_threads"), std::string::npos) << threads.error().message;
+  // vio.imu: off by default; on needs the gyro and the window's back end; a wrong value or
+  // a missing prerequisite names the key.
+  EXPECT_EQ(d->vio.imu, "off");
+  auto imu_on = parse_process_config(base + "vio: {imu: on}\n", "rt.yaml", "");
+  ASSERT_TRUE(imu_on) << imu_on.error().message;
+  EXPECT_EQ(imu_on->vio.imu, "on");
+  for (const char* bad : {"{imu: fused}", "{imu: on, gyro: false}", "{imu: on, estimator: prior}"}) {
+    auto e = parse_process_config(base + "vio: " + bad + "\n", "rt.yaml", "");
+    ASSERT_FALSE(e) << bad;
+    EXPECT_NE(e.error().message.find("vio.imu"), std::string::npos) << e.error().message;
+  }
   auto no_dir = parse_process_config(base + "vio: {source: directory}\n", "rt.yaml", "");
   ASSERT_FALSE(no_dir);
   EXPECT_NE(no_dir.error().message.find("vio.directory"), std::string::npos) << no_dir.error().message;
@@ -229,6 +240,10 @@ TEST(RtProcessConfig, VioSimFlightAndLaunchSections) {
   ASSERT_TRUE(hil) << hil.error().message;
   EXPECT_TRUE(hil->launch.sim);
   EXPECT_EQ(hil->vio.source, "camera_topic");
+  auto hil_imu = load_process_config(std::string(APACE_SOURCE_DIR) + "/config/rt-hil-imu.yaml");
+  ASSERT_TRUE(hil_imu) << hil_imu.error().message;
+  EXPECT_EQ(hil_imu->vio.imu, "on");
+  EXPECT_EQ(hil_imu->scenario, hil->scenario);
   EXPECT_TRUE(std::filesystem::exists(hil->vio.calibration)) << hil->vio.calibration;
   // The simulated autopilot on Cyphal needs the link it joins; the bus is a unix: path.
   EXPECT_EQ(d->sim.setpoint_input, "dds");
@@ -317,7 +332,7 @@ TEST(RtProcessConfig, RejoinKeysAndTheirConsistency) {
   const std::string step = error_of("setpoint: {rate_hz: 2, rejoin_speed_mps: 2.0}\n");
   EXPECT_NE(step.find("setpoint.rejoin_speed_mps"), std::string::npos) << step;
   EXPECT_NE(step.find("setpoint.max_jump_m"), std::string::npos) << step;
-  for (const char* shipped : {"rt.yaml", "rt-hil.yaml", "rt-deploy.yaml"}) {
+  for (const char* shipped : {"rt.yaml", "rt-hil.yaml", "rt-hil-imu.yaml", "rt-deploy.yaml"}) {
     auto s = load_process_config(std::string(APACE_SOURCE_DIR) + "/config/" + shipped);
     ASSERT_TRUE(s) << shipped << ": " << s.error().message;
     EXPECT_LT(s->planner.max_start_deviation_m, s->setpoint.max_rejoin_distance_m) << shipped;

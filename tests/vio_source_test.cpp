@@ -448,26 +448,28 @@ TEST(VisualOdometrySource, SkipsPairsThatAreNotNewer) {
   EXPECT_NEAR(odom.position_m[0], -1.0, 1e-3);
 }
 
-// Gyro samples from before the first pair are dropped; one from the future (a bad clock) is
-// refused and counted, so the true samples after it are still taken.
-TEST(VisualOdometrySource, RefusesGyroSamplesFromTheFuture) {
+// IMU samples from before the first pair are dropped; one from the future (a bad clock) or with
+// a NaN is refused and counted, so the true samples after it are still taken.
+TEST(VisualOdometrySource, RefusesImuSamplesFromTheFutureOrWithANan) {
   const RenderedPair p = render_textured_box();
   ASSERT_FALSE(p.left.empty());
   const std::uint64_t s = 1'000'000'000ull;
   auto vo = VisualOdometrySource::create(
       std::make_unique<ScriptedSource>(p.left, p.right, std::vector<std::uint64_t>{2 * s}), p.cal, p.T_wb);
   ASSERT_TRUE(vo) << vo.error().message;
-  const double w[3] = {0.0, 0.0, 0.1};
-  (*vo)->add_gyro(s, w, s);
+  const double w[3] = {0.0, 0.0, 0.1}, a[3] = {0.0, 0.0, 9.81}, nan_a[3] = {0.0, std::nan(""), 9.81};
+  (*vo)->add_imu(s, a, w, s);
   EXPECT_EQ((*vo)->gyro_samples() + (*vo)->gyro_rejected(), 0u);
   msg::Odometry odom{};
   ASSERT_TRUE((*vo)->estimate(2 * s, odom));
-  (*vo)->add_gyro(12 * s, w, 2 * s + s / 100);
+  (*vo)->add_imu(12 * s, a, w, 2 * s + s / 100);
   EXPECT_EQ((*vo)->gyro_rejected(), 1u);
-  (*vo)->add_gyro(2 * s + s / 100, w, 2 * s + s / 100);
-  (*vo)->add_gyro(2 * s + s / 50, w, 2 * s + s / 50);
+  (*vo)->add_imu(2 * s + s / 200, nan_a, w, 2 * s + s / 100);
+  EXPECT_EQ((*vo)->gyro_rejected(), 2u);
+  (*vo)->add_imu(2 * s + s / 100, a, w, 2 * s + s / 100);
+  (*vo)->add_imu(2 * s + s / 50, a, w, 2 * s + s / 50);
   EXPECT_EQ((*vo)->gyro_samples(), 2u);
-  EXPECT_EQ((*vo)->gyro_rejected(), 1u);
+  EXPECT_EQ((*vo)->gyro_rejected(), 2u);
 }
 
 // A camera that goes away mid-flight (ENODEV through the V4L2 seam): the estimator publishes

@@ -266,21 +266,28 @@ TEST(StereoVo, TheCovarianceBoundsTheErrorAndGrowsWhileLost) {
 }
 
 // Keyframes publish the landmarks: unique ids, on the wall's face where the map is right, with
-// their observation counts growing along their tracks.
+// their observation counts growing along their tracks; besides the live tracks, the window's
+// landmarks whose tracks ended (the camera flies past them), live ones first.
 TEST(StereoVo, KeyframesPublishLandmarksOnTheWall) {
   const Flight f = fly(wall_scene(Texture::kRich), straight_flight(), 5);
   ASSERT_EQ(f.frames.size(), 60u);
-  int sets = 0, max_obs = 0;
+  int sets = 0, max_obs = 0, held = 0;
   for (const VoFrame& fr : f.frames) {
     if (!fr.landmarks_updated) {
       EXPECT_TRUE(fr.landmarks.empty());
       continue;
     }
     ++sets;
-    std::set<std::int64_t> ids;
+    std::set<std::int64_t> ids, tracked;
+    for (const VoTrack& t : fr.tracks) tracked.insert(t.id);
     int on_face = 0;
+    bool past_live = false;
     for (const VoLandmark& l : fr.landmarks) {
       ids.insert(l.id);
+      const bool live = tracked.count(l.id) > 0;
+      EXPECT_FALSE(live && past_live) << "a live landmark after a held one";
+      past_live = past_live || !live;
+      held += live ? 0 : 1;
       on_face += std::abs(l.position_world.y() - 2.8) < 0.1 ? 1 : 0;  // the wall's face towards the camera
       EXPECT_GT(l.depth_sigma_m, 0.0);
       EXPECT_GE(l.observations, 1);
@@ -292,6 +299,7 @@ TEST(StereoVo, KeyframesPublishLandmarksOnTheWall) {
   }
   EXPECT_GE(sets, 10);
   EXPECT_GE(max_obs, 10);
+  EXPECT_GT(held, 0);
 }
 
 TEST(StereoVo, SameInputSameOutput) {

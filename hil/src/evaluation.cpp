@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <unordered_map>
 
 #include "apace/core/stopwatch.hpp"
@@ -32,6 +33,23 @@ Eigen::Isometry3d body_pose_after(const VehicleState& s, double dt) {
   t.linear() = s.R * dR;
   t.translation() = s.p + dt * s.v;
   return t;
+}
+
+// The vehicle's substeps of one camera frame ending at t_end_s, each followed by an IMU sample
+// to the VO when there is an IMU.
+Status step_vehicle(QuadrotorSim& sim, const Trajectory& trajectory, int substeps, double dt, double t_end_s,
+                    ImuSimulator* imu, bool fused, StereoVo& vo) {
+  for (int k = 0; k < substeps; ++k) {
+    const Eigen::Vector3d v_before = sim.state().v;
+    sim.step(trajectory, dt);
+    if (!imu) continue;
+    const double t = t_end_s - (substeps - 1 - k) * dt;
+    auto s = imu->sample(t, sim.state(), (sim.state().v - v_before) / dt);
+    if (!s) return make_error(s.error().code, "evaluation: imu: " + s.error().message);
+    auto added = fused ? vo.add_imu(t, s->accel_body_mps2, s->gyro_body_radps) : vo.add_gyro(t, s->gyro_body_radps);
+    if (!added) return make_error(added.error().code, "evaluation: imu: " + added.error().message);
+  }
+  return {};
 }
 
 }  // namespace
@@ -67,12 +85,25 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
   vc.width_px = cam.width_px, vc.height_px = cam.height_px;
   vc.fx = cam.fx, vc.fy = cam.fy, vc.cx = cam.cx, vc.cy = cam.cy;
   vc.baseline_m = config.rig.baseline_m;
+  vc.R_body_cam = config.rig.T_body_left().linear();
+  vc.p_body_cam_m = config.rig.T_body_left().translation();
+  vc.imu = config.imu == EvalConfig::Imu::kFused;
   auto vo = StereoVo::create(vc);
   if (!vo) return make_error(vo.error().code, vo.error().message);
 
   QuadrotorSim sim(config.vehicle, config.gains, mix(seed, 1));
   Rng image_noise(mix(seed, 2));
   sim.reset(trajectory);
+  const int substeps = std::max(1, static_cast<int>(std::lround(1.0 / scenario.camera.rate_hz / config.sim_dt_s)));
+  const double dt = 1.0 / scenario.camera.rate_hz / substeps;
+  std::optional<ImuSimulator> imu;
+  if (config.imu != EvalConfig::Imu::kOff) {
+    ImuNoiseConfig ic = config.imu_noise;
+    ic.rate_hz = 1.0 / dt;
+    auto created = ImuSimulator::create(ic, mix(seed, 3));
+    if (!created) return make_error(created.error().code, "evaluation: imu: " + created.error().message);
+    imu.emplace(std::move(*created));
+  }
   const Eigen::Isometry3d T_bl = config.rig.T_body_left();
   const Eigen::Isometry3d T_br = config.rig.T_body_right();
   const Eigen::Isometry3d T_lb = T_bl.inverse();
@@ -83,8 +114,6 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
   const double frame_dt = 1.0 / scenario.camera.rate_hz;
   const double t_end = trajectory.duration_s() + config.settle_s;
   const int frames = static_cast<int>(std::floor(t_end / frame_dt + 1e-9)) + 1;
-  const int substeps = std::max(1, static_cast<int>(std::lround(frame_dt / config.sim_dt_s)));
-  const double dt = frame_dt / substeps;
   std::unordered_map<std::int64_t, Eigen::Vector3d> truth;  // track id -> true 3D point
   cv::Mat left, right, depth;
   double lost_run = 0.0;
@@ -95,7 +124,11 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
   for (int f = 0; f < frames; ++f) {
     if (f > 0) {
       Stopwatch sw;
-      for (int k = 0; k < substeps; ++k) sim.step(trajectory, dt);
+      if (auto s = step_vehicle(sim, trajectory, substeps, dt, f * frame_dt, imu ? &*imu : nullptr,
+                                config.imu == EvalConfig::Imu::kFused, *vo);
+          !s) {
+        return make_error(s.error().code, s.error().message);
+      }
       res.sim_s += sw.elapsed_s();
     }
     const VehicleState& st = sim.state();

@@ -102,6 +102,7 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
       c.vio.estimator = n->choice<std::string>({{"window", "window"}, {"prior", "prior"}, {"frame_to_map", "frame_to_map"}});
     if (auto w = vio->optional("window")) read_vio_window(*w, c.vio.window);
     if (auto n = vio->optional("gyro")) c.vio.gyro = n->boolean();
+    if (auto n = vio->optional("imu")) c.vio.imu = n->choice<std::string>({{"off", "off"}, {"on", "on"}});
     if (auto n = vio->optional("opencv_threads")) c.vio.opencv_threads = static_cast<int>(n->integer(0, 64));
     vio->finish();
   }
@@ -168,6 +169,9 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
   if (!doc.ok()) return Unexpected<Error>{doc.error()};
   if (c.vio.source == "directory" && c.vio.directory.empty())
     return make_error(ErrorCode::kInvalidArgument, c.source_path + ": vio.directory: required when vio.source is directory");
+  if (c.vio.imu == "on" && (!c.vio.gyro || c.vio.estimator != "window"))
+    return make_error(ErrorCode::kInvalidArgument,
+                      c.source_path + ": vio.imu: on needs vio.gyro: true and vio.estimator: window (the back end fuses it)");
   if (c.sim.setpoint_input == "cyphal" && c.setpoint.link.kind != "cyphal")
     return make_error(ErrorCode::kInvalidArgument,
                       c.source_path + ": sim.setpoint_input: cyphal needs setpoint.link.kind: cyphal (the interface it joins)");
@@ -258,7 +262,7 @@ std::string format_process_config_yaml(const ProcessConfig& c) {
   y << "  device: " << q(c.vio.device) << "\n  estimator: " << c.vio.estimator << "\n"
     << "  window:\n    keyframes: " << c.vio.window.keyframes << "\n    max_iterations: " << c.vio.window.max_iterations
     << "\n    keyframe_interval: " << c.vio.window.keyframe_interval << "\n    marginalize: " << b(c.vio.window.marginalize)
-    << "\n  gyro: " << b(c.vio.gyro) << "\n  opencv_threads: " << c.vio.opencv_threads << "\n"
+     << "\n  gyro: " << b(c.vio.gyro) << "\n  imu: " << c.vio.imu << "\n  opencv_threads: " << c.vio.opencv_threads << "\n"
     << "sim:\n  camera_rate_hz: " << n(c.sim.camera_rate_hz) << "\n  image_noise_sigma: " << n(c.sim.image_noise_sigma)
     << "\n  disturbance_sigma_mps2: " << n(c.sim.disturbance_sigma_mps2) << "\n  seed: " << c.sim.seed
     << "\n  texture_seed: " << c.sim.texture_seed << "\n  setpoint_input: " << c.sim.setpoint_input

@@ -42,7 +42,7 @@ void feed_gyro(Reader<msg::Imu>& reader, VisualOdometrySource& visual, ReceiveCo
         return;
       }
       ++rx.accepted;
-      for (std::uint32_t k = 0; k < m.count; ++k) visual.add_gyro(m.samples[k].stamp_ns, m.samples[k].angular_velocity_radps, now_ns);
+      for (std::uint32_t k = 0; k < m.count; ++k) visual.add_imu(m.samples[k].stamp_ns, m.samples[k].linear_acceleration_mps2, m.samples[k].angular_velocity_radps, now_ns);
     });
     if (!r) ++dds_errors;
     if (!r || *r == 0) return;
@@ -107,6 +107,7 @@ int run_vio(const CommonOptions& options) {
     // In flight the front end never waits for the optimizer; under lock-step the back end
     // runs inline with its fixed one-frame lag, so replays stay bit-identical.
     vo_config.ba_threaded = cfg->clock.source != "lockstep";
+    vo_config.imu = cfg->vio.imu == "on";
     auto vo = VisualOdometrySource::create(std::move(*frames), calibration, T_wb, vo_config);
     if (log_failure(kName, vo)) return 2;
     visual = std::move(*vo);

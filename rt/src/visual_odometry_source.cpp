@@ -19,6 +19,7 @@ Result<std::unique_ptr<VisualOdometrySource>> VisualOdometrySource::create(std::
   if (!rect) return Unexpected<Error>{rect.error()};
   StereoVoConfig config = rect->vo_config(vo);
   config.R_body_cam = rect->T_body_left().linear();  // the rectified left camera in the body (and IMU) frame
+  config.p_body_cam_m = rect->T_body_left().translation();
   auto est = StereoVo::create(config);
   if (!est) return Unexpected<Error>{est.error()};
   if (auto s = est->reset(T_world_body_start * rect->T_body_left()); !s) return Unexpected<Error>{s.error()};
@@ -39,7 +40,8 @@ VisualOdometrySource::VisualOdometrySource(std::unique_ptr<StereoFrameSource> fr
   }
 }
 
-void VisualOdometrySource::add_gyro(std::uint64_t stamp_ns, const double rate_body_radps[3], std::uint64_t now_ns) noexcept {
+void VisualOdometrySource::add_imu(std::uint64_t stamp_ns, const double accel_body_mps2[3], const double rate_body_radps[3],
+                                   std::uint64_t now_ns) noexcept {
   if (!have_last_ || stamp_ns < first_stamp_ns_) return;
   if (stamp_ns > now_ns + kMaxGyroLead_ns) {  // from the future: taken, it would refuse every true sample after it
     ++gyro_rejected_;
@@ -47,8 +49,9 @@ void VisualOdometrySource::add_gyro(std::uint64_t stamp_ns, const double rate_bo
   }
   const double t_s = static_cast<double>(stamp_ns - first_stamp_ns_) * 1e-9;
   const Eigen::Vector3d w(rate_body_radps[0], rate_body_radps[1], rate_body_radps[2]);
+  const Eigen::Vector3d a(accel_body_mps2[0], accel_body_mps2[1], accel_body_mps2[2]);
   try {
-    if (vo_.add_gyro(t_s, w)) ++gyro_samples_;
+    if (vo_.add_imu(t_s, a, w)) ++gyro_samples_;
     else ++gyro_rejected_;
   } catch (const std::exception&) {  // the refusal's message could not be built
     ++gyro_rejected_;

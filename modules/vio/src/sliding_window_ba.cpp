@@ -71,7 +71,24 @@ struct SlidingWindowBa::SolveTerms {
   std::vector<LinearTerm> terms;
   std::vector<std::int64_t> landmark_ids;
   std::unordered_set<std::int64_t> prior_ids;
+  std::vector<std::pair<double*, int>> motion_blocks;  // velocities and biases in the IMU terms (block, size)
 };
+
+Status BaImuConfig::validate() const {
+  const auto bad = [](const std::string& what) { return make_error(ErrorCode::kInvalidArgument, "ba.imu: " + what); };
+  if (auto s = noise.validate(); !s) return bad(s.error().message);
+  const auto positive = [](double x) { return x > 0 && std::isfinite(x); };
+  if (!positive(accel_bias_walk_mps3_per_sqrt_hz)) return bad("accel_bias_walk_mps3_per_sqrt_hz must be > 0");
+  if (!positive(gyro_bias_walk_radps2_per_sqrt_hz)) return bad("gyro_bias_walk_radps2_per_sqrt_hz must be > 0");
+  if (!positive(accel_bias_sigma_mps2)) return bad("accel_bias_sigma_mps2 must be > 0");
+  if (!positive(gyro_bias_sigma_radps)) return bad("gyro_bias_sigma_radps must be > 0");
+  if (!gravity_world_mps2.allFinite()) return bad("gravity_world_mps2 must be finite");
+  const Eigen::Matrix3d& R = extrinsics.R_body_cam;
+  if (!R.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0)
+    return bad("extrinsics.R_body_cam must be a rotation");
+  if (!extrinsics.p_body_cam_m.allFinite()) return bad("extrinsics.p_body_cam_m must be finite");
+  return {};
+}
 
 Status BaConfig::validate() const {
   const auto bad = [](const std::string& what) { return make_error(ErrorCode::kInvalidArgument, "ba: " + what); };
@@ -80,7 +97,7 @@ Status BaConfig::validate() const {
   if (!(huber_px > 0) || !std::isfinite(huber_px)) return bad("huber_px must be > 0");
   if (!(min_depth_m > 0) || !std::isfinite(min_depth_m)) return bad("min_depth_m must be > 0");
   if (max_prior_landmarks < 3 || max_prior_landmarks > 100000) return bad("max_prior_landmarks must be in [3, 100000]");
-  return {};
+  return imu.validate();
 }
 
 Result<SlidingWindowBa> SlidingWindowBa::create(const BaConfig& config, const StereoIntrinsics& camera) {
@@ -103,9 +120,22 @@ void SlidingWindowBa::clear() {
 
 void SlidingWindowBa::add_keyframe(std::int64_t keyframe_id, const Eigen::Isometry3d& T_world_cam,
                                    const std::vector<BaObservation>& observations,
-                                   const std::unordered_map<std::int64_t, Eigen::Vector3d>& landmarks_world) {
+                                   const std::unordered_map<std::int64_t, Eigen::Vector3d>& landmarks_world,
+                                   const KeyframeImu* imu) {
   const Eigen::Isometry3d T_cw = T_world_cam.inverse();
-  Keyframe kf{keyframe_id, Eigen::Quaterniond(T_cw.linear()).normalized(), T_cw.translation(), {}};
+  Keyframe kf;
+  kf.id = keyframe_id;
+  kf.q_cw = Eigen::Quaterniond(T_cw.linear()).normalized();
+  kf.t_cw = T_cw.translation();
+  if (imu && imu->velocity_world_mps.allFinite()) {
+    kf.has_motion = true;
+    kf.v_w = imu->velocity_world_mps;
+    if (!window_.empty() && window_.back().has_motion) kf.bias = window_.back().bias;
+    if (imu->from_previous && !window_.empty() && window_.back().id == imu->previous_keyframe_id) {
+      kf.imu_previous_id = imu->previous_keyframe_id;
+      kf.imu_from_previous = imu->from_previous;
+    }
+  }
   for (const BaObservation& o : observations) {
     if (!landmarks_.count(o.landmark_id)) {
       const auto it = landmarks_world.find(o.landmark_id);
@@ -251,6 +281,43 @@ void SlidingWindowBa::add_terms(ceres::Problem* problem, SolveTerms* w, BaSummar
     ++out->residual_blocks;
   }
   out->landmarks = static_cast<int>(added.size());
+  add_imu_terms(problem, w, out);
+}
+
+// Consecutive keyframes linked by a preintegration (see the header); costs owned by the problem.
+void SlidingWindowBa::add_imu_terms(ceres::Problem* problem, SolveTerms* w, BaSummary* out) {
+  const BaImuConfig& c = config_.imu;
+  std::unordered_set<const double*> in_problem;
+  const auto term = [&](std::unique_ptr<ceres::CostFunction> cost, std::vector<double*> blocks) {
+    ceres::CostFunction* raw = cost.release();
+    problem->AddResidualBlock(raw, nullptr, blocks);
+    w->terms.push_back({raw, nullptr, std::move(blocks)});
+    ++out->residual_blocks;
+  };
+  const auto motion = [&](Keyframe& kf) {
+    if (in_problem.insert(kf.v_w.data()).second) w->motion_blocks.emplace_back(kf.v_w.data(), 3);
+    if (in_problem.insert(kf.bias.data()).second) w->motion_blocks.emplace_back(kf.bias.data(), 6);
+  };
+  bool chained = false;
+  for (std::size_t k = 1; k < window_.size(); ++k) {
+    Keyframe &i = window_[k - 1], &j = window_[k];
+    std::unique_ptr<ceres::CostFunction> imu;
+    if (i.has_motion && j.imu_from_previous && j.imu_previous_id == i.id)
+      imu = make_imu_cost(*j.imu_from_previous, c.extrinsics, c.gravity_world_mps2);
+    if (!imu) {
+      chained = false;
+      continue;
+    }
+    motion(i);
+    motion(j);
+    if (!chained) term(make_bias_prior_cost(c.accel_bias_sigma_mps2, c.gyro_bias_sigma_radps), {i.bias.data()});
+    term(std::move(imu), {i.q_cw.coeffs().data(), i.t_cw.data(), i.v_w.data(), i.bias.data(), j.q_cw.coeffs().data(),
+                          j.t_cw.data(), j.v_w.data()});
+    term(make_bias_walk_cost(j.imu_from_previous->dt_s(), c.accel_bias_walk_mps3_per_sqrt_hz, c.gyro_bias_walk_radps2_per_sqrt_hz),
+         {i.bias.data(), j.bias.data()});
+    ++out->imu_factors;
+    chained = true;
+  }
 }
 
 // Without a prior: DENSE_SCHUR, the oldest keyframe constant (the fixed-lag solve). With one:
@@ -320,6 +387,9 @@ bool SlidingWindowBa::newest_pose_covariance(const SolveTerms& w, Eigen::Matrix<
   for (std::int64_t id : w.landmark_ids) {
     blocks.push_back({landmarks_.at(id).data(), 3, nullptr, w.prior_ids.count(id) ? BlockRole::kKeep : BlockRole::kMarginalize});
   }
+  // Velocities and biases couple keyframes, so they cannot be eliminated block by block like
+  // the landmarks: kept, after the poses (the newest pose's index below stays).
+  for (const auto& [values, size] : w.motion_blocks) blocks.push_back({values, size, nullptr, BlockRole::kKeep});
   const auto reduced = reduce(w.terms, blocks);
   if (!reduced) return false;
   const ReducedSystem& red = *reduced;
@@ -350,6 +420,17 @@ bool SlidingWindowBa::keyframe_pose(std::int64_t keyframe_id, Eigen::Isometry3d*
     T_cw.linear() = kf.q_cw.toRotationMatrix();
     T_cw.translation() = kf.t_cw;
     *T_world_cam = T_cw.inverse();
+    return true;
+  }
+  return false;
+}
+
+bool SlidingWindowBa::keyframe_imu_state(std::int64_t keyframe_id, KeyframeImuState* state) const {
+  for (const Keyframe& kf : window_) {
+    if (kf.id != keyframe_id || !kf.has_motion) continue;
+    state->velocity_world_mps = kf.v_w;
+    state->bias.accel_mps2 = kf.bias.head<3>();
+    state->bias.gyro_radps = kf.bias.tail<3>();
     return true;
   }
   return false;

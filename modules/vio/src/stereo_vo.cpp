@@ -6,6 +6,7 @@
 #include <limits>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -72,6 +73,8 @@ Status StereoVoConfig::validate() const {
     return bad("lost_position_sigma_mps and lost_rotation_sigma_dps must be >= 0");
   }
   if (auto s = ba.validate(); !s) return bad(s.error().message);
+  if (imu && !bundle_adjustment) return bad("imu needs bundle_adjustment");
+  if (!p_body_cam_m.allFinite()) return bad("p_body_cam_m must be finite");
   if (!R_body_cam.allFinite() || !(R_body_cam.transpose() * R_body_cam).isIdentity(1e-6) || !(R_body_cam.determinant() > 0))
     return bad("R_body_cam must be a rotation");
   if (!(prior.max_predict_s >= 0) || !(prior.gate_m > 0) || !(prior.gate_deg > 0) || !(prior.gate_growth_mps >= 0) ||
@@ -87,7 +90,10 @@ Result<StereoVo> StereoVo::create(const StereoVoConfig& config) {
   vo.config_ = config;
   vo.prior_ = MotionPrior(config.prior);
   if (config.bundle_adjustment) {
-    auto ba = SlidingWindowBa::create(config.ba, {config.fx, config.fy, config.cx, config.cy, config.baseline_m});
+    BaConfig bc = config.ba;
+    bc.imu.extrinsics = {config.R_body_cam, config.p_body_cam_m};
+    vo.config_.ba = bc;
+    auto ba = SlidingWindowBa::create(bc, {config.fx, config.fy, config.cx, config.cy, config.baseline_m});
     if (!ba) return make_error(ba.error().code, "stereo_vo: " + ba.error().message);
     if (config.ba_threaded) {
       vo.async_ = std::make_unique<AsyncBackEnd>(std::move(*ba));
@@ -275,7 +281,7 @@ bool StereoVo::measure(const std::vector<MapPoint>& points, const Eigen::Isometr
 
 // This frame as a keyframe job: its tracks' pixels, their right-image columns (stereo KLT
 // again for the tracked ones) and their map points as first estimates.
-BackEndJob StereoVo::make_job(const cv::Mat& left, const cv::Mat& right) const {
+BackEndJob StereoVo::make_job(const cv::Mat& left, const cv::Mat& right, double t_s) const {
   std::vector<cv::Point2f> tracked;
   for (const MapPoint& p : points_) tracked.push_back(p.uv);
   const std::vector<float> ur = right_columns(left, right, tracked);
@@ -292,7 +298,30 @@ BackEndJob StereoVo::make_job(const cv::Mat& left, const cv::Mat& right) const {
     job.observations.push_back(o);
     job.initial_landmarks.emplace(p.id, Eigen::Vector3d(p.world.x, p.world.y, p.world.z));
   }
+  if (config_.imu) {
+    KeyframeImu motion;
+    // The camera centre's velocity stands in for the body's (a first estimate: the lever arm's
+    // share is small at flight rates).
+    if (prior_.has_velocity()) motion.velocity_world_mps = prior_.velocity_world();
+    if (last_posted_.id >= 0 && last_posted_.epoch == epoch_) {
+      motion.previous_keyframe_id = last_posted_.id;
+      motion.from_previous = imu_.preintegrate(last_posted_.t_s, t_s, config_.ba.imu.noise, imu_bias_);
+    }
+    job.imu = std::move(motion);
+  }
   return job;
+}
+
+Status StereoVo::add_imu(double t_s, const Eigen::Vector3d& accel_body_mps2, const Eigen::Vector3d& rate_body_radps) {
+  if (!accel_body_mps2.allFinite()) return make_error(ErrorCode::kInvalidArgument, "imu: non-finite sample");
+  if (auto s = gyro_.add(t_s, rate_body_radps); !s) return s;
+  return config_.imu ? imu_.add(t_s, accel_body_mps2, rate_body_radps) : Status{};
+}
+
+// The keyframe at t_s went to the back end: the next one's preintegration starts there.
+void StereoVo::keep_imu_since(double t_s) {
+  last_posted_ = {frame_index_, t_s, epoch_};
+  imu_.discard_before(t_s);
 }
 
 // A result that moves the keyframe by more than the prior's frame gate is not applied (a
@@ -310,6 +339,16 @@ bool StereoVo::apply(const BackEndResult& r, bool cull) {
   }
   pose_ = r.keyframe_id == frame_index_ ? r.T_after : delta * pose_;
   prior_.correct(delta);
+  if (r.has_imu_state) imu_bias_ = r.imu_state.bias;
+  // The window's landmarks now: refined positions; the ones it dropped are not published again.
+  std::unordered_map<std::int64_t, VoLandmark> in_window;
+  for (const auto& [id, x] : r.landmarks) {
+    const auto it = window_landmarks_.find(id);
+    if (it == window_landmarks_.end()) continue;
+    it->second.position_world = x;
+    in_window.insert(*it);
+  }
+  window_landmarks_ = std::move(in_window);
   if (r.summary.has_covariance) anchor_cov_ = gauge_covariance(r.keyframe_id) + r.summary.newest_pose_covariance;
   std::unordered_map<std::int64_t, Eigen::Vector3d> refined(r.landmarks.begin(), r.landmarks.end());
   const Eigen::Isometry3d T_cw = pose_.inverse();
@@ -370,8 +409,10 @@ void StereoVo::fill_covariance(double t_s, VoFrame* out) {
                                                config_.lost_rotation_sigma_dps * kDegToRad);
 }
 
-void StereoVo::fill_landmarks(VoFrame* out) const {
+void StereoVo::fill_landmarks(VoFrame* out) {
   out->landmarks.reserve(points_.size());
+  std::unordered_set<std::int64_t> live;
+  const bool back_end = ba_ || async_;
   for (const MapPoint& p : points_) {
     VoLandmark l;
     l.id = p.id;
@@ -380,7 +421,14 @@ void StereoVo::fill_landmarks(VoFrame* out) const {
     l.reprojection_px = p.measured > 0 ? std::sqrt(static_cast<double>(p.sq_error_px2) / p.measured) : 0.0;
     l.observations = p.seen;
     out->landmarks.push_back(l);
+    live.insert(p.id);
+    if (back_end) window_landmarks_[p.id] = l;
   }
+  std::vector<const VoLandmark*> held;
+  for (const auto& [id, l] : window_landmarks_)
+    if (!live.count(id)) held.push_back(&l);
+  std::sort(held.begin(), held.end(), [](const VoLandmark* a, const VoLandmark* b) { return a->id < b->id; });
+  for (const VoLandmark* l : held) out->landmarks.push_back(*l);
 }
 
 // The published covariance of the keyframe that held the gauge of keyframe_id's solve: the
@@ -397,6 +445,7 @@ PoseCovariance StereoVo::gauge_covariance(std::int64_t keyframe_id) const {
 
 void StereoVo::clear_back_end() {
   ++epoch_;
+  window_landmarks_.clear();
   posted_.clear();
   if (ba_) ba_->clear();
   if (async_) async_->clear();
@@ -407,11 +456,12 @@ void StereoVo::clear_back_end() {
 void StereoVo::run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* out) {
   const Stopwatch back;
   last_keyframe_ = frame_index_;
-  BackEndJob job = make_job(left, right);
+  BackEndJob job = make_job(left, right, out->t_s);
   const auto remember = [&] {  // the keyframe entered the window: its gauge covariance may be asked for
     const PoseCovariance P = frame_index_ == init_frame_ ? PoseCovariance::Zero() : out->pose_covariance;  // the map's origin
     if (posted_.empty()) epoch_first_cov_ = P;
     posted_.emplace_back(frame_index_, P);
+    keep_imu_since(out->t_s);
     while (posted_.size() > 2 * static_cast<std::size_t>(config_.ba.window_keyframes)) posted_.pop_front();
   };
   if (async_) {

@@ -4,4 +4,4 @@ float64[3] position_m  # FRAME_MAP_ENU
 uint32 id  # the Feature.id of its track; never reused
 float32 depth_sigma_m  # 1-sigma along the ray from its stereo triangulation (0.5 px disparity)
 float32 reprojection_px  # RMS reprojection error over its observations
-uint16 observations  # keyframes in the window (frames tracked without a back end)
+uint16 observations  # frames it was tracked in, its triangulation included

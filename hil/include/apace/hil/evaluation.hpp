@@ -27,6 +27,7 @@
 #include "apace/hil/vehicle.hpp"
 #include "apace/planner/trajectory.hpp"
 #include "apace/scenario/scenario.hpp"
+#include "apace/hil/imu_sim.hpp"
 #include "apace/vio/stereo_vo.hpp"
 
 namespace apace {
@@ -45,6 +46,12 @@ struct EvalConfig {
   // Motion blur: exposure time centred on each frame's time; the camera moves along the
   // vehicle's velocity and body rates during it (render.blur_subframes sub-frames). 0: off.
   double exposure_s = 0.0;
+  // The simulated IMU (imu_sim.hpp, one sample per vehicle step) given to the VO: off (the
+  // paper's protocol, Table I), gyro (its rates turn the prediction), fused (StereoVoConfig::imu:
+  // accelerometer and gyroscope in the back end too).
+  enum class Imu { kOff, kGyro, kFused };
+  Imu imu = Imu::kOff;
+  ImuNoiseConfig imu_noise;  // its rate_hz is replaced by the vehicle step's
 };
 
 struct RunSample {

@@ -45,6 +45,9 @@ struct VioSettings {
   // Visual sources: the body rates of rt/apace/imu turn the prediction between frames (the
   // rotation through a loss included); without samples the constant-rate prediction stays.
   bool gyro = true;
+  // Visual sources, estimator window: off | on (the accelerometer and gyroscope of rt/apace/imu
+  // preintegrated between keyframes and fused in the bundle adjustment; needs gyro).
+  std::string imu = "off";
   // Visual sources: OpenCV's worker threads in apace-vio (0: OpenCV's default, one per core).
   // One: on two cores shared with the planner the pool's split work waits for a busy core
   // (front end p99 18.8 ms against 9.1 ms single-threaded, docs/PERFORMANCE.md).

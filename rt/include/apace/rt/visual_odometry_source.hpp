@@ -54,12 +54,14 @@ class VisualOdometrySource final : public OdometrySource {
   std::uint16_t landmark_batches() const noexcept;
   void landmarks(std::uint64_t seq, std::uint32_t snapshot, std::uint16_t batch, msg::Landmarks& out) const noexcept;
 
-  // A gyroscope sample of the body (FLU, the IMU taken as aligned with the body), stamped on
-  // the frames' clock. Samples before the first pair are dropped (its own prediction needs
+  // An IMU sample of the body (FLU, the IMU taken as aligned with the body), stamped on the
+  // frames' clock: its rate turns the prediction, and with the estimator's `imu` both go to the
+  // back end. Samples before the first pair are dropped (its own prediction needs
   // none); a sample the estimator refuses (not after the previous one), or one stamped more
   // than kMaxGyroLead_ns after now_ns (the frames' clock), is counted.
   static constexpr std::uint64_t kMaxGyroLead_ns = 500'000'000;
-  void add_gyro(std::uint64_t stamp_ns, const double rate_body_radps[3], std::uint64_t now_ns) noexcept;
+  void add_imu(std::uint64_t stamp_ns, const double accel_body_mps2[3], const double rate_body_radps[3],
+               std::uint64_t now_ns) noexcept;
   std::uint64_t gyro_samples() const noexcept { return gyro_samples_; }
   std::uint64_t gyro_rejected() const noexcept { return gyro_rejected_; }
 

@@ -5,6 +5,7 @@
 // back end's own thread (async_back_end.hpp).
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -19,6 +20,7 @@ struct BackEndJob {
   std::vector<BaObservation> observations;
   std::unordered_map<std::int64_t, Eigen::Vector3d> initial_landmarks;
   std::uint64_t epoch = 0;  // the VO's map epoch when the job was made (a loss starts a new one)
+  std::optional<KeyframeImu> imu;  // with the IMU fused: the keyframe's motion
 };
 
 struct BackEndResult {
@@ -28,7 +30,9 @@ struct BackEndResult {
   bool usable = false;                                     // a solution with landmarks
   Eigen::Isometry3d T_before = Eigen::Isometry3d::Identity();  // the keyframe's pose in the job
   Eigen::Isometry3d T_after = Eigen::Isometry3d::Identity();   // and after the solve
-  std::vector<std::pair<std::int64_t, Eigen::Vector3d>> landmarks;  // the job's landmarks after the solve
+  std::vector<std::pair<std::int64_t, Eigen::Vector3d>> landmarks;  // the window's landmarks after the solve, by id
+  bool has_imu_state = false;
+  KeyframeImuState imu_state;  // the keyframe's velocity and biases after the solve (with the IMU fused)
 };
 
 BackEndResult run_back_end_job(SlidingWindowBa& ba, const BackEndJob& job);

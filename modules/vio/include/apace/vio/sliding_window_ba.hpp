@@ -45,6 +45,17 @@
 // Exp(phi) * estimated R_wc, rad^2), in that order. It costs about one Levenberg-Marquardt
 // iteration (a relinearization of the window's terms).
 //
+// IMU (add_keyframe with a KeyframeImu): a keyframe carrying the preintegration from the
+// window's previous keyframe links the two by an IMU cost (imu_factor.hpp) over both poses and
+// velocities and the earlier one's biases, plus the biases' random walk; each such chain's
+// first keyframe has a zero-mean prior on its biases of the sensor's turn-on sigma (applied at
+// every solve to whichever keyframe starts the chain then: a weak prior reused, not new
+// information). Velocities and biases are estimated; a new keyframe starts with the velocity
+// given and the previous keyframe's biases. The gauge is unchanged (the oldest pose constant,
+// or the prior): the world frame is the VO's, gravity along gravity_world_mps2 in it. With
+// marginalize, a leaving keyframe's IMU cost is dropped, not marginalized. The pose covariance
+// includes the IMU terms (velocities and biases eliminated with the landmarks).
+//
 // The solve is bounded by max_iterations and runs on one thread, so a window gives the same
 // result on every run of the same build. Not real-time code: Ceres allocates.
 #include <ceres/problem.h>
@@ -56,13 +67,43 @@
 #include <deque>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
 #include "apace/core/error.hpp"
+#include "apace/vio/imu_factor.hpp"
+#include "apace/vio/imu_preintegration.hpp"
 #include "apace/vio/marginalization.hpp"
 
 namespace apace {
+
+// The IMU's terms in the window (used by keyframes that carry a preintegration). Defaults: the
+// consumer MEMS class of hil/imu_sim.hpp (BMI088 / BMI055).
+struct BaImuConfig {
+  ImuPreintegrationNoise noise;  // white noise of the samples the VO preintegrates
+  double accel_bias_walk_mps3_per_sqrt_hz = 4.0e-4;
+  double gyro_bias_walk_radps2_per_sqrt_hz = 2.0e-5;
+  double accel_bias_sigma_mps2 = 0.1;   // turn-on bias (1 sigma), the prior of a chain's first keyframe
+  double gyro_bias_sigma_radps = 0.01;
+  Eigen::Vector3d gravity_world_mps2 = Eigen::Vector3d(0.0, 0.0, -9.81);  // in the VO's world (map) frame
+  ImuExtrinsics extrinsics;  // the left camera in the IMU's body frame
+
+  Status validate() const;
+};
+
+// What a keyframe knows of its motion: the body's velocity (a first estimate) and, when the
+// IMU covered the interval, the preintegration since the window's keyframe previous_keyframe_id.
+struct KeyframeImu {
+  Eigen::Vector3d velocity_world_mps = Eigen::Vector3d::Zero();
+  std::int64_t previous_keyframe_id = -1;
+  std::optional<ImuPreintegration> from_previous;
+};
+
+struct KeyframeImuState {
+  Eigen::Vector3d velocity_world_mps = Eigen::Vector3d::Zero();
+  ImuBias bias;
+};
 
 struct BaConfig {
   int window_keyframes = 8;    // poses in the window (>= 2)
@@ -72,6 +113,7 @@ struct BaConfig {
   bool marginalize = false;    // marginalize the keyframe leaving the window instead of dropping it
   int max_prior_landmarks = 128;  // landmarks a marginalization prior may hold (bounds its cost)
   bool covariance = true;      // compute the newest keyframe's pose covariance after each solve
+  BaImuConfig imu;
 
   Status validate() const;
 };
@@ -90,6 +132,7 @@ struct BaSummary {
   int keyframes = 0;
   int landmarks = 0;            // landmarks optimized
   int residual_blocks = 0;
+  int imu_factors = 0;          // keyframe pairs linked by the IMU
   int iterations = 0;
   double initial_cost = 0.0;
   double final_cost = 0.0;
@@ -107,26 +150,34 @@ class SlidingWindowBa {
   // Adds a keyframe (left-camera pose in the map frame) and its observations; the oldest
   // keyframe leaves the window when it is full (marginalizing: at the next solve()). New
   // landmark ids take `landmarks_world` as their first estimate (ids already in the window keep
-  // theirs).
+  // theirs). `imu`: the keyframe's motion (see the top), or nullptr.
   void add_keyframe(std::int64_t keyframe_id, const Eigen::Isometry3d& T_world_cam,
                     const std::vector<BaObservation>& observations,
-                    const std::unordered_map<std::int64_t, Eigen::Vector3d>& landmarks_world);
+                    const std::unordered_map<std::int64_t, Eigen::Vector3d>& landmarks_world,
+                    const KeyframeImu* imu = nullptr);
   BaSummary solve();
   void clear();
 
   // Current estimates; false when the id is not in the window.
   bool keyframe_pose(std::int64_t keyframe_id, Eigen::Isometry3d* T_world_cam) const;
   bool landmark(std::int64_t landmark_id, Eigen::Vector3d* p_world) const;
+  // Velocity and biases of a keyframe that had a KeyframeImu; false otherwise.
+  bool keyframe_imu_state(std::int64_t keyframe_id, KeyframeImuState* state) const;
   const std::unordered_map<std::int64_t, Eigen::Vector3d>& landmarks() const noexcept { return landmarks_; }
   int keyframes() const noexcept { return static_cast<int>(window_.size()); }
   bool has_prior() const noexcept { return prior_ != nullptr; }  // a marginalization prior holds the gauge
 
  private:
   struct Keyframe {
-    std::int64_t id;
-    Eigen::Quaterniond q_cw;  // world -> camera
-    Eigen::Vector3d t_cw;
+    std::int64_t id = 0;
+    Eigen::Quaterniond q_cw = Eigen::Quaterniond::Identity();  // world -> camera
+    Eigen::Vector3d t_cw = Eigen::Vector3d::Zero();
     std::vector<BaObservation> observations;
+    bool has_motion = false;  // added with a KeyframeImu
+    Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+    Eigen::Matrix<double, 6, 1> bias = Eigen::Matrix<double, 6, 1>::Zero();  // accelerometer, gyroscope
+    std::int64_t imu_previous_id = -1;
+    std::optional<ImuPreintegration> imu_from_previous;
   };
   // The marginalization prior and its landmarks (its parameter blocks, in order).
   struct Prior {
@@ -141,6 +192,7 @@ class SlidingWindowBa {
                                                         const std::unordered_map<std::int64_t, int>& seen_after) const;
   void marginalize_oldest(std::size_t solved);
   void add_terms(ceres::Problem* problem, SolveTerms* terms, BaSummary* out);
+  void add_imu_terms(ceres::Problem* problem, SolveTerms* terms, BaSummary* out);
   void configure_solver(ceres::Problem* problem, ceres::Solver::Options* options);
   void solve_window(BaSummary* out);
   bool newest_pose_covariance(const SolveTerms& terms, Eigen::Matrix<double, 6, 6>* covariance);

@@ -30,6 +30,12 @@
 //              prior follow the keyframe's correction, and tracks the window does not explain
 //              (beyond ransac_reprojection_px at the keyframe) are dropped. A lost frame
 //              empties the window.
+//   imu        (imu, optional) IMU samples (add_imu) are kept between the keyframes given to
+//              the back end; each keyframe carries their preintegration since the previous
+//              one (imu_sample_buffer.hpp) and the prior's velocity as a first estimate, and
+//              the window estimates velocities and biases with the poses (sliding_window_ba.hpp).
+//              The preintegration is linearized at the back end's latest bias estimate. A
+//              keyframe whose interval the samples do not cover has no IMU cost.
 //
 // Initialization: after reset() the VO is INITIALIZING (not lost) until the first stereo pair
 // with min_inliers triangulated points, which starts the map at the reset pose. A caller that
@@ -62,7 +68,10 @@
 //                   the map (the reset pose, not an estimate) carry kUnknownVariance.
 //   landmarks       on keyframes: the live map points (refined by the back end when there is
 //                   one) with their tracked-frame count, stereo depth sigma (0.5 px disparity)
-//                   and RMS reprojection error over the frames that measured them
+//                   and RMS reprojection error over the frames that measured them; then, in
+//                   id order, the back end's window's other landmarks (tracks since lost that
+//                   a keyframe in the window still observes) at the window's refined position,
+//                   with the statistics they had when last tracked at a keyframe
 //
 // Camera frame: OpenCV optical frame (x right, y down, z forward); the right camera is
 // baseline_m along +x of the left one; pixel centres at integer coordinates.
@@ -74,6 +83,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <unordered_map>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -82,6 +92,7 @@
 #include "apace/vio/async_back_end.hpp"
 #include "apace/vio/back_end_job.hpp"
 #include "apace/vio/gyro_integrator.hpp"
+#include "apace/vio/imu_sample_buffer.hpp"
 #include "apace/vio/motion_prior.hpp"
 #include "apace/vio/pose_covariance.hpp"
 #include "apace/vio/sliding_window_ba.hpp"
@@ -128,6 +139,11 @@ struct StereoVoConfig {
   // The left camera's orientation in the frame of the gyroscope samples given to add_gyro()
   // (the body's): with them the prediction turns by the measured rotation between frames.
   Eigen::Matrix3d R_body_cam = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_body_cam_m = Eigen::Vector3d::Zero();  // the left camera's centre in the body frame
+  // Fuse the IMU (add_imu) in the back end: each keyframe carries the preintegration since the
+  // last keyframe given to the back end (ba.imu; its extrinsics are taken from R_body_cam and
+  // p_body_cam_m). Needs bundle_adjustment. false: the samples only turn the prediction.
+  bool imu = false;
   BaConfig ba;
 
   Status validate() const;
@@ -192,6 +208,11 @@ class StereoVo {
   // increasing). Samples reaching past the next frame's time let its prediction turn by the
   // measured rotation. Errors: non-finite values, time not increasing.
   Status add_gyro(double t_s, const Eigen::Vector3d& rate_body_radps) { return gyro_.add(t_s, rate_body_radps); }
+  // An IMU sample (specific force and rate, body frame): the gyroscope's part as add_gyro(),
+  // and with `imu` kept for the back end's preintegration. Errors as add_gyro's.
+  Status add_imu(double t_s, const Eigen::Vector3d& accel_body_mps2, const Eigen::Vector3d& rate_body_radps);
+  // The back end's latest estimate of the IMU's biases (zero until one came back).
+  const ImuBias& imu_bias() const noexcept { return imu_bias_; }
 
   const StereoVoConfig& config() const noexcept { return config_; }
 
@@ -217,11 +238,12 @@ class StereoVo {
   void score_inliers(const Eigen::Isometry3d& T);
   bool predict_rotation(double t_s);
   void fill_covariance(double t_s, VoFrame* out);
-  void fill_landmarks(VoFrame* out) const;
+  void fill_landmarks(VoFrame* out);
   bool relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted, double t_s,
                   Eigen::Isometry3d* T, std::vector<int>* inliers);
   std::vector<float> right_columns(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Point2f>& pl) const;
-  BackEndJob make_job(const cv::Mat& left, const cv::Mat& right) const;
+  BackEndJob make_job(const cv::Mat& left, const cv::Mat& right, double t_s) const;
+  void keep_imu_since(double t_s);
   bool apply(const BackEndResult& r, bool cull);
   void clear_back_end();
   PoseCovariance gauge_covariance(std::int64_t keyframe_id) const;
@@ -235,6 +257,14 @@ class StereoVo {
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
   MotionPrior prior_;
   GyroIntegrator gyro_;
+  ImuSampleBuffer imu_;
+  ImuBias imu_bias_;
+  struct BackEndKeyframe {
+    std::int64_t id = -1;
+    double t_s = 0.0;
+    std::uint64_t epoch = 0;
+  };
+  BackEndKeyframe last_posted_;             // the last keyframe given to the back end
   std::optional<SlidingWindowBa> ba_;       // inline back end
   std::unique_ptr<AsyncBackEnd> async_;     // threaded back end
   std::uint64_t epoch_ = 0;                 // map epoch: a loss or reset starts a new one
@@ -257,6 +287,7 @@ class StereoVo {
   PoseCovariance anchor_cov_ = PoseCovariance::Zero();      // see the header comment
   PoseCovariance last_measured_cov_ = PoseCovariance::Zero();
   double last_measured_t_ = 0.0;
+  std::unordered_map<std::int64_t, VoLandmark> window_landmarks_;  // the back end's, as last published or refined
   std::deque<std::pair<std::int64_t, PoseCovariance>> posted_;  // keyframes in the back end's epoch, their covariance
   PoseCovariance epoch_first_cov_ = PoseCovariance::Zero();
 };
