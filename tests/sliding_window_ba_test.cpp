@@ -73,14 +73,20 @@ Eigen::Isometry3d perturb(const Eigen::Isometry3d& T, std::mt19937* rng) {
   return P;
 }
 
+// The landmarks 4 cm off per axis (1 sigma): the back end's first estimates.
+std::unordered_map<std::int64_t, Eigen::Vector3d> initial_landmarks(const Window& w, std::mt19937* rng) {
+  std::normal_distribution<double> n(0.0, 0.04);
+  std::unordered_map<std::int64_t, Eigen::Vector3d> init;
+  for (const auto& [id, p] : w.points) init[id] = p + Eigen::Vector3d(n(*rng), n(*rng), n(*rng));
+  return init;
+}
+
 SlidingWindowBa fill(const Window& w, std::uint32_t seed, BaConfig config = {}) {
   config.max_iterations = 30;
   auto ba = SlidingWindowBa::create(config, kCam);
   EXPECT_TRUE(ba.has_value());
   std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, 0.04);
-  std::unordered_map<std::int64_t, Eigen::Vector3d> noisy;
-  for (const auto& [id, p] : w.points) noisy[id] = p + Eigen::Vector3d(n(rng), n(rng), n(rng));
+  const std::unordered_map<std::int64_t, Eigen::Vector3d> noisy = initial_landmarks(w, &rng);
   for (std::size_t k = 0; k < w.poses.size(); ++k) {
     ba->add_keyframe(static_cast<std::int64_t>(k), k == 0 ? w.poses[0] : perturb(w.poses[k], &rng), w.observations[k], noisy);
   }
@@ -227,9 +233,7 @@ std::vector<PoseError> run_sequence(const Window& w, const BaConfig& config, std
   auto ba = SlidingWindowBa::create(config, kCam);
   EXPECT_TRUE(ba.has_value());
   std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, 0.04);
-  std::unordered_map<std::int64_t, Eigen::Vector3d> init;
-  for (const auto& [id, p] : w.points) init[id] = p + Eigen::Vector3d(n(rng), n(rng), n(rng));
+  const std::unordered_map<std::int64_t, Eigen::Vector3d> init = initial_landmarks(w, &rng);
   std::vector<PoseError> errors;
   for (std::size_t k = 0; k < w.poses.size(); ++k) {
     const auto obs = sigma_px > 0 ? noisy(w.observations[k], sigma_px, &rng) : w.observations[k];
