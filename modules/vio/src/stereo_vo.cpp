@@ -313,9 +313,12 @@ BackEndJob StereoVo::make_job(const cv::Mat& left, const cv::Mat& right, double 
 }
 
 Status StereoVo::add_imu(double t_s, const Eigen::Vector3d& accel_body_mps2, const Eigen::Vector3d& rate_body_radps) {
-  if (!accel_body_mps2.allFinite()) return make_error(ErrorCode::kInvalidArgument, "imu: non-finite sample");
-  if (auto s = gyro_.add(t_s, rate_body_radps); !s) return s;
-  return config_.imu ? imu_.add(t_s, accel_body_mps2, rate_body_radps) : Status{};
+  if (config_.imu) {
+    if (auto s = imu_.add(t_s, accel_body_mps2, rate_body_radps); !s) return s;
+  } else if (!accel_body_mps2.allFinite()) {
+    return make_error(ErrorCode::kInvalidArgument, "imu: non-finite sample");
+  }
+  return gyro_.add(t_s, rate_body_radps);
 }
 
 // The keyframe at t_s went to the back end: the next one's preintegration starts there.

@@ -10,9 +10,9 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <optional>
-#include <vector>
 
 #include "apace/core/error.hpp"
+#include "apace/vio/timed_sample_ring.hpp"
 
 namespace apace {
 
@@ -32,16 +32,14 @@ class GyroIntegrator {
   std::optional<Eigen::Matrix3d> rotation(double t0_s, double t1_s) const;
   // Forgets the samples no later interval starting at t_s needs (those before the last one
   // at or before t_s).
-  void discard_before(double t_s) noexcept;
-  void clear() noexcept { size_ = 0; }
-  std::size_t size() const noexcept { return size_; }
+  void discard_before(double t_s) noexcept { ring_.discard_before(t_s); }
+  void clear() noexcept { ring_.clear(); }
+  std::size_t size() const noexcept { return ring_.size(); }
 
  private:
-  const GyroSample& at(std::size_t i) const noexcept { return ring_[(head_ + i) % ring_.size()]; }
   Eigen::Vector3d rate_at(std::size_t i, double t_s) const noexcept;  // between samples i and i+1
 
-  std::vector<GyroSample> ring_;
-  std::size_t head_ = 0, size_ = 0;
+  TimedSampleRing<GyroSample> ring_;
   double max_gap_s_;
 };
 

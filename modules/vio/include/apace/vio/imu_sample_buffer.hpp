@@ -8,10 +8,10 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <optional>
-#include <vector>
 
 #include "apace/core/error.hpp"
 #include "apace/vio/imu_preintegration.hpp"
+#include "apace/vio/timed_sample_ring.hpp"
 
 namespace apace {
 
@@ -33,17 +33,14 @@ class ImuSampleBuffer {
   std::optional<ImuPreintegration> preintegrate(double t0_s, double t1_s, const ImuPreintegrationNoise& noise,
                                                 const ImuBias& bias) const;
   // Forgets the samples no interval starting at t_s or later needs.
-  void discard_before(double t_s) noexcept;
-  void clear() noexcept { size_ = 0; }
-  std::size_t size() const noexcept { return size_; }
+  void discard_before(double t_s) noexcept { ring_.discard_before(t_s); }
+  void clear() noexcept { ring_.clear(); }
+  std::size_t size() const noexcept { return ring_.size(); }
 
  private:
-  const ImuBufferSample& at(std::size_t i) const noexcept { return ring_[(head_ + i) % ring_.size()]; }
-  bool covers(double t0_s, double t1_s) const noexcept;
   ImuBufferSample sample_at(double t_s) const noexcept;
 
-  std::vector<ImuBufferSample> ring_;
-  std::size_t head_ = 0, size_ = 0;
+  TimedSampleRing<ImuBufferSample> ring_;
   double max_gap_s_;
 };
 
