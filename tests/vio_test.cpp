@@ -42,6 +42,7 @@ struct Flight {
 struct FlightInput {
   std::map<std::size_t, Eigen::Isometry3d> image_pose;
   std::set<std::size_t> blank;
+  std::map<std::size_t, cv::Rect> masked;  // grey in both images (an occluder)
   std::function<void(StereoVoConfig*)> configure;
 };
 
@@ -68,6 +69,7 @@ Flight fly(const Scenario& scene, const std::vector<Eigen::Isometry3d>& body, st
     EXPECT_TRUE(renderer->render(seen * rig.T_body_left(), &noise, &l, nullptr).has_value());
     EXPECT_TRUE(renderer->render(seen * rig.T_body_right(), &noise, &r, nullptr).has_value());
     if (in.blank.count(i)) l.setTo(cv::Scalar(128)), r.setTo(cv::Scalar(128));
+    if (const auto m = in.masked.find(i); m != in.masked.end()) l(m->second).setTo(cv::Scalar(128)), r(m->second).setTo(cv::Scalar(128));
     auto fr = vo->process(l, r, 0.05 * static_cast<double>(i));
     EXPECT_TRUE(fr.has_value());
     if (!fr) return f;
@@ -199,6 +201,39 @@ TEST(StereoVo, AShortLossRelocalizesAgainstTheMapFromBefore) {
   for (const VoFrame& fr : off.frames) EXPECT_FALSE(fr.relocalized);
   EXPECT_EQ(off.frames.back().reset_counter, 1u);
   EXPECT_TRUE(off.frames[24].lost);  // the rebuilt map is empty (blank pictures): one more lost frame
+}
+
+// The left half of the view occluded for 0.2 s, then 0.2 s blind, then the right half
+// occluded for 0.4 s: the last measured frame held only right-half points, none in view when
+// the pictures return, but the window's keyframes from before the occlusion observed the
+// left half. Relocalization finds the map from before the loss through them at the first
+// textured frame; against the last measured frame alone (relocalize_window off) it never
+// does: the snapshot expires before those points come back into view.
+TEST(StereoVo, ALossRelocalizesAgainstTheWindowsLandmarks) {
+  FlightInput in;
+  const cv::Rect left_half(0, 0, 320, 480), right_half(320, 0, 320, 480);
+  for (std::size_t i = 20; i < 24; ++i) in.masked[i] = left_half;
+  for (std::size_t i = 24; i < 28; ++i) in.blank.insert(i);
+  for (std::size_t i = 28; i < 36; ++i) in.masked[i] = right_half;
+  std::vector<Eigen::Isometry3d> slow;  // 0.5 m/s: KLT re-finds a view 9 frames old (0.2 m away)
+  for (int i = 0; i < 60; ++i) slow.push_back(body_pose({-4.0 + 0.025 * i, 0.3, 1.4}, 0.785));
+  const Flight f = fly(wall_scene(Texture::kRich), slow, 6, in);
+  ASSERT_EQ(f.frames.size(), 60u);
+  for (std::size_t i = 20; i < 24; ++i) EXPECT_FALSE(f.frames[i].lost) << i;
+  for (std::size_t i = 24; i < 28; ++i) EXPECT_TRUE(f.frames[i].lost) << i;
+  EXPECT_TRUE(f.frames[28].relocalized);
+  EXPECT_FALSE(f.frames[28].lost);
+  EXPECT_GE(f.frames[28].matched, 15);
+  EXPECT_EQ(f.frames[28].reset_counter, 2u);
+  EXPECT_LT(error_at(f, 28), 0.05);
+  EXPECT_LT(f.rmse_m, 0.05);
+  in.configure = [](StereoVoConfig* c) { c->relocalize_window = false; };
+  const Flight alone = fly(wall_scene(Texture::kRich), slow, 6, in);
+  ASSERT_EQ(alone.frames.size(), 60u);
+  for (std::size_t i = 20; i < 24; ++i) EXPECT_FALSE(alone.frames[i].lost) << i;
+  for (const VoFrame& fr : alone.frames) EXPECT_FALSE(fr.relocalized);
+  EXPECT_TRUE(alone.frames[28].lost);  // the map is rebuilt there at the prediction
+  EXPECT_EQ(alone.frames.back().reset_counter, 1u);
 }
 
 // The back end solves on keyframes, its result is applied and the flight stays accurate.

@@ -213,12 +213,13 @@ int StereoVo::add_points(const cv::Mat& left, const cv::Mat& right, int max_new)
 // at their previous pixel), then current -> previous from the forward results; keeps the
 // points that pass the forward-backward check.
 std::vector<StereoVo::MapPoint> StereoVo::track(const std::vector<MapPoint>& points, const std::vector<cv::Mat>& from,
-                                                const std::vector<cv::Mat>& to, const Eigen::Isometry3d& predicted) const {
+                                                const std::vector<cv::Mat>& to, const Eigen::Isometry3d& predicted,
+                                                BackwardStart backward) const {
   const StereoVoConfig& c = config_;
   if (points.empty()) return {};
   const cv::Size win(c.klt_window_px, c.klt_window_px);
   const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-  std::vector<cv::Point2f> p0, p1, pb;
+  std::vector<cv::Point2f> p0, p1, pb, guesses;
   const Eigen::Isometry3d T_cw = predicted.inverse();
   for (const MapPoint& p : points) {
     p0.push_back(p.uv);
@@ -234,8 +235,15 @@ std::vector<StereoVo::MapPoint> StereoVo::track(const std::vector<MapPoint>& poi
   }
   std::vector<unsigned char> st1, st2;
   std::vector<float> err;
+  if (backward == BackwardStart::kMirroredPrediction) guesses = p1;
   cv::calcOpticalFlowPyrLK(from, to, p0, p1, st1, err, win, c.klt_levels, term, cv::OPTFLOW_USE_INITIAL_FLOW);
-  cv::calcOpticalFlowPyrLK(to, from, p1, pb, st2, err, win, c.klt_levels, term);
+  if (backward == BackwardStart::kMirroredPrediction) {
+    pb.resize(p0.size());
+    for (std::size_t i = 0; i < p0.size(); ++i) pb[i] = p0[i] + (p1[i] - guesses[i]);
+    cv::calcOpticalFlowPyrLK(to, from, p1, pb, st2, err, win, c.klt_levels, term, cv::OPTFLOW_USE_INITIAL_FLOW);
+  } else {
+    cv::calcOpticalFlowPyrLK(to, from, p1, pb, st2, err, win, c.klt_levels, term);
+  }
   std::vector<MapPoint> kept;
   for (std::size_t i = 0; i < p0.size(); ++i) {
     if (!st1[i] || !st2[i] || !inside(p1[i], c.width_px, c.height_px, 2.0f)) continue;
@@ -354,6 +362,7 @@ bool StereoVo::apply(const BackEndResult& r, bool cull) {
   window_landmarks_ = std::move(in_window);
   if (r.summary.has_covariance) anchor_cov_ = gauge_covariance(r.keyframe_id) + r.summary.newest_pose_covariance;
   std::unordered_map<std::int64_t, Eigen::Vector3d> refined(r.landmarks.begin(), r.landmarks.end());
+  move_views(delta, refined);
   const Eigen::Isometry3d T_cw = pose_.inverse();
   std::vector<MapPoint> kept;
   for (MapPoint& p : points_) {
@@ -369,6 +378,18 @@ bool StereoVo::apply(const BackEndResult& r, bool cull) {
   }
   points_ = std::move(kept);
   return true;
+}
+
+// The window keyframes' points follow a result as the live ones do: refined, or moved with
+// the correction.
+void StereoVo::move_views(const Eigen::Isometry3d& delta, const std::unordered_map<std::int64_t, Eigen::Vector3d>& refined) {
+  for (KeyframeView& v : views_) {
+    for (MapPoint& p : v.points) {
+      const auto it = refined.find(p.id);
+      const Eigen::Vector3d x = it != refined.end() ? it->second : delta * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
+      p.world = cv::Point3f(static_cast<float>(x.x()), static_cast<float>(x.y()), static_cast<float>(x.z()));
+    }
+  }
 }
 
 // The gyroscope's rotation since the last frame, in the camera frame, for the prediction.
@@ -449,6 +470,7 @@ PoseCovariance StereoVo::gauge_covariance(std::int64_t keyframe_id) const {
 void StereoVo::clear_back_end() {
   ++epoch_;
   window_landmarks_.clear();
+  views_.clear();
   posted_.clear();
   if (ba_) ba_->clear();
   if (async_) async_->clear();
@@ -456,7 +478,7 @@ void StereoVo::clear_back_end() {
 
 // After the frame's output: inline, the keyframe is solved and applied now (seen from the next
 // frame on); threaded, it is posted, and process() applies the result when it is ready.
-void StereoVo::run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* out) {
+void StereoVo::run_back_end(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Mat>& pyramid, VoFrame* out) {
   const Stopwatch back;
   last_keyframe_ = frame_index_;
   BackEndJob job = make_job(left, right, out->t_s);
@@ -466,6 +488,8 @@ void StereoVo::run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* 
     posted_.emplace_back(frame_index_, P);
     keep_imu_since(out->t_s);
     while (posted_.size() > 2 * static_cast<std::size_t>(config_.ba.window_keyframes)) posted_.pop_front();
+    views_.push_back(KeyframeView{pyramid, points_});
+    while (views_.size() > static_cast<std::size_t>(config_.ba.window_keyframes)) views_.pop_front();
   };
   if (async_) {
     out->ba_posted = async_->post(std::move(job));
@@ -481,9 +505,29 @@ void StereoVo::run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* 
   out->back_end_s = back.elapsed_s();
 }
 
-// While recovering from a loss: the last measured frame's map points, tracked from that
-// frame's image into this one (KLT starting at their projection at the prediction) and
-// measured. A pose consistent with the prediction since that measurement replaces this
+// The map from before the loss, tracked into this frame (KLT starting where the prediction
+// projects each point, the backward check mirroring that start): the last measured frame's
+// points from its image, then the window's landmarks it did not hold, each from the newest
+// window keyframe that observed it; at most max_features, in that order.
+std::vector<StereoVo::MapPoint> StereoVo::relocalization_points(const std::vector<cv::Mat>& pyramid,
+                                                                const Eigen::Isometry3d& predicted) const {
+  const Snapshot& s = *snapshot_;
+  std::vector<MapPoint> found = track(s.points, s.pyramid, pyramid, predicted, BackwardStart::kMirroredPrediction);
+  std::unordered_set<std::int64_t> taken;
+  for (const MapPoint& p : s.points) taken.insert(p.id);
+  for (auto v = s.window.rbegin(); config_.relocalize_window && v != s.window.rend(); ++v) {
+    std::vector<MapPoint> unseen;
+    for (const MapPoint& p : v->points)
+      if (taken.insert(p.id).second) unseen.push_back(p);
+    const std::vector<MapPoint> tracked = track(unseen, v->pyramid, pyramid, predicted, BackwardStart::kMirroredPrediction);
+    found.insert(found.end(), tracked.begin(), tracked.end());
+  }
+  if (found.size() > static_cast<std::size_t>(config_.max_features)) found.resize(static_cast<std::size_t>(config_.max_features));
+  for (MapPoint& p : found) p.created = false;
+  return found;
+}
+
+// While recovering from a loss: the map from before it (relocalization_points), measured. A pose consistent with the prediction since that measurement replaces this
 // frame's tracks (the map rebuilt while lost is dropped, and with it the error the
 // prediction put into it). The snapshot expires relocalize_s after its frame.
 bool StereoVo::relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted, double t_s,
@@ -492,8 +536,7 @@ bool StereoVo::relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isom
     snapshot_.reset();
     return false;
   }
-  std::vector<MapPoint> old = track(snapshot_->points, snapshot_->pyramid, pyramid, predicted);
-  for (MapPoint& p : old) p.created = false;
+  std::vector<MapPoint> old = relocalization_points(pyramid, predicted);
   Eigen::Isometry3d Tr;
   std::vector<int> in;
   std::optional<PoseCovariance> cov;
@@ -590,14 +633,17 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
       // Lost: take the prediction, drop the tracks, rebuild the map here at that pose; the
       // last measured frame's map is kept to relocalize against (relocalize_s).
       out.lost = true;
-      if (!snapshot_ && c.motion_prior && c.relocalize_s > 0 && last_good_.t_s >= 0) snapshot_ = last_good_;
+      if (!snapshot_ && c.motion_prior && c.relocalize_s > 0 && last_good_.t_s >= 0) {
+        snapshot_ = last_good_;
+        snapshot_->window = views_;
+      }
       pose_ = predicted;
       prior_.anchored(predicted, t_s);
       points_.clear();
       out.triangulated = add_points(left, right, c.max_features);
       out.keyframe = out.triangulated > 0;
     }
-    if (!out.lost && !snapshot_) last_good_ = {points_, pyramid, t_s, anchor_cov_};
+    if (!out.lost && !snapshot_) last_good_ = {points_, pyramid, t_s, anchor_cov_, {}};
   }
   fill_covariance(t_s, &out);
   if (out.triangulated > 0 && frame_index_ != init_frame_) anchor_cov_ = out.pose_covariance;  // new points inherit its uncertainty
@@ -617,7 +663,7 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
   if (back_end && (out.lost || out.initializing)) {
     clear_back_end();
   } else if (back_end && (out.keyframe || frame_index_ - last_keyframe_ >= c.ba_keyframe_interval)) {
-    run_back_end(left, right, &out);
+    run_back_end(left, right, pyramid, &out);
   }
   out.reset_counter = reset_counter_;
   out.landmarks_updated = out.keyframe || out.back_end_s > 0;

@@ -48,7 +48,9 @@
 // after prior.max_predict_s; without the prior: the last pose), drops all tracks and
 // re-initialises the map from this frame's stereo pair at that pose, so tracking resumes as
 // soon as texture returns. For relocalize_s after the last measured frame, every frame also
-// tries that frame's map (tracked from its image); when it measures a pose consistent with
+// tries the map from before the loss: that frame's points tracked from its image, and the
+// back end's window landmarks it no longer tracked, each tracked from the newest window
+// keyframe that observed it (at the window's refined position); when it measures a pose consistent with
 // the prediction, tracking resumes on it and the rebuilt map is dropped, so the error the
 // prediction made while lost is undone; otherwise it stays in the estimate.
 //
@@ -128,9 +130,13 @@ struct StereoVoConfig {
   // false: inline after each keyframe's output, applied from the next frame (lock-step and
   // evaluation: the same bits on every machine).
   bool ba_threaded = false;
-  // After a loss, relocalize against the last measured frame's map for this long (0: never;
+  // After a loss, relocalize against the map from before it (the last measured frame's and
+  // the window's landmarks) for this long after the last measured frame (0: never;
   // needs motion_prior) before settling on the map rebuilt at the prediction.
   double relocalize_s = 0.5;
+  // Relocalize against the back end's window keyframes too, not only the last measured frame
+  // (up to window_keyframes more KLT passes per frame while recovering).
+  bool relocalize_window = true;
   // While lost, the published pose's 1-sigma grows by these per second (per axis) from the
   // last measured covariance: a prediction's error from an unmodelled acceleration of about
   // 2 m/s^2 over half a second.
@@ -230,8 +236,15 @@ class StereoVo {
   };
   StereoVo() = default;
   int add_points(const cv::Mat& left, const cv::Mat& right, int max_new);
+  std::vector<MapPoint> relocalization_points(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted) const;
+  void move_views(const Eigen::Isometry3d& delta, const std::unordered_map<std::int64_t, Eigen::Vector3d>& refined);
+  // Where the backward pass of the forward-backward check starts: at the forward result (a
+  // frame to the next), or displaced from the start as the forward result is from the
+  // prediction (relocalizing: a displacement far beyond the pyramid's reach).
+  enum class BackwardStart { kForwardResult, kMirroredPrediction };
   std::vector<MapPoint> track(const std::vector<MapPoint>& points, const std::vector<cv::Mat>& from,
-                              const std::vector<cv::Mat>& to, const Eigen::Isometry3d& predicted) const;
+                              const std::vector<cv::Mat>& to, const Eigen::Isometry3d& predicted,
+                              BackwardStart backward = BackwardStart::kForwardResult) const;
   // The measured pose and its inliers' indices into points, or false.
   bool measure(const std::vector<MapPoint>& points, const Eigen::Isometry3d& start, Eigen::Isometry3d* T,
                std::vector<int>* inliers, std::optional<PoseCovariance>* covariance = nullptr) const;
@@ -247,7 +260,7 @@ class StereoVo {
   bool apply(const BackEndResult& r, bool cull);
   void clear_back_end();
   PoseCovariance gauge_covariance(std::int64_t keyframe_id) const;
-  void run_back_end(const cv::Mat& left, const cv::Mat& right, VoFrame* out);
+  void run_back_end(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Mat>& pyramid, VoFrame* out);
 
   StereoVoConfig config_;
   bool has_pose_ = false;
@@ -268,11 +281,18 @@ class StereoVo {
   std::optional<SlidingWindowBa> ba_;       // inline back end
   std::unique_ptr<AsyncBackEnd> async_;     // threaded back end
   std::uint64_t epoch_ = 0;                 // map epoch: a loss or reset starts a new one
+  // A keyframe given to the back end: its image and the points it observed there, kept at
+  // the window's positions (apply()), to relocalize against after a loss.
+  struct KeyframeView {
+    std::vector<cv::Mat> pyramid;
+    std::vector<MapPoint> points;
+  };
   struct Snapshot {
     std::vector<MapPoint> points;
     std::vector<cv::Mat> pyramid;
     double t_s = -1.0;
     PoseCovariance anchor = PoseCovariance::Zero();
+    std::deque<KeyframeView> window;  // the window's keyframes at the loss, oldest first
   };
   Snapshot last_good_;                      // the last measured frame (while not recovering)
   std::optional<Snapshot> snapshot_;        // recovering from a loss: what to relocalize against
@@ -288,6 +308,7 @@ class StereoVo {
   PoseCovariance last_measured_cov_ = PoseCovariance::Zero();
   double last_measured_t_ = 0.0;
   std::unordered_map<std::int64_t, VoLandmark> window_landmarks_;  // the back end's, as last published or refined
+  std::deque<KeyframeView> views_;  // the window's keyframes (at most window_keyframes), oldest first
   std::deque<std::pair<std::int64_t, PoseCovariance>> posted_;  // keyframes in the back end's epoch, their covariance
   PoseCovariance epoch_first_cov_ = PoseCovariance::Zero();
 };
