@@ -4,8 +4,10 @@ if(TARGET apace_planner)
     DEPS apace::planner apace::scenario apace::tracing benchmark::benchmark WITH_SOURCE_DIR)
 endif()
 if(TARGET apace_hil)
-  apace_executable(apace-render-bench SOURCES render_bench.cpp rectify_bench.cpp vo_bench.cpp
+  apace_executable(apace-render-bench SOURCES render_bench.cpp rectify_bench.cpp vo_bench.cpp window_bench.cpp
     DEPS apace::hil apace::vio apace::planner benchmark::benchmark WITH_SOURCE_DIR)
+  # window_bench.cpp flies the synthetic trajectory of the IMU tests (header-only ground truth).
+  target_include_directories(apace-render-bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 endif()
 if(TARGET apace_cyphal)
   apace_executable(apace-can-bench SOURCES cyphal_bench.cpp DEPS apace::cyphal benchmark::benchmark)
