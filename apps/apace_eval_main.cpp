@@ -291,7 +291,7 @@ int main(int argc, char** argv) {
             row.runs[k] = std::move(*r);
             const RunResult& rr = row.runs[k];
             std::cerr << "apace-eval: " << tag << " run " << k << ": rmse " << rr.rmse_m << " m, ge " << rr.goal_error_m
-                      << " m, max lost " << rr.max_lost_s << " s, rejected jumps " << rr.rejected_jumps << ", rpe 5 m " << 100.0 * rr.rpe_5m.mean_fraction << " %, init " << rr.init_s << " s, relocalized " << rr.relocalizations
+                      << " m, max lost " << rr.max_lost_s << " s, rejected jumps " << rr.rejected_jumps << ", rpe 5 m " << 100.0 * rr.rpe_5m.mean_fraction << " %, init " << rr.init_s << " s, relocalized " << rr.relocalizations << ", back-end rejections " << rr.back_end_rejections
                       << (rr.fail ? " FAIL (" + rr.fail_reason + ")" : "")
                       << ", render " << rr.render_s << " s, vo " << rr.vo_s << " s\n";
           }
@@ -338,7 +338,7 @@ int main(int argc, char** argv) {
       json.field("rpe_1m", r.stats.rpe_1m).field("rpe_5m", r.stats.rpe_5m).field("rpe_10m", r.stats.rpe_10m);
       json.field("vo_front_ms_per_frame", r.stats.vo_front_ms).field("vo_back_ms_per_frame", r.stats.vo_back_ms);
       json.field("vo_back_max_ms", r.stats.vo_back_max_ms).field("init_s", r.stats.init_s);
-      json.field("relocalizations", r.stats.relocalizations);
+      json.field("relocalizations", r.stats.relocalizations).field("back_end_rejections", r.stats.back_end_rejections);
       json.field("position_nees_mean", r.stats.nees_mean).field("position_nees_99_share", r.stats.nees_99_share);
       json.field("eval_time_s", r.eval_time_s);
     } else {

@@ -75,6 +75,25 @@ TEST(MotionPrior, GateRejectsAFrameRateJumpAndWidensWhileLost) {
 // Lost from 0.05 s, the map rebuilt at each frame's prediction: the prediction keeps the
 // twist up to max_predict_s after the last measurement, and the first measurement after the
 // loss takes its velocity against the last anchor (one frame), not across the whole gap.
+// A correction's gate is on the pose it moves (camera centre and rotation), not on the
+// correction's transform: a 1 deg turn of a keyframe 9 m from the map's origin moves that
+// transform's translation by 16 cm, the keyframe not at all.
+TEST(MotionPrior, TheFrameGateMeasuresTheCorrectedPoseNotTheOrigin) {
+  const MotionPrior prior;  // gate 0.1 m, 3 deg
+  const Eigen::Isometry3d before = pose({-9.0, 0.5, 1.3}, 0.2, 0.0);
+  Eigen::Isometry3d turned = before;
+  turned.linear() = before.linear() * Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  EXPECT_GT((turned * before.inverse()).translation().norm(), 0.15);
+  EXPECT_TRUE(prior.within_frame_gate(before, turned));
+  Eigen::Isometry3d moved = before;
+  moved.translation() += Eigen::Vector3d(0.0, 0.09, 0.0);
+  EXPECT_TRUE(prior.within_frame_gate(before, moved));
+  moved.translation() += Eigen::Vector3d(0.0, 0.02, 0.0);
+  EXPECT_FALSE(prior.within_frame_gate(before, moved));
+  turned.linear() = before.linear() * Eigen::AngleAxisd(3.2 * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_FALSE(prior.within_frame_gate(before, turned));
+}
+
 TEST(MotionPrior, AnAnchoredLossKeepsTheTwistAndMeasuresFromTheAnchor) {
   MotionPriorConfig c;
   c.max_predict_s = 0.5;

@@ -171,6 +171,7 @@ Result<RunResult> run_closed_loop(const Scenario& scenario, const Trajectory& tr
     smp.rejected_jump = fr->rejected_jump;
     res.rejected_jumps += fr->rejected_jump ? 1 : 0;
     res.relocalizations += fr->relocalized ? 1 : 0;
+    res.back_end_rejections += fr->ba_rejected ? 1 : 0;
     res.vo_front_s += fr->front_end_s, res.vo_back_s += fr->back_end_s;
     res.vo_front_max_s = std::max(res.vo_front_max_s, fr->front_end_s);
     res.vo_back_max_s = std::max(res.vo_back_max_s, fr->back_end_s);
@@ -254,6 +255,7 @@ RunStatistics summarize_runs(const std::vector<RunResult>& runs) {
     inl += r.inliers, wrong += r.wrong_inliers;
     s.rejected_jumps += r.rejected_jumps;
     s.relocalizations += r.relocalizations;
+    s.back_end_rejections += r.back_end_rejections;
     nees_frames += r.nees_frames, nees_within += r.nees_within_99, nees_sum += r.nees_sum;
     s.init_s += r.init_s / static_cast<double>(runs.size());
     s.vo_front_ms += 1e3 * r.vo_front_s, s.vo_back_ms += 1e3 * r.vo_back_s;

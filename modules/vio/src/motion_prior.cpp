@@ -89,6 +89,10 @@ bool MotionPrior::consistent(const Eigen::Isometry3d& T_world_cam, double t_s) c
   return within_gate(config_, predict(t_s), T_world_cam, std::max(0.0, t_s - t_last_));
 }
 
+bool MotionPrior::within_frame_gate(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to) const {
+  return within_gate(config_, from, to, 0.0);
+}
+
 bool MotionPrior::consistent_since_measured(const Eigen::Isometry3d& T_world_cam, double t_s) const {
   return within_gate(config_, predict(t_s), T_world_cam, std::max(0.0, t_s - t_measured_));
 }

@@ -335,19 +335,20 @@ void StereoVo::keep_imu_since(double t_s) {
   imu_.discard_before(t_s);
 }
 
-// A result that moves the keyframe by more than the prior's frame gate is not applied (a
-// window gone wrong must not teleport the estimate); the window is emptied. Otherwise the
+// A result that moves the keyframe by more than the prior's frame gate (its camera centre,
+// and its rotation) is not applied (a window gone wrong must not teleport the estimate); the
+// window is emptied and the frame says so. Otherwise the
 // current pose and the prior follow the keyframe's correction, the live map points move to
 // their refined positions and the others with the correction; with `cull` (the keyframe is
 // this frame), tracks the window does not explain are dropped.
-bool StereoVo::apply(const BackEndResult& r, bool cull) {
+bool StereoVo::apply(const BackEndResult& r, bool cull, VoFrame* out) {
   if (!r.usable || r.epoch != epoch_) return false;
-  const Eigen::Isometry3d delta = r.T_after * r.T_before.inverse();
-  if (delta.translation().norm() > config_.prior.gate_m ||
-      Eigen::AngleAxisd(delta.linear()).angle() > config_.prior.gate_deg * 3.14159265358979323846 / 180.0) {
+  if (!prior_.within_frame_gate(r.T_before, r.T_after)) {
+    out->ba_rejected = true;
     clear_back_end();
     return false;
   }
+  const Eigen::Isometry3d delta = r.T_after * r.T_before.inverse();
   pose_ = r.keyframe_id == frame_index_ ? r.T_after : delta * pose_;
   prior_.correct(delta);
   if (r.has_imu_state) imu_bias_ = r.imu_state.bias;
@@ -499,7 +500,7 @@ void StereoVo::run_back_end(const cv::Mat& left, const cv::Mat& right, const std
     const BackEndResult r = run_back_end_job(*ba_, job);
     const std::size_t before = points_.size();
     out->ba = r.summary;
-    out->ba_applied = apply(r, true);
+    out->ba_applied = apply(r, true, out);
     out->ba.culled = static_cast<int>(before - points_.size());
   }
   out->back_end_s = back.elapsed_s();
@@ -575,7 +576,7 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
   if (async_) {
     if (std::optional<BackEndResult> r = async_->take()) {
       out.ba = r->summary;
-      out.ba_applied = apply(*r, false);
+      out.ba_applied = apply(*r, false, &out);
     }
   }
   std::vector<cv::Mat> pyramid;

@@ -84,6 +84,7 @@ struct RunResult {
   long long wrong_inliers = 0;
   int rejected_jumps = 0;          // measured poses the VO's motion prior rejected
   int relocalizations = 0;         // losses the VO recovered from against its map from before
+  int back_end_rejections = 0;     // back-end results beyond the prior's frame gate (not applied)
   // Consistency of the VO's published position covariance (body, all estimated frames): the
   // normalized estimation error squared e^T P^-1 e summed (3 on average when consistent), and
   // how many frames fall within its 99 % chi-square bound (3 dof: 11.34).
@@ -111,6 +112,7 @@ struct RunStatistics {
   double lost_share = 0.0;          // lost frames / frames, all runs
   int rejected_jumps = 0;           // summed over all runs
   int relocalizations = 0;          // summed over all runs
+  int back_end_rejections = 0;      // summed over all runs
   double nees_mean = 0.0;           // position NEES over all estimated frames of all runs (3: consistent)
   double nees_99_share = 0.0;       // share of those frames within the 99 % bound (0.99: consistent)
   // Mean over the runs that did not fail of each run's mean RPE (NaN: none, or no segment).

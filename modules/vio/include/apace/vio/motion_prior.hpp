@@ -49,6 +49,8 @@ class MotionPrior {
   // The same with the gate widened for the time since the last real measurement (not the
   // last anchor): what a pose measured against the map from before a loss must meet.
   bool consistent_since_measured(const Eigen::Isometry3d& T_world_cam, double t_s) const;
+  // Whether moving a pose from `from` to `to` (a correction) stays within one frame's gate.
+  bool within_frame_gate(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to) const;
 
   bool has_velocity() const noexcept { return has_velocity_; }
   double time_since_measured(double t_s) const noexcept { return t_s - t_last_; }

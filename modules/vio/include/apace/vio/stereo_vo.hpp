@@ -186,6 +186,7 @@ struct VoFrame {
   BaSummary ba;                  // the back end's solve after this frame (keyframes = 0: none)
   bool ba_applied = false;       // a result moved the map and the pose (inline: from the next frame on)
   bool ba_posted = false;        // threaded: this keyframe was handed to the back end (false: it was busy)
+  bool ba_rejected = false;      // a result moved its keyframe beyond the prior's frame gate: not applied, window emptied
   double front_end_s = 0.0;      // wall time of this frame's tracking, pose and triangulation
   double back_end_s = 0.0;       // wall time of the back end's solve after it (0 without one)
   std::uint32_t reset_counter = 0;  // see the header comment
@@ -257,7 +258,7 @@ class StereoVo {
   std::vector<float> right_columns(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Point2f>& pl) const;
   BackEndJob make_job(const cv::Mat& left, const cv::Mat& right, double t_s) const;
   void keep_imu_since(double t_s);
-  bool apply(const BackEndResult& r, bool cull);
+  bool apply(const BackEndResult& r, bool cull, VoFrame* out);
   void clear_back_end();
   PoseCovariance gauge_covariance(std::int64_t keyframe_id) const;
   void run_back_end(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Mat>& pyramid, VoFrame* out);
