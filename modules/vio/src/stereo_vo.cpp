@@ -528,9 +528,10 @@ std::vector<StereoVo::MapPoint> StereoVo::relocalization_points(const std::vecto
   return found;
 }
 
-// While recovering from a loss: the map from before it (relocalization_points), measured. A pose consistent with the prediction since that measurement replaces this
-// frame's tracks (the map rebuilt while lost is dropped, and with it the error the
-// prediction put into it). The snapshot expires relocalize_s after its frame.
+// While recovering from a loss: the map from before it (relocalization_points), measured. A
+// pose consistent with the prediction since that measurement replaces this frame's tracks
+// (the map rebuilt while lost is dropped, and with it the error the prediction put into it).
+// The snapshot expires relocalize_s after its frame.
 bool StereoVo::relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted, double t_s,
                           Eigen::Isometry3d* T, std::vector<int>* inliers) {
   if (t_s - snapshot_->t_s > config_.relocalize_s) {
@@ -632,7 +633,8 @@ Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, dou
       }
     } else {
       // Lost: take the prediction, drop the tracks, rebuild the map here at that pose; the
-      // last measured frame's map is kept to relocalize against (relocalize_s).
+      // last measured frame's map and the window's keyframe views are kept to relocalize
+      // against (relocalize_s).
       out.lost = true;
       if (!snapshot_ && c.motion_prior && c.relocalize_s > 0 && last_good_.t_s >= 0) {
         snapshot_ = last_good_;
