@@ -367,11 +367,7 @@ bool StereoVo::apply(const BackEndResult& r, bool cull, VoFrame* out) {
   const Eigen::Isometry3d T_cw = pose_.inverse();
   std::vector<MapPoint> kept;
   for (MapPoint& p : points_) {
-    const auto it = refined.find(p.id);
-    // A point the window did not refine was triangulated from a pose of the uncorrected map
-    // (threaded: at a frame after the keyframe was posted); it moves with that pose.
-    const Eigen::Vector3d x = it != refined.end() ? it->second : delta * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
-    p.world = cv::Point3f(static_cast<float>(x.x()), static_cast<float>(x.y()), static_cast<float>(x.z()));
+    follow_correction(delta, refined, &p);
     const Eigen::Vector3d pc = T_cw * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
     const double du = config_.fx * pc.x() / pc.z() + config_.cx - p.uv.x, dv = config_.fy * pc.y() / pc.z() + config_.cy - p.uv.y;
     const double limit = config_.ransac_reprojection_px;
@@ -381,16 +377,20 @@ bool StereoVo::apply(const BackEndResult& r, bool cull, VoFrame* out) {
   return true;
 }
 
-// The window keyframes' points follow a result as the live ones do: refined, or moved with
-// the correction.
+// A point follows a back-end result: its refined position, or, not refined (triangulated from
+// a pose of the uncorrected map; threaded: at a frame after the keyframe was posted), moved
+// with that pose's correction.
+void StereoVo::follow_correction(const Eigen::Isometry3d& delta, const std::unordered_map<std::int64_t, Eigen::Vector3d>& refined,
+                                 MapPoint* p) {
+  const auto it = refined.find(p->id);
+  const Eigen::Vector3d x = it != refined.end() ? it->second : delta * Eigen::Vector3d(p->world.x, p->world.y, p->world.z);
+  p->world = cv::Point3f(static_cast<float>(x.x()), static_cast<float>(x.y()), static_cast<float>(x.z()));
+}
+
+// The window keyframes' points follow a result as the live ones do.
 void StereoVo::move_views(const Eigen::Isometry3d& delta, const std::unordered_map<std::int64_t, Eigen::Vector3d>& refined) {
-  for (KeyframeView& v : views_) {
-    for (MapPoint& p : v.points) {
-      const auto it = refined.find(p.id);
-      const Eigen::Vector3d x = it != refined.end() ? it->second : delta * Eigen::Vector3d(p.world.x, p.world.y, p.world.z);
-      p.world = cv::Point3f(static_cast<float>(x.x()), static_cast<float>(x.y()), static_cast<float>(x.z()));
-    }
-  }
+  for (KeyframeView& v : views_)
+    for (MapPoint& p : v.points) follow_correction(delta, refined, &p);
 }
 
 // The gyroscope's rotation since the last frame, in the camera frame, for the prediction.

@@ -238,6 +238,8 @@ class StereoVo {
   StereoVo() = default;
   int add_points(const cv::Mat& left, const cv::Mat& right, int max_new);
   std::vector<MapPoint> relocalization_points(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted) const;
+  static void follow_correction(const Eigen::Isometry3d& delta, const std::unordered_map<std::int64_t, Eigen::Vector3d>& refined,
+                                MapPoint* p);
   void move_views(const Eigen::Isometry3d& delta, const std::unordered_map<std::int64_t, Eigen::Vector3d>& refined);
   // Where the backward pass of the forward-backward check starts: at the forward result (a
   // frame to the next), or displaced from the start as the forward result is from the
