@@ -45,6 +45,11 @@ vio:
     max_iterations: 8                     # [1, 100] solver iterations per keyframe
     keyframe_interval: 4                  # [1, 100] a measured frame this many frames after the last keyframe is one
     marginalize: false                    # true: the keyframe leaving the window becomes a prior; false: dropped (fixed lag)
+  relocalization:                         # estimators window and prior: after a loss, the map from before it is tried again
+    max_s: 0.5                            # [0, 5] for this long after the last measured frame; 0: never (the map rebuilt
+                                          # at the prediction stays)
+    window_landmarks: true                # the window keyframes' landmarks too (tracked from their images), not only the
+                                          # last measured frame's
   gyro: true                              # visual: rt/apace/imu's body rates turn the prediction between frames (through a
                                           # loss too); without samples (no IMU, a gap) the constant-rate prediction stays
   imu: off                                # visual, estimator window: on fuses rt/apace/imu's accelerometer and gyroscope

@@ -215,6 +215,16 @@ TEST(RtProcessConfig, VioSimFlightAndLaunchSections) {
     ASSERT_FALSE(e) << bad;
     EXPECT_NE(e.error().message.find("vio.window"), std::string::npos) << e.error().message;
   }
+  EXPECT_EQ(d->vio.relocalization, VioRelocalizationSettings{});
+  auto reloc = parse_process_config(base + "vio: {relocalization: {max_s: 0, window_landmarks: false}}\n", "rt.yaml", "");
+  ASSERT_TRUE(reloc) << reloc.error().message;
+  EXPECT_EQ(reloc->vio.relocalization.max_s, 0.0);
+  EXPECT_FALSE(reloc->vio.relocalization.window_landmarks);
+  for (const char* bad : {"{max_s: 5.5}", "{max_s: -1}", "{window_landmarks: 2}", "{window: true}"}) {
+    auto e = parse_process_config(base + "vio: {relocalization: " + bad + "}\n", "rt.yaml", "");
+    ASSERT_FALSE(e) << bad;
+    EXPECT_NE(e.error().message.find("vio.relocalization"), std::string::npos) << e.error().message;
+  }
   EXPECT_EQ(d->vio.opencv_threads, 1);
   auto threads = parse_process_config(base + "vio: {opencv_threads: 65}\n", "rt.yaml", "");
   ASSERT_FALSE(threads);
@@ -420,7 +430,8 @@ launch: {sim: true, cyphal_bus: "unix:/tmp/bus.sock"}
 dds: {domain_id: 17, udp_config: /s/u.xml, shm_config: /s/m.xml, shared_memory: true, roudi_config: /s/r.toml}
 vio: {source: directory, rate_hz: 50, position_noise_m: 0.1, velocity_noise_mps: 0.2, seed: 9, calibration: /s/c.yaml,
       directory: /s/rec, device: /dev/video3, estimator: prior,
-      window: {keyframes: 12, max_iterations: 5, keyframe_interval: 3, marginalize: true}, gyro: false, opencv_threads: 3}
+      window: {keyframes: 12, max_iterations: 5, keyframe_interval: 3, marginalize: true},
+      relocalization: {max_s: 1.25, window_landmarks: false}, gyro: false, opencv_threads: 3}
 sim: {camera_rate_hz: 15, image_noise_sigma: 3.3, disturbance_sigma_mps2: 0.5, seed: 7, texture_seed: 3,
       setpoint_input: cyphal}
 planner: {method: pag, planner_config: /s/p.yaml, replan_period_s: 0.4, expected_latency_s: 0.05, goal_tolerance_m: 0.3,
@@ -449,6 +460,7 @@ setpoint:
   EXPECT_NE(a->status_period_s, defaults.status_period_s);
   EXPECT_FALSE(a->dds == defaults.dds);
   EXPECT_FALSE(a->vio == defaults.vio);
+  EXPECT_FALSE(a->vio.relocalization == defaults.vio.relocalization);
   EXPECT_FALSE(a->sim == defaults.sim);
   EXPECT_FALSE(a->planner == defaults.planner);
   EXPECT_FALSE(a->flight == defaults.flight);

@@ -68,6 +68,12 @@ void read_vio_window(const YamlNode& w, VioWindowSettings& s) {
   w.finish();
 }
 
+void read_vio_relocalization(const YamlNode& r, VioRelocalizationSettings& s) {
+  s.max_s = r.number_or("max_s", s.max_s, 0.0, 5.0);
+  if (auto v = r.optional("window_landmarks")) s.window_landmarks = v->boolean();
+  r.finish();
+}
+
 Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
   ProcessConfig c;
   c.source_path = doc.source();
@@ -101,6 +107,7 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
     if (auto n = vio->optional("estimator"))
       c.vio.estimator = n->choice<std::string>({{"window", "window"}, {"prior", "prior"}, {"frame_to_map", "frame_to_map"}});
     if (auto w = vio->optional("window")) read_vio_window(*w, c.vio.window);
+    if (auto r = vio->optional("relocalization")) read_vio_relocalization(*r, c.vio.relocalization);
     if (auto n = vio->optional("gyro")) c.vio.gyro = n->boolean();
     if (auto n = vio->optional("imu")) c.vio.imu = n->choice<std::string>({{"off", "off"}, {"on", "on"}});
     if (auto n = vio->optional("opencv_threads")) c.vio.opencv_threads = static_cast<int>(n->integer(0, 64));
@@ -262,6 +269,8 @@ std::string format_process_config_yaml(const ProcessConfig& c) {
   y << "  device: " << q(c.vio.device) << "\n  estimator: " << c.vio.estimator << "\n"
     << "  window:\n    keyframes: " << c.vio.window.keyframes << "\n    max_iterations: " << c.vio.window.max_iterations
     << "\n    keyframe_interval: " << c.vio.window.keyframe_interval << "\n    marginalize: " << b(c.vio.window.marginalize)
+    << "\n  relocalization:\n    max_s: " << n(c.vio.relocalization.max_s)
+    << "\n    window_landmarks: " << b(c.vio.relocalization.window_landmarks)
      << "\n  gyro: " << b(c.vio.gyro) << "\n  imu: " << c.vio.imu << "\n  opencv_threads: " << c.vio.opencv_threads << "\n"
     << "sim:\n  camera_rate_hz: " << n(c.sim.camera_rate_hz) << "\n  image_noise_sigma: " << n(c.sim.image_noise_sigma)
     << "\n  disturbance_sigma_mps2: " << n(c.sim.disturbance_sigma_mps2) << "\n  seed: " << c.sim.seed

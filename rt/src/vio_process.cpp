@@ -104,6 +104,8 @@ int run_vio(const CommonOptions& options) {
     vo_config.ba.max_iterations = cfg->vio.window.max_iterations;
     vo_config.ba.marginalize = cfg->vio.window.marginalize;
     vo_config.ba_keyframe_interval = cfg->vio.window.keyframe_interval;
+    vo_config.relocalize_s = cfg->vio.relocalization.max_s;
+    vo_config.relocalize_window = cfg->vio.relocalization.window_landmarks;
     // In flight the front end never waits for the optimizer; under lock-step the back end
     // runs inline with its fixed one-frame lag, so replays stay bit-identical.
     vo_config.ba_threaded = cfg->clock.source != "lockstep";

@@ -27,6 +27,13 @@ struct VioWindowSettings {
   bool operator==(const VioWindowSettings&) const = default;
 };
 
+// After a loss the VO tries the map from before it for a while (modules/vio stereo_vo.hpp).
+struct VioRelocalizationSettings {
+  double max_s = 0.5;             // this long after the last measured frame (0: never)
+  bool window_landmarks = true;   // the window keyframes' landmarks too, not only the last frame's
+  bool operator==(const VioRelocalizationSettings&) const = default;
+};
+
 struct VioSettings {
   // simulated (perfect tracking of the last setpoint + noise) | camera_topic | directory | v4l2
   // (the last three: visual odometry, modules/vio StereoVo, on stereo pairs from that source)
@@ -42,6 +49,7 @@ struct VioSettings {
   // prior, no back end) | frame_to_map (neither); see modules/vio/stereo_vo.hpp.
   std::string estimator = "window";
   VioWindowSettings window;
+  VioRelocalizationSettings relocalization;  // estimators window and prior
   // Visual sources: the body rates of rt/apace/imu turn the prediction between frames (the
   // rotation through a loss included); without samples the constant-rate prediction stays.
   bool gyro = true;
