@@ -38,7 +38,7 @@ BackEndJob job(int k) {
     o.uv_left = {kCam.fx * pc.x() / pc.z() + kCam.cx, kCam.fy * pc.y() / pc.z() + kCam.cy};
     o.u_right = kCam.fx * (pc.x() - kCam.baseline_m) / pc.z() + kCam.cx;
     j.observations.push_back(o);
-    j.initial_landmarks[id] = p;
+    j.initial_landmarks.emplace_back(id, p);
   }
   return j;
 }
@@ -49,7 +49,7 @@ SlidingWindowBa window() {
   return std::move(*ba);
 }
 
-BackEndResult posted(AsyncBackEnd& back, const BackEndJob& j) {
+BackEndResult posted(AsyncBackEnd& back, BackEndJob j) {
   EXPECT_TRUE(back.post(j));
   back.wait_idle();
   std::optional<BackEndResult> r = back.take();
@@ -84,8 +84,9 @@ TEST(AsyncBackEnd, ClearStartsTheWindowOver) {
 TEST(AsyncBackEnd, DestructionWithAJobPendingJoins) {
   for (int i = 0; i < 5; ++i) {
     AsyncBackEnd back(window());
-    back.post(job(0));
-    back.post(job(1));  // usually dropped: the first is still pending or running
+    BackEndJob first = job(0), second = job(1);
+    back.post(first);
+    back.post(second);  // usually dropped: the first is still pending or running
   }
   SUCCEED();  // reaching here means every destructor joined its thread
 }

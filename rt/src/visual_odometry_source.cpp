@@ -113,9 +113,10 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
   }
   const cv::Mat& left = rectifier_.identity() ? frame_.left : rect_left_;
   const cv::Mat& right = rectifier_.identity() ? frame_.right : rect_right_;
-  auto fr = vo_.process(left, right, t_s);
-  if (!fr) {
-    failed_ = true, error_ = fr.error();
+  // Into a frame kept from call to call: its buffers are reused (StereoVo's allocation rule).
+  VoFrame* fr = &work_;
+  if (auto s = vo_.process(left, right, t_s, fr); !s) {
+    failed_ = true, error_ = s.error();
     error_.message += " (pair stamp_ns " + std::to_string(frame_.stamp_ns) + ", previous " + std::to_string(last_stamp_ns_) +
                       ", first " + std::to_string(first_stamp_ns_) + ")";
     return false;
@@ -154,7 +155,7 @@ bool VisualOdometrySource::process(msg::Odometry& out) {
   }
   last_has_measurement_cov_ = measured && fr->has_measurement_covariance;
   if (last_has_measurement_cov_) last_measurement_position_cov_ = body_position_cov(*fr, fr->measurement_covariance);
-  last_ = std::move(*fr);
+  std::swap(last_, work_);
   have_last_ = true;
   camera_down_ = false;
   std::copy(std::begin(out.pose_covariance), std::end(out.pose_covariance), std::begin(last_pose_covariance_));

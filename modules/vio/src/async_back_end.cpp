@@ -16,14 +16,15 @@ AsyncBackEnd::~AsyncBackEnd() {
   thread_.join();
 }
 
-bool AsyncBackEnd::post(BackEndJob job) {
+bool AsyncBackEnd::post(BackEndJob& job) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (busy_ || job_ || result_) {  // a job posted before the result is applied would carry the uncorrected map
+    if (busy_ || has_job_ || result_) {  // a job posted before the result is applied would carry the uncorrected map
       ++dropped_;
       return false;
     }
-    job_ = std::move(job);
+    std::swap(job_, job);
+    has_job_ = true;
   }
   wake_.notify_one();
   return true;
@@ -40,27 +41,27 @@ std::optional<BackEndResult> AsyncBackEnd::take() {
 void AsyncBackEnd::clear() {
   std::lock_guard<std::mutex> lock(mutex_);
   clear_ = true;
-  job_.reset();
+  has_job_ = false;
   result_.reset();
 }
 
 void AsyncBackEnd::wait_idle() {
   std::unique_lock<std::mutex> lock(mutex_);
-  idle_.wait(lock, [this] { return !busy_ && !job_; });
+  idle_.wait(lock, [this] { return !busy_ && !has_job_; });
 }
 
 void AsyncBackEnd::run() {
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    wake_.wait(lock, [this] { return stop_ || job_.has_value(); });
+    wake_.wait(lock, [this] { return stop_ || has_job_; });
     if (stop_) return;
-    BackEndJob job = std::move(*job_);
-    job_.reset();
+    std::swap(running_, job_);
+    has_job_ = false;
     busy_ = true;
     const bool clear = std::exchange(clear_, false);
     lock.unlock();
     if (clear) window_.clear();
-    BackEndResult r = run_back_end_job(window_, job);
+    BackEndResult r = run_back_end_job(window_, running_);
     lock.lock();
     busy_ = false;
     if (clear_) {

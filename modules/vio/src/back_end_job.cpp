@@ -2,6 +2,7 @@
 #include "apace/vio/back_end_job.hpp"
 
 #include <algorithm>
+#include <unordered_map>
 
 namespace apace {
 
@@ -10,7 +11,8 @@ BackEndResult run_back_end_job(SlidingWindowBa& ba, const BackEndJob& job) {
   r.keyframe_id = job.keyframe_id;
   r.epoch = job.epoch;
   r.T_before = job.T_world_cam;
-  ba.add_keyframe(job.keyframe_id, job.T_world_cam, job.observations, job.initial_landmarks, job.imu ? &*job.imu : nullptr);
+  const std::unordered_map<std::int64_t, Eigen::Vector3d> initial(job.initial_landmarks.begin(), job.initial_landmarks.end());
+  ba.add_keyframe(job.keyframe_id, job.T_world_cam, job.observations, initial, job.imu ? &*job.imu : nullptr);
   r.summary = ba.solve();
   r.usable = r.summary.usable && r.summary.landmarks > 0 && ba.keyframe_pose(job.keyframe_id, &r.T_after) &&
              r.T_after.matrix().allFinite();

@@ -91,6 +91,7 @@ class VisualOdometrySource final : public OdometrySource {
   StereoFrame frame_;
   cv::Mat rect_left_, rect_right_;  // rectified pair (raw rig only), allocated in create()
   VoFrame last_;
+  VoFrame work_;  // the frame being processed (swapped into last_ when published)
   bool have_last_ = false;
   bool last_measured_ = false;
   bool camera_down_ = false;  // the last odometry said so: no tracks to publish

@@ -24,7 +24,9 @@ class AsyncBackEnd {
   AsyncBackEnd& operator=(const AsyncBackEnd&) = delete;
 
   // Hands the job to the thread; false (job dropped) while a solve runs or its result waits.
-  bool post(BackEndJob job);
+  // Posted, *job is swapped with an earlier job's buffers (contents unspecified), for the
+  // caller to fill again without allocating.
+  bool post(BackEndJob& job);
   // The newest finished result, if any (never blocks on a running solve).
   std::optional<BackEndResult> take();
   void clear();
@@ -38,7 +40,9 @@ class AsyncBackEnd {
   SlidingWindowBa window_;
   std::mutex mutex_;
   std::condition_variable wake_, idle_;
-  std::optional<BackEndJob> job_;
+  BackEndJob job_;          // the posted job (has_job_)
+  BackEndJob running_;      // the one being solved; its buffers go back through job_
+  bool has_job_ = false;
   std::optional<BackEndResult> result_;
   bool busy_ = false, clear_ = false, stop_ = false;
   std::uint64_t dropped_ = 0;

@@ -6,7 +6,6 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <optional>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -18,7 +17,7 @@ struct BackEndJob {
   std::int64_t keyframe_id = 0;
   Eigen::Isometry3d T_world_cam = Eigen::Isometry3d::Identity();
   std::vector<BaObservation> observations;
-  std::unordered_map<std::int64_t, Eigen::Vector3d> initial_landmarks;
+  std::vector<std::pair<std::int64_t, Eigen::Vector3d>> initial_landmarks;  // first estimates of the observed landmarks
   std::uint64_t epoch = 0;  // the VO's map epoch when the job was made (a loss starts a new one)
   std::optional<KeyframeImu> imu;  // with the IMU fused: the keyframe's motion
 };

@@ -20,10 +20,16 @@ namespace apace {
 using PoseCovariance = Eigen::Matrix<double, 6, 6>;
 
 // rvec, tvec: world -> camera (OpenCV); K: 3x3 camera matrix; no distortion. nullopt when the
-// inliers do not constrain all six degrees of freedom.
+// inliers do not constrain all six degrees of freedom. With buffers, the projections and the
+// Jacobian go there (reused from call to call).
+struct PnpCovarianceBuffers {
+  std::vector<cv::Point2f> projected;
+  cv::Mat jacobian;
+};
 std::optional<PoseCovariance> pnp_pose_covariance(const std::vector<cv::Point3f>& world,
                                                   const std::vector<cv::Point2f>& pixels, const cv::Mat& K,
-                                                  const cv::Mat& rvec, const cv::Mat& tvec, double min_sigma_px);
+                                                  const cv::Mat& rvec, const cv::Mat& tvec, double min_sigma_px,
+                                                  PnpCovarianceBuffers* buffers = nullptr);
 
 PoseCovariance body_pose_covariance(const PoseCovariance& camera, const Eigen::Isometry3d& T_world_cam,
                                     const Eigen::Isometry3d& T_cam_body);

@@ -77,15 +77,18 @@
 //
 // Camera frame: OpenCV optical frame (x right, y down, z forward); the right camera is
 // baseline_m along +x of the left one; pixel centres at integer coordinates.
-// Not real-time code: it allocates per frame. Bad input (empty or mismatched images,
+// Allocation: buffers are sized at create() and reused; after warm-up project code on the
+// calling (front-end) thread allocates nothing per frame when the back end is threaded and
+// the caller reuses its VoFrame (process with an output frame); OpenCV's calls allocate (they
+// are marked for a LibraryCallProbe, tests/vio_allocation_test.cpp lists them). The inline
+// back end (Ceres) allocates on this thread. Bad input (empty or mismatched images,
 // non-finite or decreasing time, process before reset) is an error value, never a crash.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <optional>
-#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -95,6 +98,7 @@
 #include "apace/vio/back_end_job.hpp"
 #include "apace/vio/gyro_integrator.hpp"
 #include "apace/vio/imu_sample_buffer.hpp"
+#include "apace/vio/library_call_probe.hpp"
 #include "apace/vio/motion_prior.hpp"
 #include "apace/vio/pose_covariance.hpp"
 #include "apace/vio/sliding_window_ba.hpp"
@@ -211,6 +215,8 @@ class StereoVo {
 
   // One rectified stereo pair (CV_8UC1, the configured size), time strictly increasing.
   Result<VoFrame> process(const cv::Mat& left, const cv::Mat& right, double t_s);
+  // The same into *out, whose vectors' capacity is reused (no allocation once they have grown).
+  Status process(const cv::Mat& left, const cv::Mat& right, double t_s, VoFrame* out);
   // A gyroscope sample (the body's rate, R_body_cam's frame; time on the frames' clock,
   // increasing). Samples reaching past the next frame's time let its prediction turn by the
   // measured rotation. Errors: non-finite values, time not increasing.
@@ -222,6 +228,8 @@ class StereoVo {
   const ImuBias& imu_bias() const noexcept { return imu_bias_; }
 
   const StereoVoConfig& config() const noexcept { return config_; }
+  // Marks each OpenCV call for the probe (nullptr: none); the probe outlives its use here.
+  void set_library_probe(LibraryCallProbe* probe) noexcept { probe_ = probe; }
 
  private:
   struct MapPoint {
@@ -235,37 +243,107 @@ class StereoVo {
     int measured = 0;        // frames whose pose it was an inlier of
     float sq_error_px2 = 0;  // sum of its squared reprojection errors over those frames
   };
+  using RefinedLandmarks = std::vector<std::pair<std::int64_t, Eigen::Vector3d>>;  // sorted by id
+  // A keyframe given to the back end: its image and the points it observed there, kept at
+  // the window's positions (apply()), to relocalize against after a loss.
+  struct KeyframeView {
+    std::vector<cv::Mat> pyramid;
+    std::vector<MapPoint> points;
+  };
+  // The window's keyframe views, oldest first, in slots reused (their buffers kept).
+  class ViewRing {
+   public:
+    void reserve(std::size_t capacity, std::size_t points, std::size_t levels);
+    std::size_t size() const noexcept { return size_; }
+    KeyframeView& at(std::size_t i) noexcept { return slots_[(head_ + i) % slots_.size()]; }
+    const KeyframeView& at(std::size_t i) const noexcept { return slots_[(head_ + i) % slots_.size()]; }
+    void push(const std::vector<cv::Mat>& pyramid, const std::vector<MapPoint>& points);
+    void clear() noexcept;
+
+   private:
+    std::vector<KeyframeView> slots_;
+    std::size_t head_ = 0, size_ = 0;
+  };
+  struct Snapshot {
+    std::vector<MapPoint> points;
+    std::vector<cv::Mat> pyramid;
+    double t_s = -1.0;
+    PoseCovariance anchor = PoseCovariance::Zero();
+    ViewRing window;  // the window's keyframes at the loss
+  };
+  struct Candidate {
+    float v;
+    int x, y;
+  };
+  // Per-frame working buffers, sized at create() (they only grow past that on a larger input).
+  struct Scratch {
+    std::vector<cv::Point2f> p0, p1, pb, guesses;          // track()
+    std::vector<cv::Point2f> right, back;                  // right_columns()
+    std::vector<unsigned char> st1, st2;
+    std::vector<float> err;
+    std::vector<cv::Point2f> corners, keyframe_pixels;     // add_points(), make_job()
+    std::vector<float> right_columns;
+    std::vector<unsigned char> occupied;
+    std::vector<Candidate> candidates;
+    std::vector<cv::Point3f> world, inlier_world;          // measure()
+    std::vector<cv::Point2f> pixels, inlier_pixels;
+    PnpCovarianceBuffers covariance;
+    std::vector<int> inliers, relocalization_inliers;
+    std::vector<MapPoint> tracked, relocalization, unseen;  // swapped with points_
+    std::vector<std::int64_t> ids;
+    std::vector<cv::Mat> pyramid;                          // this frame's (swapped with prev_pyramid_)
+    cv::Mat eigenvalues, dilated, rvec, tvec, K;
+  };
   StereoVo() = default;
+  void size_buffers();
   int add_points(const cv::Mat& left, const cv::Mat& right, int max_new);
-  std::vector<MapPoint> relocalization_points(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted) const;
-  static void follow_correction(const Eigen::Isometry3d& delta, const std::unordered_map<std::int64_t, Eigen::Vector3d>& refined,
-                                MapPoint* p);
-  void move_views(const Eigen::Isometry3d& delta, const std::unordered_map<std::int64_t, Eigen::Vector3d>& refined);
+  // The candidates for new points, strongest first, away from live tracks (scratch_.pixels).
+  void corner_candidates(const cv::Mat& left, int max_new);
+  void relocalization_points(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted, std::vector<MapPoint>* found);
+  static void follow_correction(const Eigen::Isometry3d& delta, const RefinedLandmarks& refined, MapPoint* p);
+  void move_views(const Eigen::Isometry3d& delta, const RefinedLandmarks& refined);
   // Where the backward pass of the forward-backward check starts: at the forward result (a
   // frame to the next), or displaced from the start as the forward result is from the
   // prediction (relocalizing: a displacement far beyond the pyramid's reach).
   enum class BackwardStart { kForwardResult, kMirroredPrediction };
-  std::vector<MapPoint> track(const std::vector<MapPoint>& points, const std::vector<cv::Mat>& from,
-                              const std::vector<cv::Mat>& to, const Eigen::Isometry3d& predicted,
-                              BackwardStart backward = BackwardStart::kForwardResult) const;
+  // Appends the points that track from -> to to *kept.
+  void track(const std::vector<MapPoint>& points, const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to,
+             const Eigen::Isometry3d& predicted, std::vector<MapPoint>* kept,
+             BackwardStart backward = BackwardStart::kForwardResult);
   // The measured pose and its inliers' indices into points, or false.
   bool measure(const std::vector<MapPoint>& points, const Eigen::Isometry3d& start, Eigen::Isometry3d* T,
-               std::vector<int>* inliers, std::optional<PoseCovariance>* covariance = nullptr) const;
+               std::vector<int>* inliers, std::optional<PoseCovariance>* covariance = nullptr);
+  void to_rvec_tvec(const Eigen::Isometry3d& T_wc);
+  Eigen::Isometry3d from_rvec_tvec();
   void score_inliers(const Eigen::Isometry3d& T);
+  void keep_inliers(const std::vector<int>& inliers);
   bool predict_rotation(double t_s);
   void fill_covariance(double t_s, VoFrame* out);
   void fill_landmarks(VoFrame* out);
+  void fill_tracks(VoFrame* out) const;
   bool relocalize(const std::vector<cv::Mat>& pyramid, const Eigen::Isometry3d& predicted, double t_s,
                   Eigen::Isometry3d* T, std::vector<int>* inliers);
-  std::vector<float> right_columns(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Point2f>& pl) const;
-  BackEndJob make_job(const cv::Mat& left, const cv::Mat& right, double t_s) const;
+  // The right image's column of each left pixel into *out, NaN where the match fails.
+  void right_columns(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Point2f>& pl, std::vector<float>* out);
+  void make_job(const cv::Mat& left, const cv::Mat& right, double t_s);
   void keep_imu_since(double t_s);
   bool apply(const BackEndResult& r, bool cull, VoFrame* out);
+  void keep_window_landmarks(const RefinedLandmarks& refined);
   void clear_back_end();
   PoseCovariance gauge_covariance(std::int64_t keyframe_id) const;
   void run_back_end(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Mat>& pyramid, VoFrame* out);
+  void track_and_measure(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Mat>& pyramid, double t_s, VoFrame* out);
+  void initialize(const cv::Mat& left, const cv::Mat& right, double t_s, VoFrame* out);
+  Status check_input(const cv::Mat& left, const cv::Mat& right, double t_s) const;
+  void start_frame(double t_s, VoFrame* out) const;
+  void remember_last_good(const std::vector<cv::Mat>& pyramid, double t_s);
+  void take_snapshot();
+  void drop_snapshot();
 
   StereoVoConfig config_;
+  LibraryCallProbe* probe_ = nullptr;
+  Scratch scratch_;
+  BackEndJob job_;                          // the keyframe's job, its buffers reused
   bool has_pose_ = false;
   bool first_ = true;
   double last_t_ = 0.0;
@@ -284,21 +362,9 @@ class StereoVo {
   std::optional<SlidingWindowBa> ba_;       // inline back end
   std::unique_ptr<AsyncBackEnd> async_;     // threaded back end
   std::uint64_t epoch_ = 0;                 // map epoch: a loss or reset starts a new one
-  // A keyframe given to the back end: its image and the points it observed there, kept at
-  // the window's positions (apply()), to relocalize against after a loss.
-  struct KeyframeView {
-    std::vector<cv::Mat> pyramid;
-    std::vector<MapPoint> points;
-  };
-  struct Snapshot {
-    std::vector<MapPoint> points;
-    std::vector<cv::Mat> pyramid;
-    double t_s = -1.0;
-    PoseCovariance anchor = PoseCovariance::Zero();
-    std::deque<KeyframeView> window;  // the window's keyframes at the loss, oldest first
-  };
   Snapshot last_good_;                      // the last measured frame (while not recovering)
-  std::optional<Snapshot> snapshot_;        // recovering from a loss: what to relocalize against
+  Snapshot snapshot_;                       // recovering from a loss: what to relocalize against
+  bool recovering_ = false;                 // snapshot_ holds a map from before a loss
   std::int64_t frame_index_ = 0;
   std::int64_t last_keyframe_ = 0;
   std::vector<MapPoint> points_;
@@ -310,9 +376,9 @@ class StereoVo {
   PoseCovariance anchor_cov_ = PoseCovariance::Zero();      // see the header comment
   PoseCovariance last_measured_cov_ = PoseCovariance::Zero();
   double last_measured_t_ = 0.0;
-  std::unordered_map<std::int64_t, VoLandmark> window_landmarks_;  // the back end's, as last published or refined
-  std::deque<KeyframeView> views_;  // the window's keyframes (at most window_keyframes), oldest first
-  std::deque<std::pair<std::int64_t, PoseCovariance>> posted_;  // keyframes in the back end's epoch, their covariance
+  std::vector<VoLandmark> window_landmarks_;  // the back end's, as last published or refined; sorted by id
+  ViewRing views_;                            // the window's keyframes (at most window_keyframes)
+  std::vector<std::pair<std::int64_t, PoseCovariance>> posted_;  // keyframes in the back end's epoch, their covariance
   PoseCovariance epoch_first_cov_ = PoseCovariance::Zero();
 };
 
