@@ -117,6 +117,7 @@ apace_test_if(apace_rt rt_flight_state_test SOURCES rt_flight_state_test.cpp DEP
 # apace-vio's visual odometry (calibration, frame sources, VO source) and the HIL loop.
 if(TARGET apace_rt_vio AND TARGET apace_hil)
   apace_test(vio_source_test SOURCES vio_source_test.cpp DEPS apace::rt_vio apace::hil apace_test_support)
+  apace_test(vio_source_alloc_test SOURCES vio_source_alloc_test.cpp DEPS apace::rt_vio apace::hil apace_test_support)
   apace_test(v4l2_capture_test SOURCES v4l2_capture_test.cpp DEPS apace::rt_vio apace_test_support)
 endif()
 if(TARGET apace-sim AND TARGET apace-vio AND TARGET apace-planner AND TARGET apace-setpoint AND TARGET apace-goal)

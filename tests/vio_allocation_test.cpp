@@ -6,83 +6,22 @@
 // Ceres's and OpenCV's allocations count; in sanitizer builds only operator new is seen.
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <set>
 #include <vector>
 
 #include <opencv2/core/utility.hpp>
 
-#include "apace/hil/renderer.hpp"
-#include "apace/vio/library_call_probe.hpp"
 #include "apace/vio/stereo_vo.hpp"
 #include "support/alloc_counter.hpp"
-#include "support/render_scenes.hpp"
+#include "support/library_call_counter.hpp"
+#include "support/rendered_flight.hpp"
 
 namespace apace {
 namespace {
 
+using testing::CountingProbe;
+using testing::print_library_allocations;
 using testing::thread_allocation_count;
-
-// Allocations inside the marked OpenCV calls, per call.
-class CountingProbe final : public LibraryCallProbe {
- public:
-  void enter(LibraryCall c) noexcept override {
-    if (depth_++ == 0) current_ = c, start_ = thread_allocation_count();
-  }
-  void leave(LibraryCall) noexcept override {
-    if (--depth_ != 0) return;
-    const std::size_t n = thread_allocation_count() - start_;
-    allocations_[static_cast<std::size_t>(current_)] += n;
-    ++calls_[static_cast<std::size_t>(current_)];
-    inside_ += n;
-  }
-  std::size_t inside() const noexcept { return inside_; }
-  std::size_t allocations(std::size_t c) const noexcept { return allocations_[c]; }
-  std::size_t calls(std::size_t c) const noexcept { return calls_[c]; }
-  void clear() noexcept { allocations_ = {}, calls_ = {}, inside_ = 0; }
-
- private:
-  int depth_ = 0;
-  LibraryCall current_ = LibraryCall::kBuildPyramid;
-  std::size_t start_ = 0, inside_ = 0;
-  std::array<std::size_t, kLibraryCallCount> allocations_{}, calls_{};
-};
-
-struct Pair {
-  cv::Mat left, right;
-};
-
-// 8 s past a rich wall, there and back (20 Hz): turns and keyframes all along.
-std::vector<Eigen::Isometry3d> flight() {
-  std::vector<Eigen::Isometry3d> poses;
-  for (int i = 0; i < 160; ++i) {
-    const double t = 0.05 * i;
-    const double x = -3.0 + 3.0 * std::sin(0.4 * t);
-    poses.push_back(testing::body_pose({x, 0.3, 1.4 + 0.1 * std::sin(2.0 * t)}, 0.785 + 0.15 * std::sin(0.9 * t)));
-  }
-  return poses;
-}
-
-std::vector<Pair> render(const std::vector<Eigen::Isometry3d>& body, const std::set<std::size_t>& blank) {
-  Scenario s = testing::bare_room({-10, -5, 0}, {10, 5, 4});
-  s.obstacles.push_back(testing::box({0.0, 3.0, 1.5}, {16.0, 0.4, 3.0}, Texture::kRich));
-  const PinholeCamera cam = PinholeCamera::from_spec(s.camera);
-  const StereoRig rig;
-  auto renderer = Renderer::create(s, cam, RenderConfig{});
-  EXPECT_TRUE(renderer.has_value());
-  std::vector<Pair> pairs;
-  if (!renderer) return pairs;
-  Rng noise(11);
-  for (std::size_t i = 0; i < body.size(); ++i) {
-    Pair p;
-    EXPECT_TRUE(renderer->render(body[i] * rig.T_body_left(), &noise, &p.left, nullptr).has_value());
-    EXPECT_TRUE(renderer->render(body[i] * rig.T_body_right(), &noise, &p.right, nullptr).has_value());
-    if (blank.count(i)) p.left.setTo(cv::Scalar(128)), p.right.setTo(cv::Scalar(128));
-    pairs.push_back(p);
-  }
-  return pairs;
-}
 
 StereoVoConfig config(bool imu) {
   const PinholeCamera cam = PinholeCamera::from_spec(CameraSpec{});
@@ -96,9 +35,9 @@ StereoVoConfig config(bool imu) {
 }
 
 TEST(VioAllocation, ProjectCodeOnTheFrontEndThreadAllocatesNothingAfterWarmUp) {
-  const std::vector<Eigen::Isometry3d> body = flight();
+  const std::vector<Eigen::Isometry3d> body = testing::wall_flight_body_poses();
   const std::set<std::size_t> blank = {100, 101, 102, 103, 120, 121, 122, 123, 124, 125, 126, 127, 128, 129, 130, 131};
-  const std::vector<Pair> pairs = render(body, blank);
+  const std::vector<testing::RenderedPair> pairs = testing::render_wall_flight(body, blank);
   ASSERT_EQ(pairs.size(), body.size());
   cv::setNumThreads(1);  // as apace-vio runs it (vio.opencv_threads: 1): the pool's tasks allocate too
   auto vo = StereoVo::create(config(false));
@@ -132,16 +71,7 @@ TEST(VioAllocation, ProjectCodeOnTheFrontEndThreadAllocatesNothingAfterWarmUp) {
   EXPECT_GE(measured, 80u);
   EXPECT_EQ(project, 0u) << allocating.size() << " frames allocated, the first " << (allocating.empty() ? 0 : allocating[0]);
   const std::size_t frames = pairs.size() - kWarmUp;
-  std::printf("OpenCV's allocations on the front-end thread, %zu frames after warm-up (%s):\n", frames,
-              testing::thread_allocation_sees_malloc() ? "malloc seen" : "operator new only");
-  std::size_t opencv = 0;
-  for (std::size_t c = 0; c < kLibraryCallCount; ++c) {
-    opencv += probe.allocations(c);
-    std::printf("  %-30s %6zu calls %7zu allocations (%.1f per frame)\n", library_call_name(static_cast<LibraryCall>(c)),
-                probe.calls(c), probe.allocations(c), static_cast<double>(probe.allocations(c)) / static_cast<double>(frames));
-  }
-  std::printf("  total %zu (%.1f per frame); project code %zu\n", opencv, static_cast<double>(opencv) / static_cast<double>(frames),
-              project);
+  print_library_allocations(probe, frames, project);
   // The probe saw the calls: one pyramid per frame, KLT on every frame with tracks.
   EXPECT_EQ(probe.calls(static_cast<std::size_t>(LibraryCall::kBuildPyramid)), frames);
   EXPECT_GE(probe.calls(static_cast<std::size_t>(LibraryCall::kOpticalFlow)), 2 * measured);

@@ -28,8 +28,10 @@ class CameraTopicSource final : public StereoFrameSource {
       ++invalid_;
       return false;
     }
-    out.left = cv::Mat(h_, w_, CV_8UC1, buffer_->left).clone();
-    out.right = cv::Mat(h_, w_, CV_8UC1, buffer_->right).clone();
+    // Into the caller's images (allocated at the first pair; the estimator keeps no reference
+    // to them, only its own pyramids), not a fresh clone per pair.
+    cv::Mat(h_, w_, CV_8UC1, buffer_->left).copyTo(out.left);
+    cv::Mat(h_, w_, CV_8UC1, buffer_->right).copyTo(out.right);
     out.stamp_ns = buffer_->header.stamp_ns;
     return true;
   }

@@ -24,7 +24,9 @@
 // variance grown by the nominal velocity over the time since), and no features or landmarks.
 // Features_: the live tracks of the last pair (left pixel, disparity from the map point's depth).
 // Landmarks_: after a keyframe, StereoVo's landmarks in at most kMaxLandmarkBatches batches.
-// Not real-time code: StereoVo allocates per frame; the loop that calls it is not hard real-time.
+// Allocation: after warm-up project code here allocates nothing per pair (StereoVo's rule, its
+// frame reused; the camera topic's pair copied into buffers kept); OpenCV's calls do (marked
+// for a LibraryCallProbe, set_library_probe). The loop that calls it is not hard real-time.
 #include <Eigen/Geometry>
 #include <memory>
 #include <string>
@@ -72,6 +74,8 @@ class VisualOdometrySource final : public OdometrySource {
   std::uint64_t frames() const noexcept { return frames_done_; }
   std::uint64_t lost_frames() const noexcept { return lost_frames_; }
   std::uint64_t rejected_frames() const noexcept { return frames_->rejected() + skipped_frames_; }
+  // Marks the estimator's OpenCV calls for the probe (tests: their allocations told apart).
+  void set_library_probe(LibraryCallProbe* probe) noexcept { vo_.set_library_probe(probe); }
   // The rectification in use (identity() for an already rectified calibration).
   const StereoRectifier& rectifier() const noexcept { return rectifier_; }
 
