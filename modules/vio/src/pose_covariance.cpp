@@ -38,15 +38,22 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 
 std::optional<PoseCovariance> pnp_pose_covariance(const std::vector<cv::Point3f>& world,
                                                   const std::vector<cv::Point2f>& pixels, const cv::Mat& K,
-                                                  const cv::Mat& rvec, const cv::Mat& tvec, double min_sigma_px,
-                                                  PnpCovarianceBuffers* buffers) {
-  const std::size_t n = world.size();
-  if (n < 4 || pixels.size() != n) return std::nullopt;
-  PnpCovarianceBuffers local;
-  PnpCovarianceBuffers& b = buffers ? *buffers : local;
-  std::vector<cv::Point2f>& projected = b.projected;
-  cv::Mat& J = b.jacobian;  // 2n x (3 rvec, 3 tvec, 2 f, 2 c, distortion)
+                                                  const cv::Mat& rvec, const cv::Mat& tvec, double min_sigma_px) {
+  if (world.size() < 4 || pixels.size() != world.size()) return std::nullopt;
+  std::vector<cv::Point2f> projected;
+  cv::Mat J;  // 2n x (3 rvec, 3 tvec, 2 f, 2 c, distortion)
   cv::projectPoints(world, rvec, tvec, K, cv::noArray(), projected, J);
+  return pnp_pose_covariance_from_projection(projected, J, pixels, rvec, tvec, min_sigma_px);
+}
+
+std::optional<PoseCovariance> pnp_pose_covariance_from_projection(const std::vector<cv::Point2f>& projected,
+                                                                  const cv::Mat& J, const std::vector<cv::Point2f>& pixels,
+                                                                  const cv::Mat& rvec, const cv::Mat& tvec,
+                                                                  double min_sigma_px) {
+  const std::size_t n = pixels.size();
+  if (n < 4 || projected.size() != n || J.type() != CV_64F || J.rows != static_cast<int>(2 * n) || J.cols < 6) {
+    return std::nullopt;
+  }
   Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
   double sq = 0.0;
   for (std::size_t i = 0; i < n; ++i) {

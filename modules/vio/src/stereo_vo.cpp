@@ -12,6 +12,8 @@
 namespace apace {
 namespace {
 
+constexpr int kProjectPointsJacobianCols = 15;  // OpenCV 4: rvec 3, tvec 3, f 2, c 2, 5 distortion coefficients
+
 cv::Mat camera_matrix(const StereoVoConfig& c) {
   return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
 }
@@ -81,8 +83,9 @@ void StereoVo::size_buffers() {
   const std::size_t levels = 2 * static_cast<std::size_t>(c.klt_levels + 1);  // images and their derivatives
   Scratch& s = scratch_;
   for (auto* v : {&s.p0, &s.p1, &s.pb, &s.guesses, &s.right, &s.back, &s.corners, &s.keyframe_pixels, &s.pixels, &s.inlier_pixels,
-                  &s.covariance.projected})
+                  &s.projected})
     v->reserve(candidates);
+  s.jacobian.create(2 * static_cast<int>(candidates), kProjectPointsJacobianCols, CV_64F);
   for (auto* v : {&s.st1, &s.st2}) v->reserve(candidates);
   s.err.reserve(candidates), s.right_columns.reserve(candidates);
   s.world.reserve(candidates), s.inlier_world.reserve(candidates);
@@ -91,15 +94,14 @@ void StereoVo::size_buffers() {
   s.ids.reserve(candidates);
   const int cell = c.min_distance_px;
   s.occupied.reserve(static_cast<std::size_t>((c.width_px / cell + 1) * (c.height_px / cell + 1)));
-  s.candidates.reserve(static_cast<std::size_t>(c.width_px) * static_cast<std::size_t>(c.height_px) / 4);
+  s.candidates.reserve(static_cast<std::size_t>(c.width_px) * static_cast<std::size_t>(c.height_px));  // a flat maximum passes whole
   s.pyramid.reserve(levels), prev_pyramid_.reserve(levels);
   s.rvec.create(3, 1, CV_64F), s.tvec.create(3, 1, CV_64F);
   s.K = camera_matrix(c);
-  job_.observations.reserve(features), job_.initial_landmarks.reserve(features);
   for (Snapshot* snap : {&last_good_, &snapshot_}) snap->points.reserve(features), snap->pyramid.reserve(levels);
   views_.reserve(window, features, levels);
   snapshot_.window.reserve(window, features, levels);
-  window_landmarks_.reserve((2 * window + 2) * features);
+  window_landmarks_.reserve(window_landmark_capacity());
   posted_.reserve(2 * window + 1);
 }
 
@@ -322,7 +324,7 @@ void StereoVo::track_and_measure(const cv::Mat& left, const cv::Mat& right, cons
 
 Result<VoFrame> StereoVo::process(const cv::Mat& left, const cv::Mat& right, double t_s) {
   VoFrame out;
-  if (auto s = process(left, right, t_s, &out); !s) return make_error(s.error().code, s.error().message);
+  if (auto s = run_frame(left, right, t_s, &out, false); !s) return make_error(s.error().code, s.error().message);
   return out;
 }
 
@@ -343,24 +345,31 @@ Status StereoVo::check_input(const cv::Mat& left, const cv::Mat& right, double t
   return {};
 }
 
-// A fresh frame in *out, its vectors emptied with their capacity kept.
-void StereoVo::start_frame(double t_s, VoFrame* out) const {
+// A fresh frame in *out, its vectors emptied with their capacity kept (and reserved at their
+// bounds, for a frame that is reused).
+void StereoVo::start_frame(double t_s, VoFrame* out, bool reserve) const {
   std::vector<VoLandmark> landmarks = std::move(out->landmarks);
   std::vector<VoTrack> tracks = std::move(out->tracks);
   *out = VoFrame{};
   landmarks.clear(), tracks.clear();
-  landmarks.reserve(window_landmarks_.capacity() + static_cast<std::size_t>(config_.max_features));
-  tracks.reserve(static_cast<std::size_t>(config_.max_features));
+  if (reserve) {
+    landmarks.reserve(window_landmark_capacity() + static_cast<std::size_t>(config_.max_features));
+    tracks.reserve(static_cast<std::size_t>(config_.max_features));
+  }
   out->landmarks = std::move(landmarks);
   out->tracks = std::move(tracks);
   out->t_s = t_s;
 }
 
 Status StereoVo::process(const cv::Mat& left, const cv::Mat& right, double t_s, VoFrame* out) {
+  return run_frame(left, right, t_s, out, true);
+}
+
+Status StereoVo::run_frame(const cv::Mat& left, const cv::Mat& right, double t_s, VoFrame* out, bool reuse) {
   const StereoVoConfig& c = config_;
   if (auto s = check_input(left, right, t_s); !s) return s;
   const Stopwatch front;
-  start_frame(t_s, out);
+  start_frame(t_s, out, reuse);
   for (MapPoint& p : points_) p.created = false;
   ++frame_index_;
   measurement_cov_.reset();
@@ -374,7 +383,10 @@ Status StereoVo::process(const cv::Mat& left, const cv::Mat& right, double t_s, 
   pyramid.clear();  // this frame's images are new ones: the old ones may be held by the snapshots and views
   {
     const ScopedLibraryCall call(probe_, LibraryCall::kBuildPyramid);
-    cv::buildOpticalFlowPyramid(left, pyramid, cv::Size(c.klt_window_px, c.klt_window_px), c.klt_levels);
+    // Never level 0 = the caller's image (OpenCV's reuse of a bordered ROI): the caller may
+    // overwrite it while the views and snapshots keep this pyramid.
+    cv::buildOpticalFlowPyramid(left, pyramid, cv::Size(c.klt_window_px, c.klt_window_px), c.klt_levels, true,
+                                cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
   }
   if (first_) {
     initialize(left, right, t_s, out);

@@ -1,6 +1,7 @@
 // The stereo VO's side of its back end (see stereo_vo.hpp): keyframe jobs, applying their
 // results, the window's keyframe views and landmarks, in buffers sized at create().
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 #include "apace/core/stopwatch.hpp"
@@ -55,6 +56,10 @@ void StereoVo::make_job(const cv::Mat& left, const cv::Mat& right, double t_s) {
   job.observations.clear();
   job.initial_landmarks.clear();
   job.imu.reset();
+  // No-ops once grown: the three job buffers circulating through the back end (post swaps
+  // them) each get their capacity the first time they come here.
+  job.observations.reserve(static_cast<std::size_t>(config_.max_features));
+  job.initial_landmarks.reserve(static_cast<std::size_t>(config_.max_features));
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const MapPoint& p = points_[i];
     BaObservation o;
@@ -96,6 +101,7 @@ bool StereoVo::apply(const BackEndResult& r, bool cull, VoFrame* out) {
     clear_back_end();
     return false;
   }
+  assert(std::is_sorted(r.landmarks.begin(), r.landmarks.end(), [](const auto& a, const auto& b) { return a.first < b.first; }));
   const Eigen::Isometry3d delta = r.T_after * r.T_before.inverse();
   pose_ = r.keyframe_id == frame_index_ ? r.T_after : delta * pose_;
   prior_.correct(delta);
@@ -165,12 +171,26 @@ void StereoVo::fill_landmarks(VoFrame* out) {
                                      [](const VoLandmark& w, std::int64_t id) { return w.id < id; });
     if (it != window_landmarks_.end() && it->id == l.id) {
       *it = l;
-    } else {
-      window_landmarks_.insert(it, l);
+    } else if (window_landmarks_.size() < window_landmark_capacity() || drop_oldest_held_landmark(live)) {
+      window_landmarks_.insert(std::lower_bound(window_landmarks_.begin(), window_landmarks_.end(), l.id,
+                                                [](const VoLandmark& w, std::int64_t id) { return w.id < id; }),
+                               l);
     }
   }
   for (const VoLandmark& l : window_landmarks_)
     if (!std::binary_search(live.begin(), live.end(), l.id)) out->landmarks.push_back(l);
+}
+
+// The window's set at its bound (results not coming back, or not usable, while keyframes add
+// points): the held landmark with the smallest id (the oldest track) makes room; false when
+// every one is live.
+bool StereoVo::drop_oldest_held_landmark(const std::vector<std::int64_t>& live) {
+  for (auto it = window_landmarks_.begin(); it != window_landmarks_.end(); ++it) {
+    if (std::binary_search(live.begin(), live.end(), it->id)) continue;
+    window_landmarks_.erase(it);
+    return true;
+  }
+  return false;
 }
 
 // The published covariance of the keyframe that held the gauge of keyframe_id's solve: the

@@ -235,8 +235,13 @@ bool StereoVo::measure(const std::vector<MapPoint>& points, const Eigen::Isometr
     }
     if (!cv::checkRange(s.rvec) || !cv::checkRange(s.tvec)) return false;
     if (covariance) {
-      const ScopedLibraryCall call(probe_, LibraryCall::kProjectPoints);
-      *covariance = pnp_pose_covariance(s.inlier_world, s.inlier_pixels, s.K, s.rvec, s.tvec, kMinPixelSigmaPx, &s.covariance);
+      // Into rows of the kept storage (OpenCV reallocates only if its Jacobian's width differs).
+      cv::Mat J = s.jacobian.rowRange(0, std::min(s.jacobian.rows, 2 * static_cast<int>(s.inlier_world.size())));
+      {
+        const ScopedLibraryCall call(probe_, LibraryCall::kProjectPoints);
+        cv::projectPoints(s.inlier_world, s.rvec, s.tvec, s.K, cv::noArray(), s.projected, J);
+      }
+      *covariance = pnp_pose_covariance_from_projection(s.projected, J, s.inlier_pixels, s.rvec, s.tvec, kMinPixelSigmaPx);
     }
     *T = from_rvec_tvec();
   } catch (const cv::Exception&) {

@@ -20,16 +20,17 @@ namespace apace {
 using PoseCovariance = Eigen::Matrix<double, 6, 6>;
 
 // rvec, tvec: world -> camera (OpenCV); K: 3x3 camera matrix; no distortion. nullopt when the
-// inliers do not constrain all six degrees of freedom. With buffers, the projections and the
-// Jacobian go there (reused from call to call).
-struct PnpCovarianceBuffers {
-  std::vector<cv::Point2f> projected;
-  cv::Mat jacobian;
-};
+// inliers do not constrain all six degrees of freedom.
 std::optional<PoseCovariance> pnp_pose_covariance(const std::vector<cv::Point3f>& world,
                                                   const std::vector<cv::Point2f>& pixels, const cv::Mat& K,
-                                                  const cv::Mat& rvec, const cv::Mat& tvec, double min_sigma_px,
-                                                  PnpCovarianceBuffers* buffers = nullptr);
+                                                  const cv::Mat& rvec, const cv::Mat& tvec, double min_sigma_px);
+// The same from cv::projectPoints' outputs at (rvec, tvec), for a caller that makes that call
+// itself (into buffers it keeps): the projections and the 2n x (3 rvec, 3 tvec, ...) Jacobian.
+std::optional<PoseCovariance> pnp_pose_covariance_from_projection(const std::vector<cv::Point2f>& projected,
+                                                                  const cv::Mat& jacobian,
+                                                                  const std::vector<cv::Point2f>& pixels,
+                                                                  const cv::Mat& rvec, const cv::Mat& tvec,
+                                                                  double min_sigma_px);
 
 PoseCovariance body_pose_covariance(const PoseCovariance& camera, const Eigen::Isometry3d& T_world_cam,
                                     const Eigen::Isometry3d& T_cam_body);

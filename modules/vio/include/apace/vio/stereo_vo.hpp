@@ -73,7 +73,9 @@
 //                   and RMS reprojection error over the frames that measured them; then, in
 //                   id order, the back end's window's other landmarks (tracks since lost that
 //                   a keyframe in the window still observes) at the window's refined position,
-//                   with the statistics they had when last tracked at a keyframe
+//                   with the statistics they had when last tracked at a keyframe; the window's
+//                   set holds at most window_landmark_capacity() (results not coming back:
+//                   the oldest held landmarks are dropped first)
 //
 // Camera frame: OpenCV optical frame (x right, y down, z forward); the right camera is
 // baseline_m along +x of the left one; pixel centres at integer coordinates.
@@ -287,7 +289,8 @@ class StereoVo {
     std::vector<Candidate> candidates;
     std::vector<cv::Point3f> world, inlier_world;          // measure()
     std::vector<cv::Point2f> pixels, inlier_pixels;
-    PnpCovarianceBuffers covariance;
+    std::vector<cv::Point2f> projected;                    // the PnP covariance's projectPoints
+    cv::Mat jacobian;                                      // its storage: rows for every candidate
     std::vector<int> inliers, relocalization_inliers;
     std::vector<MapPoint> tracked, relocalization, unseen;  // swapped with points_
     std::vector<std::int64_t> ids;
@@ -329,13 +332,20 @@ class StereoVo {
   void keep_imu_since(double t_s);
   bool apply(const BackEndResult& r, bool cull, VoFrame* out);
   void keep_window_landmarks(const RefinedLandmarks& refined);
+  bool drop_oldest_held_landmark(const std::vector<std::int64_t>& live);
   void clear_back_end();
   PoseCovariance gauge_covariance(std::int64_t keyframe_id) const;
   void run_back_end(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Mat>& pyramid, VoFrame* out);
   void track_and_measure(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Mat>& pyramid, double t_s, VoFrame* out);
   void initialize(const cv::Mat& left, const cv::Mat& right, double t_s, VoFrame* out);
   Status check_input(const cv::Mat& left, const cv::Mat& right, double t_s) const;
-  void start_frame(double t_s, VoFrame* out) const;
+  void start_frame(double t_s, VoFrame* out, bool reserve) const;
+  Status run_frame(const cv::Mat& left, const cv::Mat& right, double t_s, VoFrame* out, bool reuse);
+  // The window's landmarks kept at most (two windows' and the live ones; beyond, the oldest
+  // held ones are dropped first).
+  std::size_t window_landmark_capacity() const noexcept {
+    return (2 * static_cast<std::size_t>(config_.ba.window_keyframes) + 2) * static_cast<std::size_t>(config_.max_features);
+  }
   void remember_last_good(const std::vector<cv::Mat>& pyramid, double t_s);
   void take_snapshot();
   void drop_snapshot();
@@ -376,7 +386,7 @@ class StereoVo {
   PoseCovariance anchor_cov_ = PoseCovariance::Zero();      // see the header comment
   PoseCovariance last_measured_cov_ = PoseCovariance::Zero();
   double last_measured_t_ = 0.0;
-  std::vector<VoLandmark> window_landmarks_;  // the back end's, as last published or refined; sorted by id
+  std::vector<VoLandmark> window_landmarks_;  // the back end's, as last published or refined; sorted by id, bounded (see above)
   ViewRing views_;                            // the window's keyframes (at most window_keyframes)
   std::vector<std::pair<std::int64_t, PoseCovariance>> posted_;  // keyframes in the back end's epoch, their covariance
   PoseCovariance epoch_first_cov_ = PoseCovariance::Zero();
