@@ -74,6 +74,19 @@ void* counted_aligned_alloc(std::size_t n, std::align_val_t al) {
   if (void* p = std::aligned_alloc(a, rounded == 0 ? a : rounded)) return p;
   throw std::bad_alloc();
 }
+
+// The nothrow forms (std::stable_sort's temporary buffer uses them): replaced too, or a
+// sanitizer's own operator new would hand out what our operator delete frees with free().
+void* counted_alloc_nothrow(std::size_t n) noexcept {
+  if (!APACE_COUNT_MALLOC) ++g_allocations;
+  return std::malloc(n == 0 ? 1 : n);
+}
+void* counted_aligned_alloc_nothrow(std::size_t n, std::align_val_t al) noexcept {
+  if (!APACE_COUNT_MALLOC) ++g_allocations;
+  const auto a = static_cast<std::size_t>(al);
+  const std::size_t rounded = (n + a - 1) / a * a;
+  return std::aligned_alloc(a, rounded == 0 ? a : rounded);
+}
 }  // namespace
 
 namespace apace::testing {
@@ -93,3 +106,11 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc_nothrow(n); }
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return counted_alloc_nothrow(n); }
+void* operator new(std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { return counted_aligned_alloc_nothrow(n, a); }
+void* operator new[](std::size_t n, std::align_val_t a, const std::nothrow_t&) noexcept { return counted_aligned_alloc_nothrow(n, a); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
