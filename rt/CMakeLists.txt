@@ -23,14 +23,13 @@ target_include_directories(apace_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 # Transport and runtime: DDS wrappers, QoS table, RouDi probe, syscalls, scheduling, loops.
 apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.cpp src/v4l2_syscalls.cpp
   src/v4l2_capture.cpp
-  src/histogram.cpp src/periodic_loop.cpp src/schedule.cpp src/messages.cpp
-  src/trajectory_sampler.cpp src/braking_stop.cpp src/setpoint_generator.cpp src/flight_state.cpp
-  DEPS apace_msgs apace::bspline apace::core Threads::Threads)
+  src/histogram.cpp src/periodic_loop.cpp src/schedule.cpp src/messages.cpp src/guidance_messages.cpp
+  DEPS apace_msgs apace::guidance apace::core Threads::Threads)
 
 # Process bodies (mains in apps/ are thin): planner, setpoint publisher, launcher, the
 # simulated odometry source.
 apace_library(rt_processes SOURCES src/process_config.cpp src/process_common.cpp src/clocked_loop.cpp src/odometry_source.cpp src/trajectory_message.cpp src/launcher.cpp
-  src/planner_process.cpp src/plan_start.cpp src/setpoint_process.cpp src/setpoint_sink.cpp
+  src/planner_process.cpp src/setpoint_process.cpp src/setpoint_sink.cpp
   DEPS apace::rt apace::planner apace::scenario apace::tracing)
 
 # apace-vio's body: the odometry sources (simulated, and visual odometry = modules/vio StereoVo

@@ -15,10 +15,11 @@
 #include "apace/app/log_requests.hpp"
 #include "apace/app/planning_inputs.hpp"
 #include "apace/app/profile.hpp"
+#include "apace/guidance/trajectory_sampler.hpp"
 #include "apace/hil/log_topics.hpp"
 #include "apace/hil/mcap_writer.hpp"
+#include "apace/rt/guidance_messages.hpp"
 #include "apace/rt/messages.hpp"
-#include "apace/rt/trajectory_sampler.hpp"
 #include "support/planner_configs.hpp"
 #include "support/run_tool.hpp"
 
@@ -207,7 +208,7 @@ FlightLog trajectory_log() {
   return f;
 }
 
-void expect_state(const PlanRequest& r, const rt::TrajectorySample& s, const Eigen::Vector3d& offset, int i) {
+void expect_state(const PlanRequest& r, const guidance::TrajectorySample& s, const Eigen::Vector3d& offset, int i) {
   for (int d = 0; d < 3; ++d) {
     EXPECT_NEAR(r.start.position_m[d], s.position_m[d] + offset[d], 1e-9) << i << " axis " << d;
     EXPECT_NEAR(r.start.velocity_mps[d], s.velocity_mps[d], 1e-9) << i << " axis " << d;
@@ -216,7 +217,7 @@ void expect_state(const PlanRequest& r, const rt::TrajectorySample& s, const Eig
   EXPECT_NEAR(r.start_yaw_rad, s.yaw_rad, 1e-9) << i;
 }
 
-// apace-planner plans from its current trajectory at t0 (rt::plan_start), not from the
+// apace-planner plans from its current trajectory at t0 (guidance::plan_start), not from the
 // odometry with zero acceleration; the requests must do the same or they are not the
 // planner's (a braking vehicle replanned from the odometry has no deceleration yet).
 TEST(LogRequests, StartFromThePlannersTrajectoryAtT0LikeThePlanner) {
@@ -239,7 +240,7 @@ TEST(LogRequests, StartFromThePlannersTrajectoryAtT0LikeThePlanner) {
   EXPECT_EQ(a.start_source, StartSource::kTrajectory);
   EXPECT_EQ(a.logged_status, 0);
   EXPECT_LT(a.start_deviation_m, 0.5);
-  const rt::TrajectorySample s_a = rt::sample_trajectory(plan1, 2'100'000'000ull);
+  const guidance::TrajectorySample s_a = guidance::sample_trajectory(rt::view_of(plan1), 2'100'000'000ull);
   ASSERT_GT(Eigen::Vector3d(s_a.acceleration_mps2[0], 0, 0).norm(), 0.01);  // not the odometry's zero
   expect_state(a.request, s_a, Eigen::Vector3d::Zero(), 0);
 
@@ -247,25 +248,25 @@ TEST(LogRequests, StartFromThePlannersTrajectoryAtT0LikeThePlanner) {
   const LogRequest& b = r->requests[1];
   EXPECT_EQ(b.start_source, StartSource::kTrajectory);
   EXPECT_EQ(b.log_time_ns, at_s(2.6));
-  expect_state(b.request, rt::sample_trajectory(plan1, plan2.start_time_ns), Eigen::Vector3d::Zero(), 1);
+  expect_state(b.request, guidance::sample_trajectory(rt::view_of(plan1), plan2.start_time_ns), Eigen::Vector3d::Zero(), 1);
 
   // 3.0 s (a failed attempt, logged status 9): plan 2 is 2 m from the odometry -> a restart from
   // plan 2's state at 3.1 s shifted by the deviation (measured at the odometry's stamp).
   const LogRequest& c = r->requests[2];
   EXPECT_EQ(c.start_source, StartSource::kRestart);
   EXPECT_EQ(c.logged_status, 9);
-  const rt::TrajectorySample at_odom = rt::sample_trajectory(plan2, 3'000'000'000ull);
+  const guidance::TrajectorySample at_odom = guidance::sample_trajectory(rt::view_of(plan2), 3'000'000'000ull);
   const Eigen::Vector3d odom_p(-9.0 + 0.5 * 2.0, 0.0, 1.3);
   const Eigen::Vector3d offset = odom_p - Eigen::Vector3d(at_odom.position_m[0], at_odom.position_m[1], at_odom.position_m[2]);
   EXPECT_NEAR(c.start_deviation_m, offset.norm(), 1e-9);
-  expect_state(c.request, rt::sample_trajectory(plan2, 3'100'000'000ull), offset, 2);
+  expect_state(c.request, guidance::sample_trajectory(rt::view_of(plan2), 3'100'000'000ull), offset, 2);
 
   // The process config's latency moves t0; --log-odometry-start gives the old odometry starts.
   LogRequestOptions later;
   later.expected_latency_s = 0.3;
   auto l = log_plan_requests(path, kScenarioGoal, later);
   ASSERT_TRUE(l) << l.error().message;
-  expect_state(l->requests[0].request, rt::sample_trajectory(plan1, 2'300'000'000ull), Eigen::Vector3d::Zero(), 0);
+  expect_state(l->requests[0].request, guidance::sample_trajectory(rt::view_of(plan1), 2'300'000'000ull), Eigen::Vector3d::Zero(), 0);
   LogRequestOptions odometry;
   odometry.odometry_start = true;
   auto o = log_plan_requests(path, kScenarioGoal, odometry);
@@ -288,7 +289,7 @@ TEST(LogRequests, TrajectoryTimesStartFromThePreviousTrajectory) {
   EXPECT_EQ(r->times, "trajectory");
   ASSERT_EQ(r->requests.size(), 1u);  // plan 1 (1.26 s) came before the goal
   EXPECT_EQ(r->requests[0].start_source, StartSource::kTrajectory);
-  expect_state(r->requests[0].request, rt::sample_trajectory(f.trajectories[0], f.trajectories[1].start_time_ns),
+  expect_state(r->requests[0].request, guidance::sample_trajectory(rt::view_of(f.trajectories[0]), f.trajectories[1].start_time_ns),
                Eigen::Vector3d::Zero(), 0);
   fs::remove(path);
 }

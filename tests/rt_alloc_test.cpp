@@ -7,12 +7,12 @@
 // avoids them.
 #include <gtest/gtest.h>
 
-#include "support/alloc_counter.hpp"
+#include "apace/guidance/setpoint_generator.hpp"
+#include "apace/rt/guidance_messages.hpp"
 #include "apace/rt/messages.hpp"
 #include "apace/rt/periodic_loop.hpp"
-#include "apace/rt/setpoint_generator.hpp"
-#include "apace/rt/trajectory_sampler.hpp"
 #include "rt_test_support.hpp"
+#include "support/alloc_counter.hpp"
 
 namespace apace::rt {
 namespace {
@@ -37,9 +37,10 @@ TEST(RtAlloc, SetpointLoopAllocatesNothingAfterStartUp) {
   traj.num_position_points = 8;
   traj.num_yaw_points = 8;
   for (int i = 0; i < 8; ++i) traj.position_m[3 * i] = 0.1 * i;
-  SetpointLimits limits;
+  guidance::SetpointLimits limits;
   limits.max_odometry_age_ns = 20'000'000;  // 20 iterations: the stale hold within the measured run
-  SetpointGenerator gen(limits);
+  guidance::SetpointGenerator gen(limits);
+  guidance::Setpoint next{};
   msg::Trajectory traj_in{};
   msg::Odometry odom{}, odom_in{};
   odom.orientation_xyzw[3] = 1.0;
@@ -64,9 +65,9 @@ TEST(RtAlloc, SetpointLoopAllocatesNothingAfterStartUp) {
     if (seq < stale_at) stamp(odom.header, msg::kFrameMapEnu, seq, now);
     write([&] { (void)traj_w->write(traj); });
     write([&] { (void)odom_w->write(odom); });
-    if (auto r = take_latest_valid(*traj_r, traj_in, rx); r && *r) gen.set_trajectory(traj_in);
-    if (auto r = take_latest_valid(*odom_r, odom_in, rx); r && *r) gen.set_odometry(odom_in);
-    if (gen.step(now, sp)) write([&] { published += sp_w->publish([&](msg::Setpoint& out) noexcept { out = sp; }) ? 1 : 0; });
+    if (auto r = take_latest_valid(*traj_r, traj_in, rx); r && *r) gen.set_trajectory(view_of(traj_in));
+    if (auto r = take_latest_valid(*odom_r, odom_in, rx); r && *r) gen.set_vehicle_state(vehicle_state_of(odom_in));
+    if (gen.step(now, next)) to_message(next, seq, now, sp), write([&] { published += sp_w->publish([&](msg::Setpoint& out) noexcept { out = sp; }) ? 1 : 0; });
     if (auto r = take_latest_valid(*sp_r, sp_in, rx); r && *r) ++received;
   };
   // Start-up: first samples through every path (Cyclone sets up its caches).
@@ -93,7 +94,7 @@ TEST(RtAlloc, SetpointLoopAllocatesNothingAfterStartUp) {
   EXPECT_EQ(gen.counters().rejoins, 1u);
   EXPECT_GT(gen.counters().rejoining, 0u);
   EXPECT_GT(gen.counters().held_stale, 50u);
-  EXPECT_EQ(gen.last_reason(), HoldReason::kStaleOdometry);
+  EXPECT_EQ(gen.last_reason(), guidance::HoldReason::kStaleOdometry);
   EXPECT_EQ(rx.rejected(), 0u);
 }
 

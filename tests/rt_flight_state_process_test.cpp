@@ -9,11 +9,14 @@
 #include <cmath>
 #include <string>
 
-#include "apace/rt/flight_state.hpp"
+#include "apace/guidance/flight_state.hpp"
 #include "rt_observer.hpp"
 
 namespace apace::rt::testing {
 namespace {
+
+using guidance::FlightState;
+using guidance::TransitionReason;
 
 class Estimator {
  public:

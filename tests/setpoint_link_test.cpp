@@ -16,7 +16,8 @@
 #include "apace/drivers/frame_conversion.hpp"
 #include "apace/drivers/px4_link.hpp"
 #include "apace/drivers/setpoint_link.hpp"
-#include "apace/rt/setpoint_generator.hpp"
+#include "apace/guidance/setpoint_generator.hpp"
+#include "apace/rt/guidance_messages.hpp"
 #include "rt_observer.hpp"
 #include "support/alloc_counter.hpp"
 
@@ -357,7 +358,8 @@ AllocRun run_loop_with_link(const Participant& p, SetpointSink& sink) {
   auto odom_r = must(Reader<msg::Odometry>::create(p, odom_topic));
   auto sp_w = must(Writer<msg::Setpoint>::create(p, sp_topic));
   auto ap_w = must(Writer<msg::AutopilotStatus>::create(p, ap_topic));
-  SetpointGenerator gen(SetpointLimits{});
+  guidance::SetpointGenerator gen(guidance::SetpointLimits{});
+  guidance::Setpoint next{};
   msg::Odometry odom{}, odom_in{};
   odom.orientation_xyzw[3] = 1.0;
   msg::Setpoint sp{};
@@ -371,9 +373,10 @@ AllocRun run_loop_with_link(const Participant& p, SetpointSink& sink) {
   auto iteration = [&](std::uint64_t now) noexcept {
     stamp(odom.header, msg::kFrameMapEnu, ++seq, now);
     write([&] { (void)odom_w.write(odom); });
-    if (auto r = take_latest_valid(odom_r, odom_in, rx); r && *r) gen.set_odometry(odom_in);
+    if (auto r = take_latest_valid(odom_r, odom_in, rx); r && *r) gen.set_vehicle_state(vehicle_state_of(odom_in));
     link([&] { sink.poll(now); });
-    if (gen.step(now, sp)) {
+    if (gen.step(now, next)) {
+      to_message(next, seq, now, sp);
       write([&] { (void)sp_w.publish([&](msg::Setpoint& o) noexcept { o = sp; }); });
       link([&] { out.handed += sink.send(sp, now) ? 1 : 0; });
     }

@@ -27,7 +27,7 @@
 #include "apace/hil/mcap_reader.hpp"
 #include "apace/planner/planner_config.hpp"
 #include "apace/rt/dds.hpp"
-#include "apace/rt/flight_state.hpp"
+#include "apace/guidance/flight_state.hpp"
 #include "apace/rt/launcher.hpp"
 #include "apace/rt/messages.hpp"
 #include "apace/rt/process_common.hpp"
@@ -232,9 +232,9 @@ class Watcher {
   }
   // In a failsafe hold (estimator lost, planner failure) that waits for a new goal command.
   bool failsafe_hold() const {
-    return have_flight_ && flight_.state == static_cast<std::uint8_t>(rt::FlightState::kHold) &&
-           (flight_.reason == static_cast<std::uint8_t>(rt::TransitionReason::kEstimatorLost) ||
-            flight_.reason == static_cast<std::uint8_t>(rt::TransitionReason::kPlannerFailure));
+    return have_flight_ && flight_.state == static_cast<std::uint8_t>(guidance::FlightState::kHold) &&
+           (flight_.reason == static_cast<std::uint8_t>(guidance::TransitionReason::kEstimatorLost) ||
+            flight_.reason == static_cast<std::uint8_t>(guidance::TransitionReason::kPlannerFailure));
   }
   // The estimator has tracked, with fresh estimates, for at least s seconds.
   bool tracking_for(double s) const {

@@ -2,9 +2,9 @@
 // and goal, and replans every planner.replan_period_s and whenever the goal changes. A plan
 // starts from the current trajectory's state at now + expected_latency_s (so consecutive
 // trajectories join), shifted by the deviation when the odometry is too far from it
-// (plan_start.hpp), or from the odometry when there is no current trajectory. Every plan runs under the planner's deadline (0.25 s); a
+// (guidance/plan_start.hpp), or from the odometry when there is no current trajectory. Every plan runs under the planner's deadline (0.25 s); a
 // failed plan keeps the last valid trajectory (re-sent with a fresh stamp).
-// The flight state machine (flight_state.hpp) runs here on the goal commands, the estimator
+// The flight state machine (guidance/flight_state.hpp; when to plan: plan_decision.hpp) runs here on the goal commands, the estimator
 // state (odometry), the planner's own results and the autopilot inputs (flight.autopilot_link:
 // none = connected); it gates planning: fly-to goals are planned in offboard / tracking (and
 // in hold for a new goal with a tracking estimator), hold and land publish a hold trajectory.
@@ -12,27 +12,24 @@
 #include <cmath>
 #include <sstream>
 
+#include "apace/guidance/flight_state.hpp"
+#include "apace/guidance/plan_decision.hpp"
+#include "apace/guidance/plan_start.hpp"
+#include "apace/guidance/trajectory_sampler.hpp"
 #include "apace/planner/planner_config.hpp"
 #include "apace/rt/autopilot_inputs.hpp"
-#include "apace/rt/flight_state.hpp"
-#include "apace/rt/plan_start.hpp"
+#include "apace/rt/guidance_messages.hpp"
 #include "apace/rt/processes.hpp"
 #include "apace/rt/tracing.hpp"
 #include "apace/rt/trajectory_message.hpp"
-#include "apace/rt/trajectory_sampler.hpp"
 #include "apace/scenario/scenario.hpp"
 
 namespace apace::rt {
 
 namespace {
-GoalCommandInput command_input(std::uint8_t c) {
-  switch (static_cast<msg::GoalCommand>(c)) {
-    case msg::GoalCommand::kFlyTo: return GoalCommandInput::kFlyTo;
-    case msg::GoalCommand::kHold: return GoalCommandInput::kHold;
-    case msg::GoalCommand::kLand: return GoalCommandInput::kLand;
-  }
-  return GoalCommandInput::kNone;
-}
+using guidance::FlightState;
+using guidance::GoalCommandInput;
+using guidance::TransitionReason;
 std::int64_t to_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
 }  // namespace
 
@@ -109,13 +106,13 @@ int run_planner(const CommonOptions& options) {
   std::string last_logged_error;
   bool restart_logged = false;  // "start from the odometry" logged for the current stretch
 
-  FlightLimits limits;
+  guidance::FlightLimits limits;
   limits.link_timeout_ns = to_ns(cfg->flight.link_timeout_s);
   limits.estimator_timeout_ns = to_ns(cfg->flight.estimator_timeout_s);
   limits.planner_timeout_ns = to_ns(cfg->flight.planner_timeout_s);
   limits.estimator_land_timeout_ns = to_ns(cfg->flight.estimator_land_after_s);
-  FlightStateMachine fsm(limits);
-  FlightInputs fin;
+  guidance::FlightStateMachine fsm(limits);
+  guidance::FlightInputs fin;
   msg::FlightState fstate{};
   std::uint64_t fstate_seq = 0, next_fstate_ns = 0;
   std::uint32_t planned_goal_id = 0, fsm_goal_id_seen = 0;
@@ -193,7 +190,7 @@ int run_planner(const CommonOptions& options) {
       fsm_command_seen = goal.command;
       fin.command = command_input(goal.command);
     }
-    if (const Transition t = fsm.update(fin, now_ns); t.changed()) {
+    if (const guidance::Transition t = fsm.update(fin, now_ns); t.changed()) {
       fstate.previous_state = static_cast<std::uint8_t>(t.from);
       fstate.reason = static_cast<std::uint8_t>(t.reason);
       fstate.last_transition_ns = now_ns;
@@ -212,31 +209,25 @@ int run_planner(const CommonOptions& options) {
 
     if (!have_goal || !have_odom) return;
     const FlightState fs = fsm.state();
-    const bool estimator_ok = fin.estimator_tracking && now_ns <= last_tracking_stamp_ns + static_cast<std::uint64_t>(limits.estimator_timeout_ns);
-    // A fly-to goal is planned in tracking, and in offboard / hold when the state machine holds
-    // it pending and the estimator tracks (a valid plan then moves it to tracking). Hold and
-    // land (failsafe or command) fly a hold trajectory. Idle, ready, and offboard without a
-    // pending goal plan nothing.
-    const bool fly_to = goal.command == static_cast<std::uint8_t>(msg::GoalCommand::kFlyTo);
-    const bool plan_goal =
-        fly_to && (fs == FlightState::kTracking ||
-                   ((fs == FlightState::kOffboard || fs == FlightState::kHold) && fsm.goal_pending() && estimator_ok));
-    const bool holding = fs == FlightState::kLand || (fs == FlightState::kHold && !plan_goal);
-    const bool may_plan = fs == FlightState::kTracking || fs == FlightState::kHold || fs == FlightState::kLand ||
-                          (fs == FlightState::kOffboard && (plan_goal || !fly_to));
-    const bool goal_changed = goal.goal_id != goal_id_seen || goal.command != command_seen;
-    const bool hold_changed = holding && (!hold_published || hold_for != fs);
-    if (!may_plan) {  // no trajectory; the goal is acknowledged and waits
-      if (goal_changed) {
-        goal_id_seen = goal.goal_id;
-        command_seen = goal.command;
-        pstatus.goal_id = goal.goal_id;
-        stamp(pstatus.header, msg::kFrameMapEnu, ++pstatus_seq, loop.now_ns());
-        if (!pstatus_writer->write(pstatus)) ++dds_errors;
-      }
-      return;
+    guidance::PlanInputs pin;
+    pin.state = fs;
+    pin.goal_pending = fsm.goal_pending();
+    pin.estimator_ok = fin.estimator_tracking &&
+                       now_ns <= last_tracking_stamp_ns + static_cast<std::uint64_t>(limits.estimator_timeout_ns);
+    pin.command = command_input(goal.command);
+    pin.goal_changed = goal.goal_id != goal_id_seen || goal.command != command_seen;
+    pin.hold_published = hold_published;
+    pin.hold_for = hold_for;
+    pin.replan_due = now_ns >= next_plan_ns;
+    const guidance::PlanTiming timing = guidance::plan_timing(pin);
+    if (timing.acknowledge) {  // no trajectory in this state; the goal waits
+      goal_id_seen = goal.goal_id;
+      command_seen = goal.command;
+      pstatus.goal_id = goal.goal_id;
+      stamp(pstatus.header, msg::kFrameMapEnu, ++pstatus_seq, loop.now_ns());
+      if (!pstatus_writer->write(pstatus)) ++dds_errors;
     }
-    if (!goal_changed && !hold_changed && now_ns < next_plan_ns) return;
+    if (!timing.act) return;
     goal_id_seen = goal.goal_id;
     command_seen = goal.command;
     next_plan_ns = now_ns + replan_ns;
@@ -246,7 +237,9 @@ int run_planner(const CommonOptions& options) {
     const std::uint64_t t0 = now_ns + latency_ns;
     PlanRequest req;
     req.goal_m = Eigen::Vector3d(goal.position_m[0], goal.position_m[1], goal.position_m[2]);
-    const PlanStart start = plan_start(have_current ? &current : nullptr, odom, t0, cfg->planner.max_start_deviation_m, req);
+    const guidance::TrajectoryView current_view = view_of(current);
+    const guidance::PlanStart start = guidance::plan_start(have_current ? &current_view : nullptr, vehicle_state_of(odom),
+                                                           t0, cfg->planner.max_start_deviation_m, req);
     if (start.restart && !restart_logged)  // once per stretch of restarts
       log_line(kName, "warn", "start from the odometry: " + std::to_string(start.deviation_m) +
                                   " m from the current trajectory (planner.max_start_deviation_m)");
@@ -255,20 +248,20 @@ int run_planner(const CommonOptions& options) {
     ++pstatus.plans;
     pstatus.goal_id = goal.goal_id;
     const auto command = static_cast<msg::GoalCommand>(goal.command);
-    const bool at_goal = (req.start.position_m - req.goal_m).norm() < cfg->planner.goal_tolerance_m &&
-                         req.start.velocity_mps.norm() < 0.1;
+    const bool at_goal = guidance::at_goal(req, cfg->planner.goal_tolerance_m);
     at_goal_seen = at_goal && command == msg::GoalCommand::kFlyTo;
-    if (command != msg::GoalCommand::kFlyTo || at_goal || holding) {
+    const guidance::PlanAction action = guidance::plan_action(pin, timing, at_goal, have_current);
+    if (action != guidance::PlanAction::kPlan) {
       // Hold / land states, hold / land commands and an arrived goal: stay where the start
       // state is, re-sent as a heartbeat (landing itself is the autopilot's, through the link).
-      if (goal_changed || hold_changed || !have_current) {
+      if (action == guidance::PlanAction::kNewHold) {
         // Hold where the setpoints are now (the current trajectory at now), so the setpoint
         // stream does not jump; without a trajectory, at the start state (the odometry).
         double p[3] = {req.start.position_m.x(), req.start.position_m.y(), req.start.position_m.z()};
         double yaw = req.start_yaw_rad;
         std::uint64_t hold_start_ns = t0;
         if (have_current) {
-          const TrajectorySample now_s = sample_trajectory(current, now_ns);
+          const guidance::TrajectorySample now_s = guidance::sample_trajectory(current_view, now_ns);
           for (int d = 0; d < 3; ++d) p[d] = now_s.position_m[d];
           if (now_s.has_yaw) yaw = now_s.yaw_rad;
           hold_start_ns = now_ns;

@@ -9,8 +9,9 @@
 #include <cstring>
 #include <sstream>
 
+#include "apace/guidance/setpoint_generator.hpp"
+#include "apace/rt/guidance_messages.hpp"
 #include "apace/rt/processes.hpp"
-#include "apace/rt/setpoint_generator.hpp"
 
 namespace apace::rt {
 
@@ -61,20 +62,21 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   auto ap_writer = Writer<msg::AutopilotStatus>::create(pp, *ap_topic);
   if (log_failure(kName, ap_writer)) return 1;
 
-  SetpointLimits limits;
+  guidance::SetpointLimits limits;
   limits.max_trajectory_age_ns = static_cast<std::int64_t>(cfg->setpoint.max_trajectory_age_s * 1e9);
   limits.max_odometry_age_ns = static_cast<std::int64_t>(cfg->setpoint.max_odometry_age_s * 1e9);
   limits.max_jump_m = cfg->setpoint.max_jump_m;
   limits.rejoin_speed_mps = cfg->setpoint.rejoin_speed_mps;
   limits.max_rejoin_distance_m = cfg->setpoint.max_rejoin_distance_m;
   limits.hold_deceleration_mps2 = cfg->setpoint.hold_deceleration_mps2;
-  SetpointGenerator generator(limits);
+  guidance::SetpointGenerator generator(limits);
+  guidance::Setpoint next{};
   msg::Trajectory traj{};
   msg::Odometry odom{};
   msg::Setpoint sp{};
   msg::LoopStatus status{};
   ReceiveCounters traj_rx, odom_rx;
-  std::uint64_t dds_errors = 0, status_seq = 0;
+  std::uint64_t dds_errors = 0, status_seq = 0, sp_seq = 0;
   msg::AutopilotStatus ap{}, ap_prev{};
   ap_prev.link_state = static_cast<std::uint8_t>(msg::AutopilotLinkState::kWaiting);
   std::uint64_t ap_seq = 0, link_refused = 0;
@@ -104,12 +106,13 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
     }
     auto t = take_latest_valid(*traj_reader, traj, traj_rx);
     if (!t) ++dds_errors;
-    else if (*t) generator.set_trajectory(traj);
+    else if (*t) generator.set_trajectory(view_of(traj));
     auto o = take_latest_valid(*odom_reader, odom, odom_rx);
     if (!o) ++dds_errors;
-    else if (*o) generator.set_odometry(odom);
+    else if (*o) generator.set_vehicle_state(vehicle_state_of(odom));
     if (sink) sink->poll(now_ns);
-    if (generator.step(now_ns, sp)) {
+    if (generator.step(now_ns, next)) {
+      to_message(next, ++sp_seq, now_ns, sp);
       if (!sp_writer->publish([&](msg::Setpoint& out) noexcept { out = sp; })) ++dds_errors;
       if (sink && !sink->send(sp, now_ns)) ++link_refused;
     }
@@ -145,7 +148,7 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   if (!r) log_line(kName, "error", r.error().text());
   if (!loop.failure().empty()) log_line(kName, "error", loop.failure());
 
-  const SetpointCounters& c = generator.counters();
+  const guidance::SetpointCounters& c = generator.counters();
   std::ostringstream extra;
   extra << "\"setpoints\":{\"tracking\":" << c.tracking << ",\"rejoining\":" << c.rejoining
         << ",\"rejoins\":" << c.rejoins << ",\"held_stale\":" << c.held_stale

@@ -5,10 +5,11 @@
 #include <map>
 #include <memory>
 
+#include "apace/guidance/plan_start.hpp"
 #include "apace/hil/log_topics.hpp"
 #include "apace/hil/mcap_reader.hpp"
 #include "apace/rt/messages.hpp"
-#include "apace/rt/plan_start.hpp"
+#include "apace/rt/guidance_messages.hpp"
 #include "apace/rt/process_config.hpp"
 
 namespace apace {
@@ -298,7 +299,9 @@ Result<LogRequests> log_plan_requests(const std::string& path, const Eigen::Vect
       if (const TrajectoryAt* c = latest_at(trajectories, a.now - 1)) current = c->trajectory.get();
     }
     const std::uint64_t t0 = a.t0_known ? a.t0 : a.now + latency_ns;
-    const rt::PlanStart start = rt::plan_start(current, *odom, t0, options.max_start_deviation_m, r.request);
+    const guidance::TrajectoryView current_view = current ? rt::view_of(*current) : guidance::TrajectoryView{};
+    const guidance::PlanStart start = guidance::plan_start(current ? &current_view : nullptr, rt::vehicle_state_of(*odom),
+                                                           t0, options.max_start_deviation_m, r.request);
     r.start_source = current == nullptr ? StartSource::kOdometry
                                         : (start.restart ? StartSource::kRestart : StartSource::kTrajectory);
     r.start_deviation_m = start.deviation_m;

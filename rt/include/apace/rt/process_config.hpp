@@ -112,7 +112,7 @@ struct LinkSettings {
   bool operator==(const LinkSettings&) const = default;
 };
 
-// The flight state machine in apace-planner (flight_state.hpp).
+// The flight state machine in apace-planner (modules/guidance flight_state.hpp).
 struct FlightSettings {
   // none: no autopilot link input (the autopilot is taken as connected, armed, in offboard
   // and airborne); autopilot_status: rt/apace/autopilot/status from apace-setpoint's link.

@@ -2,7 +2,7 @@
 // The planning requests of a logged flight (an MCAP log of apace-record), for apace-profile
 // --log: at each time the planner planned (a PlannerStatus whose attempt counter moved, else
 // each Trajectory, or N times evenly over the flight), the start state is the one apace-planner
-// planned from (rt::plan_start): the planner's current trajectory (the latest logged one
+// planned from (guidance::plan_start): the planner's current trajectory (the latest logged one
 // published before the attempt) at t0 = the attempt's start + expected_latency_s (for an
 // attempt that produced a trajectory, exactly that trajectory's start time), shifted to the
 // odometry beyond max_start_deviation_m; the latest logged odometry (position, velocity, yaw;
@@ -37,7 +37,7 @@ struct LogRequestOptions {
   double expected_latency_s = 0.1;
   double max_start_deviation_m = 0.5;
   // Always start from the odometry (zero acceleration), ignoring the logged trajectories: how
-  // apace-profile rebuilt the requests before it followed rt::plan_start; for comparison.
+  // apace-profile rebuilt the requests before it followed guidance::plan_start; for comparison.
   bool odometry_start = false;
 };
 

@@ -1,10 +1,10 @@
-#include "apace/rt/setpoint_generator.hpp"
+#include "apace/guidance/setpoint_generator.hpp"
 
 #include <cmath>
 
-#include "apace/rt/trajectory_sampler.hpp"
+#include "apace/guidance/trajectory_sampler.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 
 namespace {
 bool age_ok(std::uint64_t now_ns, std::uint64_t stamp_ns, std::int64_t max_age_ns) noexcept {
@@ -13,13 +13,14 @@ bool age_ok(std::uint64_t now_ns, std::uint64_t stamp_ns, std::int64_t max_age_n
 }
 }  // namespace
 
-void SetpointGenerator::set_trajectory(const msg::Trajectory& t) noexcept {
-  traj_ = t;
+bool SetpointGenerator::set_trajectory(const TrajectoryView& t) noexcept {
+  if (!traj_.assign(t)) return false;
   has_traj_ = true;
+  return true;
 }
 
-void SetpointGenerator::set_odometry(const msg::Odometry& o) noexcept {
-  odom_ = o;
+void SetpointGenerator::set_vehicle_state(const VehicleState& s) noexcept {
+  odom_ = s;
   has_odom_ = true;
 }
 
@@ -27,14 +28,14 @@ void SetpointGenerator::set_odometry(const msg::Odometry& o) noexcept {
 // still the current one and only went stale; else (a jump, a bad sample) on a straight line.
 void SetpointGenerator::start_braking() noexcept {
   const bool stale = reason_ == HoldReason::kStaleTrajectory || reason_ == HoldReason::kStaleOdometry;
-  if (following_ && stale && has_traj_ && traj_.plan_id == followed_plan_id_) {
-    braking_.start_along(traj_, followed_t_s_, last_pos_, last_yaw_);
+  if (following_ && stale && has_traj_ && traj_.view().plan_id == followed_plan_id_) {
+    braking_.start_along(traj_.view(), followed_t_s_, last_pos_, last_yaw_);
   } else {
     braking_.start_straight(last_pos_, last_vel_, last_yaw_);
   }
 }
 
-void SetpointGenerator::hold(msg::Setpoint& out, msg::SetpointMode mode, double dt) noexcept {
+void SetpointGenerator::hold(Setpoint& out, SetpointMode mode, double dt) noexcept {
   if (!holding_) {
     holding_ = true;
     start_braking();
@@ -50,16 +51,16 @@ void SetpointGenerator::hold(msg::Setpoint& out, msg::SetpointMode mode, double 
   }
   out.yaw_rad = last_yaw_ = b.yaw_rad;
   out.yaw_rate_radps = b.yaw_rate_radps;
-  out.mode = static_cast<std::uint8_t>(mode);
+  out.mode = mode;
   rejoining_ = false;
 }
 
-bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept {
+bool SetpointGenerator::step(std::uint64_t now_ns, Setpoint& out) noexcept {
   if (!has_last_) {
     if (!has_odom_) return false;
     // First setpoint: where the vehicle is.
     for (int d = 0; d < 3; ++d) last_pos_[d] = odom_.position_m[d], last_vel_[d] = 0.0;
-    last_yaw_ = yaw_rad(odom_);
+    last_yaw_ = odom_.yaw_rad;
     last_ns_ = now_ns;
     has_last_ = true;
     holding_ = false;
@@ -68,38 +69,44 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
   constexpr double kMaxStepS = 0.25;
   const double dt = now_ns > last_ns_ ? std::fmin(static_cast<double>(now_ns - last_ns_) * 1e-9, kMaxStepS) : 0.0;
   last_ns_ = now_ns;
-  stamp(out.header, msg::kFrameMapEnu, ++seq_, now_ns);
-  out.plan_id = has_traj_ ? traj_.plan_id : 0;
+  const TrajectoryView traj = traj_.view();
+  out.plan_id = has_traj_ ? traj.plan_id : 0;
 
-  const bool odom_fresh = has_odom_ && age_ok(now_ns, odom_.header.stamp_ns, limits_.max_odometry_age_ns);
-  const bool traj_fresh = has_traj_ && age_ok(now_ns, traj_.header.stamp_ns, limits_.max_trajectory_age_ns);
+  const bool odom_fresh = has_odom_ && age_ok(now_ns, odom_.stamp_ns, limits_.max_odometry_age_ns);
+  const bool traj_fresh = has_traj_ && age_ok(now_ns, traj.stamp_ns, limits_.max_trajectory_age_ns);
   if (!has_traj_) {
     reason_ = HoldReason::kNoTrajectory;
     ++counters_.idle;
-    hold(out, msg::SetpointMode::kIdle, dt);
+    hold(out, SetpointMode::kIdle, dt);
     return true;
   }
   if (!traj_fresh || !odom_fresh) {
     reason_ = !traj_fresh ? HoldReason::kStaleTrajectory : HoldReason::kStaleOdometry;
     ++counters_.held_stale;
-    hold(out, msg::SetpointMode::kHolding, dt);
+    hold(out, SetpointMode::kHolding, dt);
     return true;
   }
-  const TrajectorySample s = sample_trajectory(traj_, now_ns);
+  const TrajectorySample s = sample_trajectory(traj, now_ns);
   if (!is_finite(s)) {
     reason_ = HoldReason::kNonFinite;
     ++counters_.held_nonfinite;
-    hold(out, msg::SetpointMode::kHolding, dt);
+    hold(out, SetpointMode::kHolding, dt);
     return true;
   }
+  follow(s, traj.plan_id, dt, out);
+  return true;
+}
 
+// The sample is finite and both inputs are fresh: track it, rejoin it, or hold when it is
+// beyond max_rejoin_distance_m.
+void SetpointGenerator::follow(const TrajectorySample& s, std::uint32_t plan_id, double dt, Setpoint& out) noexcept {
   // Offset of the setpoint stream from the sample: kept while rejoining the same trajectory
   // (so it closes along a fixed direction), else where the last setpoint would be now had it
   // gone on with its trajectory's velocity (the closing is applied below, once).
   double e[3];
   double n2 = 0.0;
   const bool was_rejoining = rejoining_;
-  if (rejoining_ && traj_.plan_id == rejoin_plan_id_) {
+  if (rejoining_ && plan_id == rejoin_plan_id_) {
     for (int d = 0; d < 3; ++d) e[d] = offset_[d], n2 += e[d] * e[d];
   } else {
     double step2 = 0.0;  // of the setpoint, were it the sample
@@ -111,8 +118,8 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
     if (n2 > limits_.max_rejoin_distance_m * limits_.max_rejoin_distance_m) {
       reason_ = HoldReason::kJump;
       ++counters_.held_jump;
-      hold(out, msg::SetpointMode::kHolding, dt);
-      return true;
+      hold(out, SetpointMode::kHolding, dt);
+      return;
     }
     // Tracking (or held) and the step to the sample within max_jump_m: take it. Else rejoin
     // (after skipped periods that is at once back to tracking: the offset is about zero). A
@@ -121,7 +128,7 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
       n2 = 0.0;
     } else {
       rejoining_ = true;
-      rejoin_plan_id_ = traj_.plan_id;
+      rejoin_plan_id_ = plan_id;
     }
   }
   const double n = std::sqrt(n2);
@@ -129,7 +136,7 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
   holding_ = false;
   braking_.cancel();
   following_ = true;
-  followed_plan_id_ = traj_.plan_id;
+  followed_plan_id_ = plan_id;
   followed_t_s_ = s.t_s;
   reason_ = HoldReason::kNone;
   if (rejoining_ && n > close_m) {
@@ -142,7 +149,7 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
       out.velocity_mps[d] = s.velocity_mps[d] - limits_.rejoin_speed_mps * e[d] / n;
       out.acceleration_mps2[d] = s.acceleration_mps2[d];
     }
-    out.mode = static_cast<std::uint8_t>(msg::SetpointMode::kRejoining);
+    out.mode = SetpointMode::kRejoining;
   } else {
     rejoining_ = false;
     ++counters_.tracking;
@@ -151,13 +158,12 @@ bool SetpointGenerator::step(std::uint64_t now_ns, msg::Setpoint& out) noexcept 
       out.velocity_mps[d] = s.velocity_mps[d];
       out.acceleration_mps2[d] = s.acceleration_mps2[d];
     }
-    out.mode = static_cast<std::uint8_t>(msg::SetpointMode::kTracking);
+    out.mode = SetpointMode::kTracking;
   }
   for (int d = 0; d < 3; ++d) last_pos_[d] = out.position_m[d], last_vel_[d] = s.velocity_mps[d];
   out.yaw_rad = s.has_yaw ? s.yaw_rad : last_yaw_;
   out.yaw_rate_radps = s.has_yaw ? s.yaw_rate_radps : 0.0;
   last_yaw_ = out.yaw_rad;
-  return true;
 }
 
-}  // namespace apace::rt
+}  // namespace apace::guidance

@@ -1,18 +1,18 @@
-#include "apace/rt/trajectory_sampler.hpp"
+#include "apace/guidance/trajectory_sampler.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "apace/bspline/uniform_bspline.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 
-double trajectory_duration_s(const msg::Trajectory& m) noexcept {
+double trajectory_duration_s(const TrajectoryView& m) noexcept {
   if (m.num_position_points < 4) return 0.0;
   return static_cast<double>(m.num_position_points - 3) * m.knot_span_s;
 }
 
-TrajectorySample sample_trajectory_at(const msg::Trajectory& m, double t_s) noexcept {
+TrajectorySample sample_trajectory_at(const TrajectoryView& m, double t_s) noexcept {
   TrajectorySample s;
   const double duration = trajectory_duration_s(m);
   const int segments = static_cast<int>(m.num_position_points) - 3;
@@ -49,7 +49,7 @@ TrajectorySample sample_trajectory_at(const msg::Trajectory& m, double t_s) noex
   return s;
 }
 
-TrajectorySample sample_trajectory(const msg::Trajectory& m, std::uint64_t now_ns) noexcept {
+TrajectorySample sample_trajectory(const TrajectoryView& m, std::uint64_t now_ns) noexcept {
   const double t_s = now_ns >= m.start_time_ns ? static_cast<double>(now_ns - m.start_time_ns) * 1e-9
                                                : -static_cast<double>(m.start_time_ns - now_ns) * 1e-9;
   return sample_trajectory_at(m, t_s);
@@ -62,4 +62,4 @@ bool is_finite(const TrajectorySample& s) noexcept {
   return ok;
 }
 
-}  // namespace apace::rt
+}  // namespace apace::guidance

@@ -10,9 +10,10 @@
 #include <cstdint>
 
 #include "apace/planner/planner.hpp"
-#include "apace/rt/messages.hpp"
+#include "apace/guidance/trajectory_view.hpp"
+#include "apace/guidance/vehicle_state.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 
 struct PlanStart {
   bool restart = false;      // beyond max_start_deviation_m
@@ -20,7 +21,7 @@ struct PlanStart {
 };
 
 // Fills req.start, req.start_yaw_rad and req.start_yaw_rate_radps. `current` may be null.
-PlanStart plan_start(const msg::Trajectory* current, const msg::Odometry& odom, std::uint64_t t0_ns,
+PlanStart plan_start(const TrajectoryView* current, const VehicleState& odom, std::uint64_t t0_ns,
                      double max_start_deviation_m, PlanRequest& req) noexcept;
 
-}  // namespace apace::rt
+}  // namespace apace::guidance

@@ -1,11 +1,11 @@
 // Bounded-deceleration stop of the setpoint stream (see braking_stop.hpp).
-#include "apace/rt/braking_stop.hpp"
+#include "apace/guidance/braking_stop.hpp"
 
 #include <cmath>
 
-#include "apace/rt/trajectory_sampler.hpp"
+#include "apace/guidance/trajectory_sampler.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 namespace {
 
 constexpr double kStandingMps = 1e-3;
@@ -14,11 +14,15 @@ double norm3(const double v[3]) noexcept { return std::sqrt(v[0] * v[0] + v[1] *
 
 }  // namespace
 
-void BrakingStop::start_along(const msg::Trajectory& traj, double t_s, const double position_m[3], double yaw_rad) noexcept {
-  traj_ = traj;
+void BrakingStop::start_along(const TrajectoryView& traj, double t_s, const double position_m[3], double yaw_rad) noexcept {
+  if (!traj_.assign(traj)) {  // not well formed: straight on from the stream at rest
+    const double still[3] = {0, 0, 0};
+    start_straight(position_m, still, yaw_rad);
+    return;
+  }
   t_s_ = t_s;
   rate_ = 1.0;
-  const TrajectorySample s = sample_trajectory_at(traj_, t_s_);
+  const TrajectorySample s = sample_trajectory_at(traj_.view(), t_s_);
   for (int d = 0; d < 3; ++d) offset_[d] = position_m[d] - s.position_m[d], position_[d] = position_m[d];
   yaw_rad_ = s.has_yaw ? s.yaw_rad : yaw_rad;
   along_ = true;
@@ -47,13 +51,13 @@ void BrakingStop::stand(TrajectorySample& out) noexcept {
 // The trajectory's time advances at rate r; r falls by a·dt/|v| so the speed r·|v| falls by a
 // per second. The acceleration feed-forward is d(r·v)/dt = r²·a_traj + r'·v.
 bool BrakingStop::step_along(double dt_s, TrajectorySample& out) noexcept {
-  const TrajectorySample s0 = sample_trajectory_at(traj_, t_s_);
+  const TrajectorySample s0 = sample_trajectory_at(traj_.view(), t_s_);
   const double speed0 = norm3(s0.velocity_mps);
   if (!is_finite(s0) || speed0 <= kStandingMps) return false;
   const double rate = std::fmax(0.0, rate_ - deceleration_mps2_ * dt_s / speed0);
   t_s_ += 0.5 * (rate_ + rate) * dt_s;
   rate_ = rate;
-  const TrajectorySample s = sample_trajectory_at(traj_, t_s_);
+  const TrajectorySample s = sample_trajectory_at(traj_.view(), t_s_);
   if (!is_finite(s)) return false;
   for (int d = 0; d < 3; ++d) position_[d] = s.position_m[d] + offset_[d];
   if (s.has_yaw) yaw_rad_ = s.yaw_rad;
@@ -86,4 +90,4 @@ bool BrakingStop::step_straight(double dt_s, TrajectorySample& out) noexcept {
   return next > 0.0;
 }
 
-}  // namespace apace::rt
+}  // namespace apace::guidance

@@ -7,18 +7,19 @@
 // last velocity's direction. The trajectory is copied into a fixed-size member: no allocation.
 #include <cstdint>
 
-#include "apace/rt/messages.hpp"
-#include "apace/rt/trajectory_sampler.hpp"
+#include "apace/guidance/trajectory_sampler.hpp"
+#include "apace/guidance/trajectory_view.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 
 class BrakingStop {
  public:
   explicit BrakingStop(double deceleration_mps2) noexcept : deceleration_mps2_(deceleration_mps2) {}
 
   // Along `traj` from t_s after its start; the setpoint stream was at position_m (the sample
-  // plus an offset, kept while braking). traj must have passed check().
-  void start_along(const msg::Trajectory& traj, double t_s, const double position_m[3], double yaw_rad) noexcept;
+  // plus an offset, kept while braking). traj as sample_trajectory() takes it; one that is not
+  // well_formed stands at position_m.
+  void start_along(const TrajectoryView& traj, double t_s, const double position_m[3], double yaw_rad) noexcept;
   // On the straight line from position_m along velocity_mps.
   void start_straight(const double position_m[3], const double velocity_mps[3], double yaw_rad) noexcept;
   // The setpoint dt_s later. Returns false once the stream stands (out: the stop point at
@@ -36,7 +37,7 @@ class BrakingStop {
   double deceleration_mps2_;
   bool moving_ = false;
   bool along_ = false;
-  msg::Trajectory traj_{};
+  TrajectoryBuffer traj_;
   double t_s_ = 0.0;       // along: time on the trajectory
   double rate_ = 1.0;      // along: trajectory seconds per second, falling to 0
   double offset_[3] = {0, 0, 0};
@@ -45,4 +46,4 @@ class BrakingStop {
   double yaw_rad_ = 0.0;
 };
 
-}  // namespace apace::rt
+}  // namespace apace::guidance

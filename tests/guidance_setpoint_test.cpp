@@ -1,4 +1,4 @@
-// rt/ trajectory sampling and the setpoint generator: sampling matches modules/bspline;
+// modules/guidance: trajectory sampling and the setpoint generator: sampling matches modules/bspline;
 // stale trajectory or odometry, non-finite samples and trajectories beyond
 // max_rejoin_distance_m hold the last position with zero velocity; a trajectory further than
 // max_jump_m is rejoined at rejoin_speed_mps with bounded steps, then tracked exactly;
@@ -10,14 +10,17 @@
 #include <limits>
 
 #include "apace/bspline/uniform_bspline.hpp"
+#include "apace/guidance/plan_start.hpp"
+#include "apace/guidance/setpoint_generator.hpp"
+#include "apace/guidance/trajectory_sampler.hpp"
 #include "apace/planner/trajectory.hpp"
-#include "apace/rt/plan_start.hpp"
-#include "apace/rt/setpoint_generator.hpp"
-#include "apace/rt/trajectory_message.hpp"
-#include "apace/rt/trajectory_sampler.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/guidance_trajectory.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 namespace {
+
+using test::TestTrajectory;
 
 constexpr std::uint64_t kSec = 1'000'000'000ull;
 
@@ -35,26 +38,23 @@ Trajectory line_trajectory(double x0 = 0.0, double y0 = 0.0) {
   return tr;
 }
 
-msg::Trajectory message_of(const Trajectory& tr, std::uint64_t start_ns, std::uint64_t stamp_ns, std::uint32_t id = 1) {
-  msg::Trajectory m{};
-  EXPECT_TRUE(to_message(tr, start_ns, id, 1, m));
-  stamp(m.header, msg::kFrameMapEnu, id, stamp_ns);
-  EXPECT_EQ(check(m), Rejection::kNone);
+TestTrajectory message_of(const Trajectory& tr, std::uint64_t start_ns, std::uint64_t stamp_ns, std::uint32_t id = 1) {
+  TestTrajectory m = test::trajectory_of(tr, start_ns, stamp_ns, id);
+  EXPECT_TRUE(well_formed(m));
   return m;
 }
 
-msg::Odometry odometry_at(double x, std::uint64_t stamp_ns) {
-  msg::Odometry o{};
-  stamp(o.header, msg::kFrameMapEnu, 1, stamp_ns);
+VehicleState odometry_at(double x, std::uint64_t stamp_ns) {
+  VehicleState o;
+  o.stamp_ns = stamp_ns;
   o.position_m[0] = x;
   o.position_m[2] = 1.0;
-  o.orientation_xyzw[3] = 1.0;
   return o;
 }
 
-TEST(RtTrajectorySampler, MatchesUniformBSpline) {
+TEST(TrajectorySampler, MatchesUniformBSpline) {
   const Trajectory tr = line_trajectory();
-  const msg::Trajectory m = message_of(tr, 10 * kSec, 10 * kSec);
+  const TestTrajectory m = message_of(tr, 10 * kSec, 10 * kSec);
   EXPECT_DOUBLE_EQ(trajectory_duration_s(m), tr.duration_s());
   for (double t = 0.0; t <= tr.duration_s(); t += 0.037) {
     const TrajectorySample s = sample_trajectory(m, 10 * kSec + static_cast<std::uint64_t>(t * 1e9));
@@ -75,23 +75,6 @@ TEST(RtTrajectorySampler, MatchesUniformBSpline) {
   EXPECT_EQ(after.velocity_mps[0], 0.0);
 }
 
-TEST(RtTrajectoryMessage, CapacityAndHold) {
-  Trajectory big;
-  big.position = PositionSpline(PositionSpline::ControlPoints::Zero(3, msg::kMaxControlPoints + 1), 0.1);
-  msg::Trajectory m{};
-  const Status s = to_message(big, 0, 1, 1, m);
-  ASSERT_FALSE(s);
-  EXPECT_EQ(s.error().code, ErrorCode::kCapacityExceeded);
-  const double p[3] = {1, 2, 3};
-  hold_trajectory(p, 0.5, 5 * kSec, 2, 3, m);
-  stamp(m.header, msg::kFrameMapEnu, 1, 5 * kSec);
-  ASSERT_EQ(check(m), Rejection::kNone);
-  const TrajectorySample h = sample_trajectory(m, 6 * kSec);
-  EXPECT_DOUBLE_EQ(h.position_m[1], 2.0);
-  EXPECT_DOUBLE_EQ(h.velocity_mps[1], 0.0);
-  EXPECT_DOUBLE_EQ(h.yaw_rad, 0.5);
-}
-
 SetpointLimits limits() {
   SetpointLimits l;
   l.max_trajectory_age_ns = static_cast<std::int64_t>(kSec);
@@ -100,7 +83,7 @@ SetpointLimits limits() {
   return l;
 }
 
-void expect_finite(const msg::Setpoint& s) {
+void expect_finite(const Setpoint& s) {
   for (int d = 0; d < 3; ++d) {
     EXPECT_TRUE(std::isfinite(s.position_m[d]));
     EXPECT_TRUE(std::isfinite(s.velocity_mps[d]));
@@ -108,36 +91,35 @@ void expect_finite(const msg::Setpoint& s) {
   }
   EXPECT_TRUE(std::isfinite(s.yaw_rad));
   EXPECT_TRUE(std::isfinite(s.yaw_rate_radps));
-  EXPECT_EQ(check(s), Rejection::kNone);
 }
 
-TEST(RtSetpointGenerator, NothingBeforeOdometryThenIdleAtOdometry) {
+TEST(SetpointGenerator, NothingBeforeOdometryThenIdleAtOdometry) {
   SetpointGenerator g(limits());
-  msg::Setpoint s{};
+  Setpoint s{};
   EXPECT_FALSE(g.step(kSec, s));
-  g.set_odometry(odometry_at(0.4, kSec));
+  g.set_vehicle_state(odometry_at(0.4, kSec));
   ASSERT_TRUE(g.step(kSec, s));
-  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kIdle));
+  EXPECT_EQ(s.mode, SetpointMode::kIdle);
   EXPECT_DOUBLE_EQ(s.position_m[0], 0.4);
   EXPECT_EQ(s.velocity_mps[0], 0.0);
   EXPECT_EQ(g.last_reason(), HoldReason::kNoTrajectory);
   expect_finite(s);
 }
 
-TEST(RtSetpointGenerator, TracksThenHoldsWhenTrajectoryIsStale) {
+TEST(SetpointGenerator, TracksThenHoldsWhenTrajectoryIsStale) {
   SetpointGenerator g(limits());
   const Trajectory tr = line_trajectory();
   const std::uint64_t t0 = 10 * kSec;
-  g.set_odometry(odometry_at(tr.position.position(0)[0], t0));
+  g.set_vehicle_state(odometry_at(tr.position.position(0)[0], t0));
   g.set_trajectory(message_of(tr, t0, t0));
-  msg::Setpoint s{};
+  Setpoint s{};
   std::uint64_t now = t0;
   double last_x = -1;
   for (; now <= t0 + kSec; now += kSec / 100) {  // 100 Hz for 1 s: fresh (age <= 1 s)
-    g.set_odometry(odometry_at(0.0, now));
+    g.set_vehicle_state(odometry_at(0.0, now));
     ASSERT_TRUE(g.step(now, s));
     expect_finite(s);
-    ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking)) << (now - t0);
+    ASSERT_EQ(s.mode, SetpointMode::kTracking) << (now - t0);
     EXPECT_GE(s.position_m[0], last_x);
     last_x = s.position_m[0];
   }
@@ -146,9 +128,9 @@ TEST(RtSetpointGenerator, TracksThenHoldsWhenTrajectoryIsStale) {
   EXPECT_GT(v_last, 0.1);
   // One period after the age limit: holding, braking at hold_deceleration_mps2 on.
   now = t0 + kSec + kSec / 100;
-  g.set_odometry(odometry_at(0.0, now));
+  g.set_vehicle_state(odometry_at(0.0, now));
   ASSERT_TRUE(g.step(now, s));
-  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
+  EXPECT_EQ(s.mode, SetpointMode::kHolding);
   EXPECT_EQ(g.last_reason(), HoldReason::kStaleTrajectory);
   EXPECT_GT(s.position_m[0], last_x);
   EXPECT_LT(s.velocity_mps[0], v_last);
@@ -166,35 +148,35 @@ TEST(RtSetpointGenerator, TracksThenHoldsWhenTrajectoryIsStale) {
   EXPECT_GT(g.counters().held_stale, 0u);
 }
 
-TEST(RtSetpointGenerator, HoldsOnStaleOdometryAndResumes) {
+TEST(SetpointGenerator, HoldsOnStaleOdometryAndResumes) {
   SetpointGenerator g(limits());
   const Trajectory tr = line_trajectory();
   const std::uint64_t t0 = 10 * kSec;
-  g.set_odometry(odometry_at(0.0, t0));
+  g.set_vehicle_state(odometry_at(0.0, t0));
   g.set_trajectory(message_of(tr, t0, t0));
-  msg::Setpoint s{};
+  Setpoint s{};
   ASSERT_TRUE(g.step(t0 + kSec / 10, s));
-  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking));
+  EXPECT_EQ(s.mode, SetpointMode::kTracking);
   ASSERT_TRUE(g.step(t0 + kSec / 2, s));  // odometry 0.5 s old > 0.2 s
-  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
+  EXPECT_EQ(s.mode, SetpointMode::kHolding);
   EXPECT_EQ(g.last_reason(), HoldReason::kStaleOdometry);
   const double held = s.position_m[0];
   // Fresh odometry and a fresh trajectory starting at the held point: tracking again.
   const std::uint64_t t1 = t0 + kSec / 2 + kSec / 100;
-  g.set_odometry(odometry_at(held, t1));
+  g.set_vehicle_state(odometry_at(held, t1));
   g.set_trajectory(message_of(line_trajectory(held - tr.position.position(0)[0]), t1, t1, 2));
   ASSERT_TRUE(g.step(t1, s));
-  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking));
+  EXPECT_EQ(s.mode, SetpointMode::kTracking);
   EXPECT_EQ(s.plan_id, 2u);
   EXPECT_NEAR(s.position_m[0], held, 1e-9);
 }
 
-TEST(RtSetpointGenerator, RefusesJumpsAndNonFiniteSamples) {
+TEST(SetpointGenerator, RefusesJumpsAndNonFiniteSamples) {
   SetpointGenerator g(limits());
   const std::uint64_t t0 = 10 * kSec;
-  g.set_odometry(odometry_at(0.0, t0));
+  g.set_vehicle_state(odometry_at(0.0, t0));
   g.set_trajectory(message_of(line_trajectory(), t0, t0));
-  msg::Setpoint s{};
+  Setpoint s{};
   ASSERT_TRUE(g.step(t0, s));
   const double x = s.position_m[0], v = s.velocity_mps[0];
   const double speed = std::hypot(s.velocity_mps[0], s.velocity_mps[1], s.velocity_mps[2]);
@@ -202,13 +184,13 @@ TEST(RtSetpointGenerator, RefusesJumpsAndNonFiniteSamples) {
   // from the sample's velocity: the new trajectory is not the path it was on).
   g.set_trajectory(message_of(line_trajectory(2.0), t0, t0, 2));
   ASSERT_TRUE(g.step(t0 + kSec / 100, s));
-  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
+  EXPECT_EQ(s.mode, SetpointMode::kHolding);
   EXPECT_EQ(g.last_reason(), HoldReason::kJump);
   const double slowed = 1.0 - 3.0 * 0.01 / speed;  // one period at 3 m/s²
   EXPECT_NEAR(s.velocity_mps[0], v * slowed, 1e-9);
   EXPECT_NEAR(s.position_m[0], x + 0.01 * 0.5 * (v + v * slowed), 1e-9);
   // A trajectory that slipped past the checks with a NaN: held, and no NaN emitted.
-  msg::Trajectory bad = message_of(line_trajectory(), t0, t0, 3);
+  TestTrajectory bad = message_of(line_trajectory(), t0, t0, 3);
   bad.position_m[0] = std::numeric_limits<double>::quiet_NaN();
   g.set_trajectory(bad);
   ASSERT_TRUE(g.step(t0 + kSec / 50, s));
@@ -227,12 +209,10 @@ SetpointLimits rejoin_limits() {
   return l;
 }
 
-msg::Trajectory still_at(double x, std::uint64_t stamp_ns, std::uint32_t id) {
-  msg::Trajectory m{};
+TestTrajectory still_at(double x, std::uint64_t stamp_ns, std::uint32_t id) {
   const double p[3] = {x, 0.0, 1.0};
-  hold_trajectory(p, 0.0, stamp_ns, id, 1, m);
-  stamp(m.header, msg::kFrameMapEnu, id, stamp_ns);
-  EXPECT_EQ(check(m), Rejection::kNone);
+  TestTrajectory m = test::standing_trajectory(p, 0.0, stamp_ns, stamp_ns, id);
+  EXPECT_TRUE(well_formed(m));
   return m;
 }
 
@@ -242,34 +222,34 @@ double distance(const double a[3], const double b[3]) {
 
 // A still trajectory 1.005 m away (> max_jump_m 0.3, < max_rejoin_distance_m 1.5): 100 Hz
 // steps of 1 m/s close 10 mm each, so 100 rejoining setpoints, then exact tracking.
-TEST(RtSetpointGenerator, RejoinsAFartherTrajectoryAtTheClosingSpeed) {
+TEST(SetpointGenerator, RejoinsAFartherTrajectoryAtTheClosingSpeed) {
   SetpointGenerator g(rejoin_limits());
   const std::uint64_t t0 = 10 * kSec, dt = kSec / 100;
-  g.set_odometry(odometry_at(0.0, t0));
+  g.set_vehicle_state(odometry_at(0.0, t0));
   g.set_trajectory(still_at(0.0, t0, 1));
-  msg::Setpoint s{};
+  Setpoint s{};
   ASSERT_TRUE(g.step(t0, s));
-  ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking));
+  ASSERT_EQ(s.mode, SetpointMode::kTracking);
   g.set_trajectory(still_at(1.005, t0, 2));
   int rejoining = 0;
   double last[3] = {s.position_m[0], s.position_m[1], s.position_m[2]};
   std::uint64_t now = t0;
   for (int k = 1; k <= 150; ++k) {
     now += dt;
-    g.set_odometry(odometry_at(0.0, now));
+    g.set_vehicle_state(odometry_at(0.0, now));
     g.set_trajectory(still_at(1.005, now, 2));  // re-sent (the planner's heartbeat): same plan
     ASSERT_TRUE(g.step(now, s));
     expect_finite(s);
     EXPECT_LE(distance(s.position_m, last), 0.01 + 1e-9) << k;
     for (int d = 0; d < 3; ++d) last[d] = s.position_m[d];
-    if (s.mode == static_cast<std::uint8_t>(msg::SetpointMode::kRejoining)) {
+    if (s.mode == SetpointMode::kRejoining) {
       ++rejoining;
       EXPECT_EQ(k, rejoining) << "rejoining is one stretch";
       EXPECT_NEAR(s.position_m[0], 0.01 * k, 1e-9);
       EXPECT_NEAR(s.velocity_mps[0], 1.0, 1e-12);  // the closing velocity: the position's rate
       EXPECT_EQ(g.last_reason(), HoldReason::kNone);
     } else {
-      ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking)) << k;
+      ASSERT_EQ(s.mode, SetpointMode::kTracking) << k;
       EXPECT_DOUBLE_EQ(s.position_m[0], 1.005);
       EXPECT_EQ(s.velocity_mps[0], 0.0);
     }
@@ -284,22 +264,22 @@ TEST(RtSetpointGenerator, RejoinsAFartherTrajectoryAtTheClosingSpeed) {
 // A moving trajectory 0.8 m to the side: every step is at most (|v| + rejoin speed)·dt and
 // below max_jump_m, the velocity feed-forward is the emitted positions' rate, and once it
 // has closed the setpoint is the sample itself.
-TEST(RtSetpointGenerator, RejoinsAMovingTrajectoryWithBoundedSteps) {
+TEST(SetpointGenerator, RejoinsAMovingTrajectoryWithBoundedSteps) {
   const SetpointLimits l = rejoin_limits();
   SetpointGenerator g(l);
   const std::uint64_t t0 = 10 * kSec, dt = kSec / 100;
   const Trajectory side = line_trajectory(0.0, 0.8);
-  g.set_odometry(odometry_at(0.0, t0));
+  g.set_vehicle_state(odometry_at(0.0, t0));
   g.set_trajectory(still_at(0.0, t0, 1));
-  msg::Setpoint s{};
+  Setpoint s{};
   ASSERT_TRUE(g.step(t0, s));
-  const msg::Trajectory m = message_of(side, t0, t0, 2);
+  const TestTrajectory m = message_of(side, t0, t0, 2);
   g.set_trajectory(m);
   double last[3] = {s.position_m[0], s.position_m[1], s.position_m[2]};
   double last_v[3] = {0, 0, 0};
   int rejoining = 0, tracking_after = 0;
   for (std::uint64_t now = t0 + dt; now <= t0 + kSec; now += dt) {
-    g.set_odometry(odometry_at(0.0, now));
+    g.set_vehicle_state(odometry_at(0.0, now));
     ASSERT_TRUE(g.step(now, s));
     expect_finite(s);
     const TrajectorySample x = sample_trajectory(m, now);
@@ -307,14 +287,14 @@ TEST(RtSetpointGenerator, RejoinsAMovingTrajectoryWithBoundedSteps) {
     const double step = distance(s.position_m, last);
     EXPECT_LE(step, (v + l.rejoin_speed_mps) * 0.01 + 1e-3);  // + the trajectory's curvature over dt
     EXPECT_LT(step, l.max_jump_m);
-    if (s.mode == static_cast<std::uint8_t>(msg::SetpointMode::kRejoining)) {
+    if (s.mode == SetpointMode::kRejoining) {
       EXPECT_EQ(tracking_after, 0) << "no rejoin after tracking again";
       if (rejoining > 0) {  // the emitted positions move at the previous feed-forward velocity
         for (int d = 0; d < 3; ++d) EXPECT_NEAR((s.position_m[d] - last[d]) / 0.01, last_v[d], 0.05) << d;
       }
       ++rejoining;
     } else {
-      ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kTracking));
+      ASSERT_EQ(s.mode, SetpointMode::kTracking);
       ++tracking_after;
       for (int d = 0; d < 3; ++d) {
         EXPECT_DOUBLE_EQ(s.position_m[d], x.position_m[d]);
@@ -330,29 +310,29 @@ TEST(RtSetpointGenerator, RejoinsAMovingTrajectoryWithBoundedSteps) {
 }
 
 // A rejoin in progress goes on through a new trajectory, even one within max_jump_m: no step.
-TEST(RtSetpointGenerator, NewTrajectoryDuringARejoinKeepsClosing) {
+TEST(SetpointGenerator, NewTrajectoryDuringARejoinKeepsClosing) {
   SetpointGenerator g(rejoin_limits());
   const std::uint64_t t0 = 10 * kSec, dt = kSec / 100;
-  g.set_odometry(odometry_at(0.0, t0));
+  g.set_vehicle_state(odometry_at(0.0, t0));
   g.set_trajectory(still_at(0.0, t0, 1));
-  msg::Setpoint s{};
+  Setpoint s{};
   ASSERT_TRUE(g.step(t0, s));
   g.set_trajectory(still_at(1.0, t0, 2));
   std::uint64_t now = t0;
   for (int k = 0; k < 80; ++k) {
     now += dt;
-    g.set_odometry(odometry_at(0.0, now));
+    g.set_vehicle_state(odometry_at(0.0, now));
     ASSERT_TRUE(g.step(now, s));
   }
-  ASSERT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kRejoining));
+  ASSERT_EQ(s.mode, SetpointMode::kRejoining);
   const double x = s.position_m[0];
   EXPECT_NEAR(x, 0.8, 1e-9);
   // The next plan (joined to the trajectory: the same still point) 0.2 m ahead.
   g.set_trajectory(still_at(1.0, now, 3));
   now += dt;
-  g.set_odometry(odometry_at(0.0, now));
+  g.set_vehicle_state(odometry_at(0.0, now));
   ASSERT_TRUE(g.step(now, s));
-  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kRejoining));
+  EXPECT_EQ(s.mode, SetpointMode::kRejoining);
   EXPECT_EQ(s.plan_id, 3u);
   EXPECT_NEAR(s.position_m[0], x + 0.01, 1e-9);
   EXPECT_EQ(g.counters().rejoins, 1u);
@@ -360,18 +340,18 @@ TEST(RtSetpointGenerator, NewTrajectoryDuringARejoinKeepsClosing) {
 
 // The absolute bound: a trajectory beyond max_rejoin_distance_m holds (held_jump), one within
 // it is rejoined; held on stale odometry while the trajectory moved on, it rejoins too.
-TEST(RtSetpointGenerator, HoldsBeyondTheRejoinDistanceAndRejoinsAfterAStaleHold) {
+TEST(SetpointGenerator, HoldsBeyondTheRejoinDistanceAndRejoinsAfterAStaleHold) {
   SetpointGenerator g(rejoin_limits());
   const std::uint64_t t0 = 10 * kSec, dt = kSec / 100;
-  g.set_odometry(odometry_at(0.0, t0));
+  g.set_vehicle_state(odometry_at(0.0, t0));
   g.set_trajectory(still_at(0.0, t0, 1));
-  msg::Setpoint s{};
+  Setpoint s{};
   ASSERT_TRUE(g.step(t0, s));
   g.set_trajectory(still_at(1.6, t0, 2));
   for (int k = 1; k <= 3; ++k) {
-    g.set_odometry(odometry_at(0.0, t0 + k * dt));
+    g.set_vehicle_state(odometry_at(0.0, t0 + k * dt));
     ASSERT_TRUE(g.step(t0 + k * dt, s));
-    EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kHolding));
+    EXPECT_EQ(s.mode, SetpointMode::kHolding);
     EXPECT_EQ(g.last_reason(), HoldReason::kJump);
     EXPECT_DOUBLE_EQ(s.position_m[0], 0.0);
     EXPECT_EQ(s.velocity_mps[0], 0.0);
@@ -379,39 +359,72 @@ TEST(RtSetpointGenerator, HoldsBeyondTheRejoinDistanceAndRejoinsAfterAStaleHold)
   EXPECT_EQ(g.counters().held_jump, 3u);
   g.set_trajectory(still_at(1.4, t0, 3));
   std::uint64_t now = t0 + 4 * dt;
-  g.set_odometry(odometry_at(0.0, now));
+  g.set_vehicle_state(odometry_at(0.0, now));
   ASSERT_TRUE(g.step(now, s));
-  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kRejoining));
+  EXPECT_EQ(s.mode, SetpointMode::kRejoining);
   EXPECT_NEAR(s.position_m[0], 0.01, 1e-9);
 
   // A moving trajectory; the odometry stops (0.5 s: stale) while the trajectory moves on by
   // more than max_jump_m; fresh odometry again: rejoined, not held.
   SetpointGenerator h(rejoin_limits());
   const Trajectory tr = line_trajectory();
-  h.set_odometry(odometry_at(0.0, t0));
+  h.set_vehicle_state(odometry_at(0.0, t0));
   h.set_trajectory(message_of(tr, t0, t0, 1));
   ASSERT_TRUE(h.step(t0, s));
   ASSERT_TRUE(h.step(t0 + kSec / 2, s));
   EXPECT_EQ(h.last_reason(), HoldReason::kStaleOdometry);
   const double held = s.position_m[0];
   now = t0 + kSec / 2 + dt;
-  h.set_odometry(odometry_at(held, now));
+  h.set_vehicle_state(odometry_at(held, now));
   ASSERT_TRUE(h.step(now, s));
   EXPECT_GT(sample_trajectory(message_of(tr, t0, t0, 1), now).position_m[0] - held, 0.3);
-  EXPECT_EQ(s.mode, static_cast<std::uint8_t>(msg::SetpointMode::kRejoining));
+  EXPECT_EQ(s.mode, SetpointMode::kRejoining);
   EXPECT_LT(std::fabs(s.position_m[0] - held), 0.02);
   expect_finite(s);
 }
 
+// The setpoint period allocates nothing (malloc counted outside sanitizer builds): taking a
+// trajectory and a vehicle state, tracking, rejoining a trajectory 1 m to the side, braking to
+// a hold on stale odometry and standing.
+TEST(SetpointGenerator, AllocatesNothingPerPeriod) {
+  SetpointGenerator g(rejoin_limits());
+  const std::uint64_t t0 = 10 * kSec, dt = kSec / 100;
+  const TestTrajectory line = message_of(line_trajectory(), t0, t0, 1);
+  const TestTrajectory side = message_of(line_trajectory(0.0, 1.0), t0, t0, 2);
+  const TrajectoryView line_view = line, side_view = side;
+  Setpoint s{};
+  std::uint64_t now = t0;
+  g.set_vehicle_state(odometry_at(0.0, now));
+  ASSERT_TRUE(g.set_trajectory(line_view));
+  ASSERT_TRUE(g.step(now, s));
+  apace::testing::AllocationCounter counter;
+  for (int k = 1; k <= 300; ++k) {
+    now += dt;
+    const TrajectoryView& v = k < 100 ? line_view : side_view;
+    TrajectoryView fresh = v;
+    fresh.stamp_ns = now;
+    (void)g.set_trajectory(fresh);
+    if (k < 200) g.set_vehicle_state(odometry_at(0.0, now));  // then stale: a hold
+    (void)g.step(now, s);
+  }
+  EXPECT_EQ(counter.count(), 0u);
+  EXPECT_GT(g.counters().tracking, 0u);
+  EXPECT_EQ(g.counters().rejoins, 1u);
+  EXPECT_GT(g.counters().held_stale, 50u);
+  expect_finite(s);
+}
+
+
 // The planner's start state: without a trajectory the odometry; odometry that is only late
 // (on the trajectory at its own stamp) is no deviation; 1 m off it is a restart at the
 // trajectory's state shifted by that 1 m.
-TEST(RtPlanStart, LatencyIsNoDeviationAndARestartIsTheShiftedTrajectoryState) {
+TEST(GuidancePlanStart, LatencyIsNoDeviationAndARestartIsTheShiftedTrajectoryState) {
   const Trajectory tr = line_trajectory();
   const std::uint64_t t0 = 10 * kSec;
-  const msg::Trajectory m = message_of(tr, t0, t0);
+  const TestTrajectory m = message_of(tr, t0, t0);
+  const TrajectoryView mv = m;
   PlanRequest req;
-  msg::Odometry o = odometry_at(0.3, t0);
+  VehicleState o = odometry_at(0.3, t0);
   o.velocity_mps[0] = 0.5;
   PlanStart ps = plan_start(nullptr, o, t0, 0.3, req);
   EXPECT_FALSE(ps.restart);
@@ -424,10 +437,10 @@ TEST(RtPlanStart, LatencyIsNoDeviationAndARestartIsTheShiftedTrajectoryState) {
   const std::uint64_t odom_ns = t0 + 3 * kSec / 10, start_ns = t0 + 7 * kSec / 10;
   const TrajectorySample then = sample_trajectory(m, odom_ns), at = sample_trajectory(m, start_ns);
   ASSERT_GT(std::hypot(at.position_m[0] - then.position_m[0], at.position_m[1] - then.position_m[1]), 0.3);
-  msg::Odometry late = odometry_at(then.position_m[0], odom_ns);
+  VehicleState late = odometry_at(then.position_m[0], odom_ns);
   late.position_m[1] = then.position_m[1];
   late.position_m[2] = then.position_m[2];
-  ps = plan_start(&m, late, start_ns, 0.3, req);
+  ps = plan_start(&mv, late, start_ns, 0.3, req);
   EXPECT_FALSE(ps.restart);
   EXPECT_NEAR(ps.deviation_m, 0.0, 1e-12);
   for (int d = 0; d < 3; ++d) {
@@ -438,10 +451,10 @@ TEST(RtPlanStart, LatencyIsNoDeviationAndARestartIsTheShiftedTrajectoryState) {
   EXPECT_DOUBLE_EQ(req.start_yaw_rad, at.yaw_rad);
 
   // 1 m to the side of the trajectory (and a velocity of its own, which is not taken).
-  msg::Odometry off = late;
+  VehicleState off = late;
   off.position_m[1] += 1.0;
   off.velocity_mps[1] = 3.0;
-  ps = plan_start(&m, off, start_ns, 0.3, req);
+  ps = plan_start(&mv, off, start_ns, 0.3, req);
   EXPECT_TRUE(ps.restart);
   EXPECT_NEAR(ps.deviation_m, 1.0, 1e-12);
   EXPECT_NEAR(req.start.position_m.x(), at.position_m[0], 1e-12);
@@ -451,4 +464,4 @@ TEST(RtPlanStart, LatencyIsNoDeviationAndARestartIsTheShiftedTrajectoryState) {
 }
 
 }  // namespace
-}  // namespace apace::rt
+}  // namespace apace::guidance

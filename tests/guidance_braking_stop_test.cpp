@@ -10,18 +10,18 @@
 #include <limits>
 
 #include "apace/planner/trajectory.hpp"
-#include "apace/rt/braking_stop.hpp"
-#include "apace/rt/trajectory_message.hpp"
-#include "apace/rt/trajectory_sampler.hpp"
+#include "apace/guidance/braking_stop.hpp"
+#include "apace/guidance/trajectory_sampler.hpp"
+#include "support/guidance_trajectory.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 namespace {
 
 constexpr double kDecel = 3.0;
 constexpr double kDt = 0.01;
 
 // Control points on a quarter circle of radius 3 m, 0.25 s apart: about 1.6 m/s.
-msg::Trajectory arc() {
+test::TestTrajectory arc() {
   Trajectory tr;
   PositionSpline::ControlPoints q(3, 14);
   YawSpline::ControlPoints y(1, 14);
@@ -32,17 +32,15 @@ msg::Trajectory arc() {
   }
   tr.position = PositionSpline(q, 0.25);
   tr.yaw = YawSpline(y, 0.25);
-  msg::Trajectory m{};
-  EXPECT_TRUE(to_message(tr, 0, 1, 1, m));
-  stamp(m.header, msg::kFrameMapEnu, 1, 0);
-  EXPECT_EQ(check(m), Rejection::kNone);
+  test::TestTrajectory m = test::trajectory_of(tr, 0, 0, 1);
+  EXPECT_TRUE(well_formed(m));
   return m;
 }
 
 double norm(const double v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
 // Distance from p to the trajectory's path (dense samples).
-double distance_to_path(const msg::Trajectory& m, const double p[3]) {
+double distance_to_path(const TrajectoryView& m, const double p[3]) {
   double best = std::numeric_limits<double>::infinity();
   for (double t = 0.0; t <= trajectory_duration_s(m); t += 1e-4) {
     const TrajectorySample s = sample_trajectory_at(m, t);
@@ -53,7 +51,7 @@ double distance_to_path(const msg::Trajectory& m, const double p[3]) {
 }
 
 TEST(BrakingStop, AlongTheTrajectoryStopsOnItsPathAtTheBoundedDeceleration) {
-  const msg::Trajectory m = arc();
+  const test::TestTrajectory m = arc();
   const TrajectorySample s0 = sample_trajectory_at(m, 0.6);
   const double v0 = norm(s0.velocity_mps);
   ASSERT_GT(v0, 1.0);
@@ -89,7 +87,7 @@ TEST(BrakingStop, AlongTheTrajectoryStopsOnItsPathAtTheBoundedDeceleration) {
 }
 
 TEST(BrakingStop, KeepsTheStartOffsetFromThePath) {
-  const msg::Trajectory m = arc();
+  const test::TestTrajectory m = arc();
   const TrajectorySample s0 = sample_trajectory_at(m, 0.6);
   const double start[3] = {s0.position_m[0], s0.position_m[1], s0.position_m[2] + 0.4};
   BrakingStop b(kDecel);
@@ -132,7 +130,7 @@ TEST(BrakingStop, StandingOrNonFiniteInputStandsAtTheStart) {
   b.start_straight(p0, bad_v, 0.0);
   EXPECT_FALSE(b.step(kDt, out));
   EXPECT_EQ(out.position_m[0], 1.0);
-  msg::Trajectory m = arc();
+  test::TestTrajectory m = arc();
   m.position_m[3 * 3] = nan;
   b.start_along(m, 0.6, p0, 0.0);
   b.step(kDt, out);
@@ -141,4 +139,4 @@ TEST(BrakingStop, StandingOrNonFiniteInputStandsAtTheStart) {
 }
 
 }  // namespace
-}  // namespace apace::rt
+}  // namespace apace::guidance

@@ -1,10 +1,9 @@
-// rt/ flight state machine: the nominal flight and every failsafe, each with its reason.
+// modules/guidance flight state machine: the nominal flight and every failsafe, each with its reason.
 #include <gtest/gtest.h>
 
-#include "apace/rt/autopilot_inputs.hpp"
-#include "apace/rt/flight_state.hpp"
+#include "apace/guidance/flight_state.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 namespace {
 
 constexpr std::uint64_t kMs = 1'000'000ull;
@@ -47,7 +46,7 @@ struct Sim {
   }
 };
 
-TEST(RtFlightState, NominalFlight) {
+TEST(FlightState, NominalFlight) {
   Sim s;
   EXPECT_EQ(s.fsm.state(), FlightState::kIdle);
   EXPECT_FALSE(s.step().changed());  // no link, no estimator
@@ -79,7 +78,7 @@ TEST(RtFlightState, NominalFlight) {
   EXPECT_EQ(state_name(t.from), "land");
 }
 
-TEST(RtFlightState, HoldCommandAndPlannerFailureHold) {
+TEST(FlightState, HoldCommandAndPlannerFailureHold) {
   Sim s;
   s.to_tracking();
   s.in.command = GoalCommandInput::kHold;
@@ -102,7 +101,7 @@ TEST(RtFlightState, HoldCommandAndPlannerFailureHold) {
   EXPECT_EQ(t.to, FlightState::kHold);
 }
 
-TEST(RtFlightState, EstimatorLostHoldsThenLands) {
+TEST(FlightState, EstimatorLostHoldsThenLands) {
   Sim s;
   s.to_tracking();
   s.in.estimator_tracking = false;  // VO lost tracking
@@ -139,7 +138,7 @@ TEST(RtFlightState, EstimatorLostHoldsThenLands) {
   EXPECT_EQ(r.step().reason, TransitionReason::kGoal);
 }
 
-TEST(RtFlightState, LinkLossLands) {
+TEST(FlightState, LinkLossLands) {
   Transition t;
 
   Sim l;
@@ -157,7 +156,7 @@ TEST(RtFlightState, LinkLossLands) {
   EXPECT_EQ(o.fsm.state(), FlightState::kIdle);
 }
 
-TEST(RtFlightState, ReadyFallsBackToIdle) {
+TEST(FlightState, ReadyFallsBackToIdle) {
   Sim s;
   s.healthy();
   s.in.armed = true;
@@ -175,45 +174,5 @@ TEST(RtFlightState, ReadyFallsBackToIdle) {
   EXPECT_EQ(s.step().reason, TransitionReason::kDisarmed);
 }
 
-// rt/apace/autopilot/status drives the autopilot inputs: PX4's reported arming and offboard
-// state pass through; a heartbeat-only (Cyphal) status never reports armed; a lost link's
-// last_heard_ns stops, and the machine lands on the link timeout.
-TEST(RtFlightState, AutopilotStatusFeedsTheInputs) {
-  msg::AutopilotStatus px4{};
-  px4.link = static_cast<std::uint8_t>(msg::AutopilotLinkKind::kPx4);
-  px4.last_heard_ns = 1234;
-  px4.state_known = true;
-  px4.armed = true;
-  px4.offboard = true;
-  FlightInputs in;
-  apply_autopilot_status(px4, in);
-  EXPECT_EQ(in.autopilot_heartbeat_ns, 1234u);
-  EXPECT_TRUE(in.armed);
-  EXPECT_TRUE(in.offboard);
-  msg::AutopilotStatus cyphal = px4;
-  cyphal.state_known = false;  // heartbeats carry no arming state
-  apply_autopilot_status(cyphal, in);
-  EXPECT_FALSE(in.armed);
-  EXPECT_FALSE(in.offboard);
-
-  Sim sim;
-  px4.last_heard_ns = sim.now;
-  apply_autopilot_status(px4, sim.in);
-  sim.in.odometry_stamp_ns = sim.now;
-  sim.in.estimator_tracking = true;
-  sim.in.landed = false;
-  Transition t = sim.fsm.update(sim.in, sim.now);
-  EXPECT_EQ(t.to, FlightState::kReady);
-  t = sim.fsm.update(sim.in, sim.now);
-  EXPECT_EQ(t.to, FlightState::kOffboard) << reason_name(t.reason);
-  // The link goes quiet: last_heard_ns stays, time moves past the link timeout.
-  sim.now += 600 * kMs;
-  sim.in.odometry_stamp_ns = sim.now;
-  apply_autopilot_status(px4, sim.in);
-  t = sim.fsm.update(sim.in, sim.now);
-  EXPECT_EQ(t.reason, TransitionReason::kLinkLost);
-  EXPECT_EQ(t.to, FlightState::kLand);
-}
-
 }  // namespace
-}  // namespace apace::rt
+}  // namespace apace::guidance

@@ -1,6 +1,6 @@
-#include "apace/rt/flight_state.hpp"
+#include "apace/guidance/flight_state.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 
 std::string_view state_name(FlightState s) noexcept {
   switch (s) {
@@ -107,4 +107,4 @@ Transition FlightStateMachine::update(const FlightInputs& in, std::uint64_t now_
   }
 }
 
-}  // namespace apace::rt
+}  // namespace apace::guidance

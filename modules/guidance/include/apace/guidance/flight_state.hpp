@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string_view>
 
-namespace apace::rt {
+namespace apace::guidance {
 
 enum class FlightState : std::uint8_t { kIdle, kReady, kOffboard, kTracking, kHold, kLand };
 
@@ -85,4 +85,4 @@ class FlightStateMachine {
   std::uint64_t transitions_ = 0;
 };
 
-}  // namespace apace::rt
+}  // namespace apace::guidance

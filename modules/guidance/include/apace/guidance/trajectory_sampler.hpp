@@ -1,12 +1,11 @@
 #pragma once
-// Samples a trajectory message (uniform cubic B-splines for position and yaw, the same
-// convention as modules/bspline) at an absolute CLOCK_MONOTONIC time, straight from the
-// message arrays: no allocation, no copies into dynamic matrices.
+// Samples a trajectory (trajectory_view.hpp) at an absolute CLOCK_MONOTONIC time, straight
+// from its arrays: no allocation, no copies into dynamic matrices.
 #include <cstdint>
 
-#include "apace/rt/messages.hpp"
+#include "apace/guidance/trajectory_view.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
 
 struct TrajectorySample {
   double position_m[3] = {0, 0, 0};
@@ -19,13 +18,13 @@ struct TrajectorySample {
   bool finished = false;     // now is past the end
 };
 
-double trajectory_duration_s(const msg::Trajectory& m) noexcept;
+double trajectory_duration_s(const TrajectoryView& m) noexcept;
 // Every number of the sample is finite (a trajectory that slipped past check() with a NaN).
 bool is_finite(const TrajectorySample& s) noexcept;
-// m must have passed check(). Before the start the start state is returned; after the end
+// m must be well_formed with finite numbers (a received message that passed check()). Before the start the start state is returned; after the end
 // the end position with zero velocity and acceleration.
-TrajectorySample sample_trajectory(const msg::Trajectory& m, std::uint64_t now_ns) noexcept;
+TrajectorySample sample_trajectory(const TrajectoryView& m, std::uint64_t now_ns) noexcept;
 // The same at time t_s after the trajectory's start.
-TrajectorySample sample_trajectory_at(const msg::Trajectory& m, double t_s) noexcept;
+TrajectorySample sample_trajectory_at(const TrajectoryView& m, double t_s) noexcept;
 
-}  // namespace apace::rt
+}  // namespace apace::guidance

@@ -1,6 +1,6 @@
 #pragma once
 // What apace-setpoint does each period, without DDS: keeps the latest valid trajectory and
-// odometry (copied into fixed-size members) and samples the trajectory at `now`.
+// vehicle state (copied into fixed-size members) and samples the trajectory at `now`.
 // - Tracking: the sample, when it is within max_jump_m of where the last setpoint stream is
 //   now (the last setpoint moved on by its velocity over the elapsed time).
 // - Rejoining: a sample further away than that, but within max_rejoin_distance_m, is joined
@@ -17,10 +17,25 @@
 // Never emits NaN; never allocates.
 #include <cstdint>
 
-#include "apace/rt/braking_stop.hpp"
-#include "apace/rt/messages.hpp"
+#include "apace/guidance/braking_stop.hpp"
+#include "apace/guidance/trajectory_view.hpp"
+#include "apace/guidance/vehicle_state.hpp"
 
-namespace apace::rt {
+namespace apace::guidance {
+
+// The numbers of the Setpoint_ message's mode (rt/ checks that they agree).
+enum class SetpointMode : std::uint8_t { kTracking = 0, kHolding = 1, kIdle = 2, kRejoining = 3 };
+
+// The setpoint for the autopilot, in the map frame (ENU).
+struct Setpoint {
+  std::uint32_t plan_id = 0;  // trajectory it was sampled from (0: none)
+  SetpointMode mode = SetpointMode::kIdle;
+  double position_m[3] = {0, 0, 0};
+  double velocity_mps[3] = {0, 0, 0};
+  double acceleration_mps2[3] = {0, 0, 0};
+  double yaw_rad = 0.0;
+  double yaw_rate_radps = 0.0;
+};
 
 struct SetpointLimits {
   std::int64_t max_trajectory_age_ns = 1'000'000'000;  // since the trajectory's header stamp
@@ -48,14 +63,14 @@ class SetpointGenerator {
   explicit SetpointGenerator(const SetpointLimits& limits) noexcept
       : limits_(limits), braking_(limits.hold_deceleration_mps2) {}
 
-  // Both expect samples that passed check().
-  void set_trajectory(const msg::Trajectory& t) noexcept;
-  void set_odometry(const msg::Odometry& o) noexcept;
+  // Both expect checked input (finite numbers). A trajectory that is not well_formed is
+  // refused (false) and the last one kept.
+  bool set_trajectory(const TrajectoryView& t) noexcept;
+  void set_vehicle_state(const VehicleState& s) noexcept;
 
-  // Computes the setpoint for now_ns into `out` (header stamped with now_ns and the next
-  // sequence number). Returns false when nothing can be emitted yet (no odometry and no
-  // setpoint so far): the caller publishes nothing.
-  bool step(std::uint64_t now_ns, msg::Setpoint& out) noexcept;
+  // Computes the setpoint for now_ns into `out`. Returns false when nothing can be emitted yet
+  // (no vehicle state and no setpoint so far): the caller publishes nothing.
+  bool step(std::uint64_t now_ns, Setpoint& out) noexcept;
 
   HoldReason last_reason() const noexcept { return reason_; }
   const SetpointCounters& counters() const noexcept { return counters_; }
@@ -63,12 +78,13 @@ class SetpointGenerator {
   bool rejoining() const noexcept { return rejoining_; }
 
  private:
-  void hold(msg::Setpoint& out, msg::SetpointMode mode, double dt) noexcept;
+  void hold(Setpoint& out, SetpointMode mode, double dt) noexcept;
+  void follow(const TrajectorySample& s, std::uint32_t plan_id, double dt, Setpoint& out) noexcept;
   void start_braking() noexcept;
 
   SetpointLimits limits_;
-  msg::Trajectory traj_{};
-  msg::Odometry odom_{};
+  TrajectoryBuffer traj_;
+  VehicleState odom_{};
   bool has_traj_ = false;
   bool has_odom_ = false;
   bool has_last_ = false;  // a setpoint was emitted
@@ -84,9 +100,8 @@ class SetpointGenerator {
   bool rejoining_ = false;
   double offset_[3] = {0, 0, 0};  // emitted position minus the sample, while rejoining
   std::uint32_t rejoin_plan_id_ = 0;
-  std::uint64_t seq_ = 0;
   HoldReason reason_ = HoldReason::kNoTrajectory;
   SetpointCounters counters_;
 };
 
-}  // namespace apace::rt
+}  // namespace apace::guidance
