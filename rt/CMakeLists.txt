@@ -23,7 +23,7 @@ target_include_directories(apace_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 # Transport and runtime: DDS wrappers, QoS table, RouDi probe, syscalls, scheduling, loops.
 apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.cpp src/v4l2_syscalls.cpp
   src/v4l2_capture.cpp
-  src/histogram.cpp src/periodic_loop.cpp src/schedule.cpp src/messages.cpp src/guidance_messages.cpp
+  src/histogram.cpp src/periodic_loop.cpp src/schedule.cpp src/messages.cpp src/guidance_messages.cpp src/rt_log.cpp
   DEPS apace_msgs apace::guidance apace::core Threads::Threads)
 
 # Process bodies (mains in apps/ are thin): planner, setpoint publisher, launcher, the

@@ -100,6 +100,7 @@ apace_test_if(apace_rt_processes rt_runtime_test SOURCES rt_runtime_test.cpp DEP
 apace_test_if(apace_rt rt_dds_test SOURCES rt_dds_test.cpp DEPS apace::rt TIMEOUT 60)
 apace_test_if(apace_rt_processes rt_clocked_loop_test SOURCES rt_clocked_loop_test.cpp DEPS apace::rt_processes TIMEOUT 60)
 apace_test_if(apace_rt_processes rt_guidance_messages_test SOURCES rt_guidance_messages_test.cpp DEPS apace::rt_processes)
+apace_test_if(apace_rt rt_log_test SOURCES rt_log_test.cpp DEPS apace::rt apace_test_support Threads::Threads)
 apace_test_if(apace_rt rt_alloc_test SOURCES rt_alloc_test.cpp DEPS apace::rt apace_test_support TIMEOUT 60)
 if(NOT APACE_SANITIZER)
   apace_test_if(apace_rt rt_loop_timing_test SOURCES rt_loop_timing_test.cpp DEPS apace::rt LABELS timing TIMEOUT 60)

@@ -145,6 +145,10 @@ TEST(RtFlightStateProcess, GoalsCommandsAndEstimatorLoss) {
     est.run_until([&] { return !h.running(g); }, 15.0);
     return h.stop(g);
   };
+  // Log lines leave from the planner's log drain (rt_log.hpp) a little after the transition.
+  auto logged = [&](pid_t pid, const std::string& line) {
+    return est.run_until([&] { return h.log_of(pid).find(line) != std::string::npos; }, 2.0);
+  };
   auto expect_state = [&](FlightState from, FlightState to, TransitionReason why, double timeout_s) {
     ASSERT_TRUE(est.run_until([&] { return est.in(to) && est.flight().reason == static_cast<std::uint8_t>(why); },
                               timeout_s))
@@ -152,13 +156,12 @@ TEST(RtFlightStateProcess, GoalsCommandsAndEstimatorLoss) {
         << h.all_logs();
     EXPECT_EQ(est.flight().previous_state, static_cast<std::uint8_t>(from));
     EXPECT_FALSE(est.flight().link_configured);
-    EXPECT_NE(h.log_of(planner).find(transition_line(from, to, why)), std::string::npos) << h.log_of(planner);
+    EXPECT_TRUE(logged(planner, transition_line(from, to, why))) << h.log_of(planner);
   };
 
   // No link configured: the estimator tracking is all idle -> ready -> offboard needs.
   expect_state(FlightState::kReady, FlightState::kOffboard, TransitionReason::kOffboardEngaged, 15.0);
-  EXPECT_NE(h.log_of(planner).find(transition_line(FlightState::kIdle, FlightState::kReady, TransitionReason::kPreflightOk)),
-            std::string::npos);
+  EXPECT_TRUE(logged(planner, transition_line(FlightState::kIdle, FlightState::kReady, TransitionReason::kPreflightOk)));
 
   ASSERT_EQ(goal({"--goal", "9,0,1.3", "--id", "1"}), 0) << h.all_logs();
   expect_state(FlightState::kOffboard, FlightState::kTracking, TransitionReason::kGoal, 15.0);
@@ -234,7 +237,8 @@ TEST(RtFlightStateProcess, AutopilotStatusDrivesArmOffboardAndLinkLoss) {
   ASSERT_TRUE(wait_state(FlightState::kLand, TransitionReason::kLinkLost, 10.0)) << h.all_logs();
   const double after_s = static_cast<double>(monotonic_ns() - silent_ns) * 1e-9;
   EXPECT_GE(after_s, 0.4) << "link lost before link_timeout_s";
-  EXPECT_NE(h.log_of(planner).find("flight state offboard -> land (reason link_lost)"), std::string::npos)
+  EXPECT_TRUE(est.run_until(
+      [&] { return h.log_of(planner).find("flight state offboard -> land (reason link_lost)") != std::string::npos; }, 2.0))
       << h.log_of(planner);
   EXPECT_EQ(h.stop(planner), 0) << h.all_logs();
 }

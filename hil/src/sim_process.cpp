@@ -56,6 +56,7 @@ void fill_ground_truth(const VehicleState& s, std::uint64_t seq, std::uint64_t s
 int run_sim(const rt::CommonOptions& options) {
   using namespace apace::rt;
   constexpr std::string_view kName = "apace-sim";
+  const rt::LogDrain log_drain;  // log lines leave from its thread (rt_log.hpp)
   // First: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
   const auto& stop = install_stop_signals();
   auto cfg = load_with_overrides(options);

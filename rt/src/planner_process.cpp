@@ -35,6 +35,7 @@ std::int64_t to_ns(double s) { return static_cast<std::int64_t>(s * 1e9); }
 
 int run_planner(const CommonOptions& options) {
   constexpr std::string_view kName = "apace-planner";
+  const LogDrain log_drain;  // log lines leave from its thread (rt_log.hpp)
   // First: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
   const auto& stop = install_stop_signals();
   auto cfg = load_with_overrides(options);
@@ -194,12 +195,11 @@ int run_planner(const CommonOptions& options) {
       fstate.previous_state = static_cast<std::uint8_t>(t.from);
       fstate.reason = static_cast<std::uint8_t>(t.reason);
       fstate.last_transition_ns = now_ns;
-      log_line(kName, t.reason == TransitionReason::kEstimatorLost || t.reason == TransitionReason::kLinkLost ||
-                              t.reason == TransitionReason::kPlannerFailure
-                          ? "warn"
-                          : "info",
-               "flight state " + std::string(state_name(t.from)) + " -> " + std::string(state_name(t.to)) +
-                   " (reason " + std::string(reason_name(t.reason)) + ")");
+      const bool failsafe = t.reason == TransitionReason::kEstimatorLost || t.reason == TransitionReason::kLinkLost ||
+                            t.reason == TransitionReason::kPlannerFailure;
+      LogLine(kName, failsafe ? LogLevel::kWarn : LogLevel::kInfo)
+          << "flight state " << state_name(t.from) << " -> " << state_name(t.to) << " (reason " << reason_name(t.reason)
+          << ")";
       publish_flight_state(now_ns);
       // A goal that came before offboard (the state machine ignores it there) is taken now.
       if (t.to == FlightState::kOffboard) fsm_goal_id_seen = 0, fsm_command_seen = 255;
@@ -241,8 +241,8 @@ int run_planner(const CommonOptions& options) {
     const guidance::PlanStart start = guidance::plan_start(have_current ? &current_view : nullptr, vehicle_state_of(odom),
                                                            t0, cfg->planner.max_start_deviation_m, req);
     if (start.restart && !restart_logged)  // once per stretch of restarts
-      log_line(kName, "warn", "start from the odometry: " + std::to_string(start.deviation_m) +
-                                  " m from the current trajectory (planner.max_start_deviation_m)");
+      LogLine(kName, LogLevel::kWarn) << "start from the odometry: " << start.deviation_m
+                                      << " m from the current trajectory (planner.max_start_deviation_m)";
     restart_logged = start.restart;
 
     ++pstatus.plans;
@@ -272,9 +272,10 @@ int run_planner(const CommonOptions& options) {
         hold_for = fs;
         last_plan_ok = false;
         fin.last_valid_trajectory_ns = now_ns;
-        log_line(kName, "info", "holding (flight state " + std::string(state_name(fs)) + ", command " +
-                                    (command == msg::GoalCommand::kFlyTo ? "fly_to" : command == msg::GoalCommand::kHold ? "hold" : "land") +
-                                    (at_goal ? ", at goal" : "") + ")");
+        LogLine(kName, LogLevel::kInfo)
+            << "holding (flight state " << state_name(fs) << ", command "
+            << (command == msg::GoalCommand::kFlyTo ? "fly_to" : command == msg::GoalCommand::kHold ? "hold" : "land")
+            << (at_goal ? ", at goal" : "") << ")";
       }
       pstatus.last_status = 0;
       pstatus.planning_time_s = 0.0;
@@ -305,8 +306,8 @@ int run_planner(const CommonOptions& options) {
         pstatus.last_status = static_cast<std::uint8_t>(converted ? result.summary.status : converted.error().code);
         const std::string why = converted ? result.summary.message : converted.error().message;
         if (why != last_logged_error) {  // log a failure once until something else happens
-          log_line(kName, "warn", "plan failed (" + std::string(error_name(static_cast<ErrorCode>(pstatus.last_status))) +
-                                      "): " + why + (have_current ? "; keeping the last trajectory" : ""));
+          LogLine(kName, LogLevel::kWarn) << "plan failed (" << error_name(static_cast<ErrorCode>(pstatus.last_status))
+                                          << "): " << why << (have_current ? "; keeping the last trajectory" : "");
           last_logged_error = why;
         }
         if (have_current) publish_current(now_ns);  // the last valid one, fresh stamp

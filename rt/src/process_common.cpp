@@ -4,7 +4,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
 
 #include "apace/rt/schedule.hpp"
 #include "apace/rt/shm_probe.hpp"
@@ -15,10 +14,6 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void on_stop_signal(int) { g_stop.store(true); }
 }  // namespace
-
-void log_line(std::string_view process, std::string_view level, std::string_view message) {
-  std::cerr << process << " level=" << level << " msg=\"" << message << "\"\n" << std::flush;
-}
 
 const std::atomic<bool>& install_stop_signals() {
   struct sigaction sa {};

@@ -4,9 +4,6 @@
 // setpoint.link configured, every setpoint also goes to the autopilot link (a SetpointSink
 // built by the main's factory) and the link's view of the autopilot goes out on
 // rt/apace/autopilot/status; link state changes are logged as they happen.
-#include <unistd.h>
-
-#include <cstring>
 #include <sstream>
 
 #include "apace/guidance/setpoint_generator.hpp"
@@ -17,6 +14,7 @@ namespace apace::rt {
 
 int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_sink) {
   constexpr std::string_view kName = "apace-setpoint";
+  const LogDrain log_drain;  // log lines leave from its thread (rt_log.hpp)
   // First: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
   const auto& stop = install_stop_signals();
   auto cfg = load_with_overrides(options);
@@ -80,7 +78,6 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
   msg::AutopilotStatus ap{}, ap_prev{};
   ap_prev.link_state = static_cast<std::uint8_t>(msg::AutopilotLinkState::kWaiting);
   std::uint64_t ap_seq = 0, link_refused = 0;
-  char change_line[256];
 
   auto loop_r = ClockedLoop::create(pp, kName, static_cast<std::int64_t>(1e9 / cfg->setpoint.rate_hz), cfg->clock, stop);
   if (log_failure(kName, loop_r)) return 1;
@@ -123,16 +120,10 @@ int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_s
       stamp(ap.header, msg::kFrameMapEnu, ++ap_seq, now_ns);
       if (!ap_writer->write(ap)) ++dds_errors;
       if (ap.link_state != ap_prev.link_state) {
-        // A status change: one line on stderr without allocating (log_line would).
+        // A status change: one line, formatted in place (no allocation).
         const bool bad = ap.link_state >= static_cast<std::uint8_t>(msg::AutopilotLinkState::kStale);
-        const std::string_view prefix =
-            bad ? "apace-setpoint level=warn msg=\"" : "apace-setpoint level=info msg=\"";
-        std::memcpy(change_line, prefix.data(), prefix.size());
-        const std::size_t n = prefix.size() + describe_link_change(ap_prev, ap, change_line + prefix.size(),
-                                                                   sizeof(change_line) - prefix.size() - 2);
-        change_line[n] = '"';
-        change_line[n + 1] = '\n';
-        (void)!::write(STDERR_FILENO, change_line, n + 2);
+        LogLine line(kName, bad ? LogLevel::kWarn : LogLevel::kInfo);
+        line.commit(describe_link_change(ap_prev, ap, line.tail(), line.room()));
       }
       ap_prev = ap;
     }

@@ -52,6 +52,7 @@ void feed_gyro(Reader<msg::Imu>& reader, VisualOdometrySource& visual, ReceiveCo
 
 int run_vio(const CommonOptions& options) {
   constexpr std::string_view kName = "apace-vio";
+  const LogDrain log_drain;  // log lines leave from its thread (rt_log.hpp)
   // First: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
   const auto& stop = install_stop_signals();
   auto cfg = load_with_overrides(options);
@@ -178,9 +179,9 @@ int run_vio(const CommonOptions& options) {
     }
     if (visual && visual->frame_source().device_lost() != camera_down) {  // rare: a log line is affordable
       camera_down = !camera_down;
-      log_line(kName, camera_down ? "error" : "info",
-               camera_down ? "camera " + cfg->vio.device + " went away: odometry says lost until it is back (reopened every 1 s)"
-                           : "camera " + cfg->vio.device + " is back");
+      LogLine(kName, camera_down ? LogLevel::kError : LogLevel::kInfo)
+          << "camera " << cfg->vio.device
+          << (camera_down ? " went away: odometry says lost until it is back (reopened every 1 s)" : " is back");
     }
     if (visual && (visual->error() || visual->finished())) {
       done.store(true, std::memory_order_relaxed);

@@ -11,11 +11,12 @@
 #include "apace/rt/messages.hpp"
 #include "apace/rt/periodic_loop.hpp"
 #include "apace/rt/process_config.hpp"
+#include "apace/rt/rt_log.hpp"
 
 namespace apace::rt {
 
-// "apace-setpoint level=warn msg=..." on stderr (start-up and shutdown only: allocates).
-void log_line(std::string_view process, std::string_view level, std::string_view message);
+// log_line and LogLine ("apace-setpoint level=warn msg=...") are in rt_log.hpp: a message
+// built with std::string allocates at the call site, LogLine does not.
 
 // True, after one error line naming the failure, when a start-up result holds an error:
 // `if (log_failure(kName, cfg)) return 2;`.
