@@ -47,6 +47,10 @@ if(APACE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  # Eigen's own heap check, which the allocation guard switches (tests/support/alloc_guard.hpp).
+  # Everywhere, or inline Eigen code would differ between translation units; it asserts only
+  # where asserts are on (Debug: the sanitizer presets) and is compiled out under NDEBUG.
+  add_compile_definitions(EIGEN_RUNTIME_NO_MALLOC)
 endif()
 if(APACE_BUILD_BENCH)
   find_package(benchmark REQUIRED)

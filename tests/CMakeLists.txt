@@ -1,9 +1,11 @@
 # One GoogleTest executable per subject, named after it (tests/bspline_test.cpp tests
 # modules/bspline). Labels: unit (all), timing (deadline/rate checks, skipped under
 # sanitizers), integration (starts processes), hil.
-# Allocation counter (replaces global operator new) and gradient-check helpers.
+# The allocation counter and guard (replace operator new and, outside sanitizers, malloc) and
+# gradient-check helpers.
 add_library(apace_test_support STATIC support/alloc_counter.cpp)
 target_include_directories(apace_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(apace_test_support PUBLIC Eigen3::Eigen)
 
 macro(apace_test_if target)
   if(TARGET ${target})
@@ -11,9 +13,10 @@ macro(apace_test_if target)
   endif()
 endmacro()
 
+apace_test(alloc_guard_test SOURCES alloc_guard_test.cpp DEPS apace_test_support Eigen3::Eigen)
 apace_test_if(apace_core core_test SOURCES core_test.cpp DEPS apace::core)
 apace_test_if(apace_core core_yaml_test SOURCES core_yaml_test.cpp DEPS apace::core)
-apace_test_if(apace_bspline bspline_test SOURCES bspline_test.cpp DEPS apace::bspline)
+apace_test_if(apace_bspline bspline_test SOURCES bspline_test.cpp DEPS apace::bspline apace_test_support)
 apace_test_if(apace_optim optim_test SOURCES optim_test.cpp DEPS apace::optim)
 apace_test_if(apace_map map_test SOURCES map_test.cpp DEPS apace::map)
 apace_test_if(apace_frontend frontend_test SOURCES frontend_test.cpp DEPS apace::frontend)

@@ -12,59 +12,9 @@
 
 #include "apace/bspline/uniform_bspline.hpp"
 #include "apace/core/rng.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/alloc_guard.hpp"
 
-// ---------------------------------------------------------------------------------------------
-// Allocation counting: this executable interposes malloc/calloc/realloc/memalign (operator new
-// goes through malloc) so the NoAllocation test can check that the noexcept functions never
-// touch the heap, including Eigen's own allocations. Not under sanitizers, which own malloc.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || defined(__SANITIZE_MEMORY__)
-#define APACE_BSPLINE_COUNT_ALLOCS 0
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
-    __has_feature(memory_sanitizer)
-#define APACE_BSPLINE_COUNT_ALLOCS 0
-#endif
-#endif
-#if !defined(APACE_BSPLINE_COUNT_ALLOCS) && defined(__GLIBC__)
-#define APACE_BSPLINE_COUNT_ALLOCS 1
-#endif
-#if !defined(APACE_BSPLINE_COUNT_ALLOCS)
-#define APACE_BSPLINE_COUNT_ALLOCS 0
-#endif
-
-namespace {
-std::atomic<bool> g_count_allocs{false};
-std::atomic<long> g_allocs{0};
-}  // namespace
-
-#if APACE_BSPLINE_COUNT_ALLOCS
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* __libc_memalign(std::size_t alignment, std::size_t size);
-
-static inline void note_alloc() noexcept {
-  if (g_count_allocs.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-}
-void* malloc(std::size_t size) noexcept {
-  note_alloc();
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) noexcept {
-  note_alloc();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-  note_alloc();
-  return __libc_realloc(p, size);
-}
-void* memalign(std::size_t alignment, std::size_t size) noexcept {
-  note_alloc();
-  return __libc_memalign(alignment, size);
-}
-}  // extern "C"
-#endif
 
 namespace apace {
 namespace {
@@ -563,9 +513,6 @@ TEST(FitKnotPoints, TwoPointsGiveOneFiniteSegmentAndBadInputGivesNothing) {
 
 // ---------------------------------------------------------------------------------------------
 TEST(NoAllocation, NoexceptFunctionsNeverTouchTheHeap) {
-#if !APACE_BSPLINE_COUNT_ALLOCS
-  GTEST_SKIP() << "allocation counting is off under sanitizers";
-#else
   Rng rng(101);
   const auto s3 = random_spline<3>(rng, 30, 0.1);
   const auto s1 = random_spline<1>(rng, 30, 0.1);
@@ -575,15 +522,15 @@ TEST(NoAllocation, NoexceptFunctionsNeverTouchTheHeap) {
   Eigen::Matrix<double, 3, 3> head;
   double sink = 0.0;
 
-  // Sanity check of the counter itself.
-  g_allocs = 0;
-  g_count_allocs = true;
-  { const Eigen::MatrixXd probe = Eigen::MatrixXd::Ones(20, 20); sink += probe(3, 3); }
-  g_count_allocs = false;
-  ASSERT_GT(g_allocs.load(), 0) << "malloc interposition is not active";
+  // Sanity check of the counter itself (it sees Eigen's malloc outside sanitizer builds).
+  if (testing::thread_allocation_sees_malloc()) {
+    testing::AllocationCounter probe_count;
+    { const Eigen::MatrixXd probe = Eigen::MatrixXd::Ones(20, 20); sink += probe(3, 3); }
+    ASSERT_GT(probe_count.count(), 0u) << "malloc interposition is not active";
+  }
 
-  g_allocs = 0;
-  g_count_allocs = true;
+  // The guard aborts at an allocating call with its stack; Eigen's own check as well.
+  testing::AllocationGuard guard({.eigen = true});
   for (int m = 0; m < 200; ++m) {
     const double t = -0.5 + 4.0 * m / 199.0;
     for (int r = 0; r <= 3; ++r) {
@@ -595,10 +542,8 @@ TEST(NoAllocation, NoexceptFunctionsNeverTouchTheHeap) {
   }
   sink += jerk_cost(q, 3, 0.1, grad.data());
   start_control_points<3>(Eigen::Vector3d::Ones(), Eigen::Vector3d::Ones(), Eigen::Vector3d::Ones(), 0.1, &head);
-  g_count_allocs = false;
-  EXPECT_EQ(g_allocs.load(), 0);
+  EXPECT_EQ(guard.count(), 0u);
   EXPECT_TRUE(std::isfinite(sink + head.sum()));
-#endif
 }
 
 }  // namespace

@@ -14,7 +14,7 @@
 #include "apace/guidance/setpoint_generator.hpp"
 #include "apace/guidance/trajectory_sampler.hpp"
 #include "apace/planner/trajectory.hpp"
-#include "support/alloc_counter.hpp"
+#include "support/alloc_guard.hpp"
 #include "support/guidance_trajectory.hpp"
 
 namespace apace::guidance {
@@ -383,7 +383,8 @@ TEST(SetpointGenerator, HoldsBeyondTheRejoinDistanceAndRejoinsAfterAStaleHold) {
   expect_finite(s);
 }
 
-// The setpoint period allocates nothing (malloc counted outside sanitizer builds): taking a
+// The setpoint period allocates nothing (the guard sees malloc outside sanitizer builds, and
+// Eigen's heap check where asserts are on): taking a
 // trajectory and a vehicle state, tracking, rejoining a trajectory 1 m to the side, braking to
 // a hold on stale odometry and standing.
 TEST(SetpointGenerator, AllocatesNothingPerPeriod) {
@@ -397,17 +398,19 @@ TEST(SetpointGenerator, AllocatesNothingPerPeriod) {
   g.set_vehicle_state(odometry_at(0.0, now));
   ASSERT_TRUE(g.set_trajectory(line_view));
   ASSERT_TRUE(g.step(now, s));
-  apace::testing::AllocationCounter counter;
-  for (int k = 1; k <= 300; ++k) {
-    now += dt;
-    const TrajectoryView& v = k < 100 ? line_view : side_view;
-    TrajectoryView fresh = v;
-    fresh.stamp_ns = now;
-    (void)g.set_trajectory(fresh);
-    if (k < 200) g.set_vehicle_state(odometry_at(0.0, now));  // then stale: a hold
-    (void)g.step(now, s);
+  {
+    // Aborts at an allocating call with its stack (tests/support/alloc_guard.hpp).
+    apace::testing::AllocationGuard guard({.eigen = true});
+    for (int k = 1; k <= 300; ++k) {
+      now += dt;
+      const TrajectoryView& v = k < 100 ? line_view : side_view;
+      TrajectoryView fresh = v;
+      fresh.stamp_ns = now;
+      (void)g.set_trajectory(fresh);
+      if (k < 200) g.set_vehicle_state(odometry_at(0.0, now));  // then stale: a hold
+      (void)g.step(now, s);
+    }
   }
-  EXPECT_EQ(counter.count(), 0u);
   EXPECT_GT(g.counters().tracking, 0u);
   EXPECT_EQ(g.counters().rejoins, 1u);
   EXPECT_GT(g.counters().held_stale, 50u);

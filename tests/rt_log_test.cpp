@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "apace/rt/rt_log.hpp"
-#include "support/alloc_counter.hpp"
+#include "support/alloc_guard.hpp"
 
 namespace apace::rt {
 namespace {
@@ -126,12 +126,16 @@ TEST(RtLog, QueueingALineAllocatesNothing) {
   Pipe p;
   LogDrain drain(p.fds[1], 1);
   LogLine("apace-test", LogLevel::kInfo) << "warm " << 1 << " " << 2.5;  // first use of the ring
-  apace::testing::AllocationCounter counter;
-  for (int i = 0; i < 100; ++i) {
-    LogLine("apace-test", LogLevel::kWarn) << "iteration " << i << " value " << 0.1 * i << " " << Fixed{1.0 / 3, 3};
-    log_line("apace-test", "info", "a finished message");
+  std::size_t allocations = 0;
+  {
+    apace::testing::AllocationGuard guard;  // aborts at an allocating call, with its stack
+    for (int i = 0; i < 100; ++i) {
+      LogLine("apace-test", LogLevel::kWarn) << "iteration " << i << " value " << 0.1 * i << " " << Fixed{1.0 / 3, 3};
+      log_line("apace-test", "info", "a finished message");
+    }
+    allocations = guard.count();
   }
-  EXPECT_EQ(counter.count(), 0u);
+  EXPECT_EQ(allocations, 0u);
 }
 
 TEST(RtLog, WithoutADrainALineGoesOutAtOnce) {
