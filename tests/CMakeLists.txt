@@ -14,6 +14,7 @@ macro(apace_test_if target)
 endmacro()
 
 apace_test(alloc_guard_test SOURCES alloc_guard_test.cpp DEPS apace_test_support Eigen3::Eigen)
+set_target_properties(alloc_guard_test PROPERTIES ENABLE_EXPORTS ON)  # named frames in the guard's stack
 apace_test_if(apace_core core_test SOURCES core_test.cpp DEPS apace::core)
 apace_test_if(apace_core core_yaml_test SOURCES core_yaml_test.cpp DEPS apace::core)
 apace_test_if(apace_bspline bspline_test SOURCES bspline_test.cpp DEPS apace::bspline apace_test_support)

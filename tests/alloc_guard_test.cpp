@@ -2,7 +2,8 @@
 // a limit allows that many; an allocation beyond it — a deliberate Eigen allocation, a plain
 // new — aborts at the allocating call with the call's stack on stderr (or, where malloc is not
 // interposed, with Eigen's own EIGEN_RUNTIME_NO_MALLOC assertion); nested guards restore the
-// enclosing one.
+// enclosing one. Death tests in gtest's default "fast" style (fork, no re-exec: the cross
+// build runs under qemu-user, which cannot exec the target binary from inside).
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -11,14 +12,15 @@
 #include "support/alloc_guard.hpp"
 
 namespace apace::testing {
-namespace {
+// Not in an anonymous namespace: the test binary exports its symbols (ENABLE_EXPORTS), so the
+// printed stack names the allocating frames and the death tests can look for them.
 
 // Kept from the optimizer: volatile sinks (a new-expression whose result is unused may be
 // elided, and with it the allocation).
 volatile double g_sink = 0.0;
 void* volatile g_escape = nullptr;
 
-void allocate_one() {
+[[gnu::noinline]] void allocate_one() {
   int* p = new int(7);
   g_escape = p;
   delete static_cast<int*>(g_escape);
@@ -56,7 +58,6 @@ TEST(AllocationGuard, NestedGuardsRestoreTheEnclosingOne) {
   }
   EXPECT_EQ(inner_count, 3u);
   EXPECT_EQ(outer_count, 3u) << "the inner scope's allocations are the outer's too";
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_DEATH(
       {
         AllocationGuard outer({.max_allocations = 3});
@@ -67,13 +68,22 @@ TEST(AllocationGuard, NestedGuardsRestoreTheEnclosingOne) {
         allocate_one();  // the outer limit again
       },
       "AllocationGuard: allocation in a guarded scope \\(4 allocations, limit 3\\)");
+  // An inner guard is never looser than what the outer one still allows.
+  EXPECT_DEATH(
+      {
+        AllocationGuard outer({.max_allocations = 3});
+        allocate_one();
+        AllocationGuard inner({.max_allocations = 5});
+        for (int i = 0; i < 3; ++i) allocate_one();
+      },
+      "AllocationGuard: allocation in a guarded scope \\(3 allocations, limit 2\\)");
 }
 
 TEST(AllocationGuardDeathTest, ADeliberateEigenAllocationFailsAtTheCall) {
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
   // Eigen's assertion comes first where asserts are on; else the interposed malloc.
   const char* expected = thread_allocation_sees_malloc()
-                             ? "(heap allocation is forbidden|AllocationGuard: allocation in a guarded scope.*at:.*alloc_guard_test)"
+                             ? "(heap allocation is forbidden|AllocationGuard: allocation in a guarded scope.*at:.*"
+                               "ADeliberateEigenAllocationFailsAtTheCall_Test8TestBody)"
                              : "heap allocation is forbidden";
   EXPECT_DEATH(
       {
@@ -85,14 +95,12 @@ TEST(AllocationGuardDeathTest, ADeliberateEigenAllocationFailsAtTheCall) {
 }
 
 TEST(AllocationGuardDeathTest, APlainNewFailsAtTheCallWithItsStack) {
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_DEATH(
       {
         AllocationGuard guard;
         allocate_one();
       },
-      "AllocationGuard: allocation in a guarded scope \\(1 allocations, limit 0\\) at:.*alloc_guard_test");
+      "AllocationGuard: allocation in a guarded scope \\(1 allocations, limit 0\\) at:.*_Znwm.*allocate_one.*APlainNewFailsAtTheCallWithItsStack_Test8TestBody");
 }
 
-}  // namespace
 }  // namespace apace::testing

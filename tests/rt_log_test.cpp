@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <set>
 #include <sstream>
 #include <string>
@@ -53,14 +54,21 @@ TEST(RtLog, FormatNumbersAndTruncation) {
     LogLine("apace-test", LogLevel::kInfo) << "n=" << 42 << " u=" << 7u << " big=" << 18446744073709551615ull
                                            << " x=" << 0.5 << " y=" << Fixed{-2.25, 2} << " ok=" << true << ' ' << 'c';
     LogLine(std::string_view("apace-test"), LogLevel::kError) << std::string(3000, 'a');
+    LogLine("apace-test", LogLevel::kInfo) << -1e300;
+    LogLine line("apace-test", LogLevel::kInfo);
+    std::memset(line.tail(), 'b', line.room());
+    line.commit(line.room() + 10);  // a writer that claims more than there is: clamped and marked
   }
   const auto lines = lines_of(p.read());
-  ASSERT_EQ(lines.size(), 3u);
+  ASSERT_EQ(lines.size(), 5u);
   EXPECT_EQ(lines[0], "apace-test level=warn msg=\"plain message\"");
   EXPECT_EQ(lines[1], "apace-test level=info msg=\"n=42 u=7 big=18446744073709551615 x=" + std::to_string(0.5) +
                           " y=-2.25 ok=true c\"");
   EXPECT_EQ(lines[2].size() + 1, kLogLineBytes) << "a full record, newline included";
   EXPECT_EQ(lines[2].substr(lines[2].size() - 4), "...\"");
+  EXPECT_EQ(lines[3], "apace-test level=info msg=\"" + std::to_string(-1e300) + "\"") << "every digit, as to_string";
+  EXPECT_EQ(lines[4].size() + 1, kLogLineBytes);
+  EXPECT_EQ(lines[4].substr(lines[4].size() - 4), "...\"");
 }
 
 TEST(RtLog, ManyProducersNoTornOrLostLines) {
@@ -127,6 +135,7 @@ TEST(RtLog, QueueingALineAllocatesNothing) {
   LogDrain drain(p.fds[1], 1);
   LogLine("apace-test", LogLevel::kInfo) << "warm " << 1 << " " << 2.5;  // first use of the ring
   std::size_t allocations = 0;
+  const std::uint64_t queued_before = log_counters().queued;
   {
     apace::testing::AllocationGuard guard;  // aborts at an allocating call, with its stack
     for (int i = 0; i < 100; ++i) {
@@ -136,6 +145,7 @@ TEST(RtLog, QueueingALineAllocatesNothing) {
     allocations = guard.count();
   }
   EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(log_counters().queued - queued_before, 200u) << "through the ring, not written at once";
 }
 
 TEST(RtLog, WithoutADrainALineGoesOutAtOnce) {

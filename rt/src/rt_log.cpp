@@ -1,5 +1,6 @@
 #include "apace/rt/rt_log.hpp"
 
+#include <limits.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -86,7 +87,10 @@ void write_all(int fd, const char* p, std::size_t n) noexcept {
 std::size_t drain_ring(int fd) noexcept {
   Ring& r = ring();
   std::lock_guard<std::mutex> lock(r.consumer);
-  static char batch[16 * kLogLineBytes];  // under the consumer lock
+  // One write(2) at most PIPE_BUF long: atomic on a pipe shared with other processes, so
+  // lines of several processes never interleave.
+  static char batch[PIPE_BUF];  // under the consumer lock
+  static_assert(kLogLineBytes <= PIPE_BUF);
   std::size_t lines = 0, used = 0, n = 0;
   for (;;) {
     const bool got = r.pop(batch + used, sizeof(batch) - used, n);
@@ -125,7 +129,10 @@ LogLine::LogLine(std::string_view process, LogLevel level) noexcept {
 
 std::size_t LogLine::room() const noexcept { return kLogLineBytes - kReserve - n_; }
 
-void LogLine::commit(std::size_t n) noexcept { n_ += std::min(n, room()); }
+void LogLine::commit(std::size_t n) noexcept {
+  truncated_ = truncated_ || n > room();
+  n_ += std::min(n, room());
+}
 
 LogLine& LogLine::operator<<(std::string_view s) noexcept {
   const std::size_t take = std::min(s.size(), room());
@@ -136,7 +143,7 @@ LogLine& LogLine::operator<<(std::string_view s) noexcept {
 }
 
 LogLine& LogLine::operator<<(Fixed f) noexcept {
-  char tmp[64];
+  char tmp[400];  // the largest double in fixed notation with 6 decimals: 316 characters
   const auto r = std::to_chars(tmp, tmp + sizeof(tmp), f.value, std::chars_format::fixed, f.digits);
   if (r.ec != std::errc()) return *this << "(number)";
   return *this << std::string_view(tmp, static_cast<std::size_t>(r.ptr - tmp));
@@ -183,10 +190,11 @@ LogDrain::~LogDrain() {
   if (!active_) return;
   stop_.store(true, std::memory_order_relaxed);
   thread_.join();
+  drain_now();  // before producers switch to writing at once, so the order holds
   Ring& r = ring();
   r.drains.store(0);
   while (r.in_flight.load() != 0) std::this_thread::yield();
-  drain_now();  // the rest: nothing is pushed any more
+  drain_now();  // what came in between: nothing is pushed any more
 }
 
 void LogDrain::drain_now() noexcept {

@@ -7,6 +7,7 @@
 #include <execinfo.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <new>
@@ -127,6 +128,10 @@ GuardFrame arm_guard(std::size_t limit) noexcept {
   }();
   (void)warmed;
   const GuardFrame previous = g_guard;
+  if (previous.armed) {  // never looser than the enclosing guard's remaining allowance
+    const std::size_t used = g_allocations - previous.start;
+    limit = std::min(limit, used >= previous.limit ? std::size_t{0} : previous.limit - used);
+  }
   g_guard = GuardFrame{true, g_allocations, limit};
   return previous;
 }

@@ -35,7 +35,8 @@ struct AllocationGuardOptions {
   bool eigen = false;               // also forbid Eigen's heap (see above)
 };
 
-// Arms the guard of this thread; an enclosing guard is restored at destruction.
+// Arms the guard of this thread; an enclosing guard is restored at destruction, and bounds
+// this one by what it still allows.
 class AllocationGuard {
  public:
   explicit AllocationGuard(AllocationGuardOptions options = {}) noexcept

@@ -21,7 +21,7 @@ std::string_view level_name(LogLevel level) noexcept;
 // "debug" | "info" | "warn" | "error"; anything else is kInfo.
 LogLevel parse_level(std::string_view name) noexcept;
 
-inline constexpr std::size_t kLogLineBytes = 1024;  // longer lines end in "..."
+inline constexpr std::size_t kLogLineBytes = 2048;  // longer lines end in "..."; below PIPE_BUF
 inline constexpr std::size_t kLogRingLines = 256;
 
 // Fixed-point with `digits` decimals, as std::to_string(double) gives six.
