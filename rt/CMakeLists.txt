@@ -29,7 +29,7 @@ apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.c
 # Process bodies (mains in apps/ are thin): planner, setpoint publisher, launcher, the
 # simulated odometry source.
 apace_library(rt_processes SOURCES src/process_config.cpp src/process_common.cpp src/clocked_loop.cpp src/odometry_source.cpp src/trajectory_message.cpp src/launcher.cpp
-  src/planner_process.cpp src/setpoint_process.cpp src/setpoint_sink.cpp
+  src/node_runner.cpp src/planner_process.cpp src/setpoint_node.cpp src/setpoint_sink.cpp
   DEPS apace::rt apace::planner apace::scenario apace::tracing)
 
 # apace-vio's body: the odometry sources (simulated, and visual odometry = modules/vio StereoVo
