@@ -29,14 +29,14 @@ apace_library(rt SOURCES src/dds.cpp src/qos.cpp src/shm_probe.cpp src/syscall.c
 # Process bodies (mains in apps/ are thin): planner, setpoint publisher, launcher, the
 # simulated odometry source.
 apace_library(rt_processes SOURCES src/process_config.cpp src/process_common.cpp src/clocked_loop.cpp src/odometry_source.cpp src/trajectory_message.cpp src/launcher.cpp
-  src/node_runner.cpp src/planner_process.cpp src/setpoint_node.cpp src/setpoint_sink.cpp
+  src/node_runner.cpp src/planner_node.cpp src/setpoint_node.cpp src/setpoint_sink.cpp
   DEPS apace::rt apace::planner apace::scenario apace::tracing)
 
 # apace-vio's body: the odometry sources (simulated, and visual odometry = modules/vio StereoVo
 # on stereo pairs from DDS, a directory or a V4L2 camera). The only rt/ library that uses
 # OpenCV (through modules/vio); without OpenCV apace-vio is not built.
 if(TARGET apace_vio)
-  apace_library(rt_vio SOURCES src/stereo_frame_source.cpp src/v4l2_frame_source.cpp src/visual_odometry_source.cpp src/vio_process.cpp
+  apace_library(rt_vio SOURCES src/stereo_frame_source.cpp src/v4l2_frame_source.cpp src/visual_odometry_source.cpp src/vio_node.cpp
     DEPS apace::rt_processes apace::vio ${OpenCV_LIBS})
 else()
   message(WARNING "rt/: OpenCV not found: apace-vio (visual odometry) is not built")
