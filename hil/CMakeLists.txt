@@ -44,7 +44,7 @@ if(TARGET apace_hil)
 endif()
 # apace-sim's body: the simulator as a real-time process (DDS through rt/).
 if(TARGET apace_hil AND TARGET apace_rt_processes)
-  apace_library(hil_sim SOURCES src/sim_process.cpp DEPS apace::hil apace::rt_processes apace::autopilot_link)
+  apace_library(hil_sim SOURCES src/sim_node.cpp DEPS apace::hil apace::rt_processes apace::autopilot_link)
 endif()
 # apace-hil: the HIL run report (MCAP log -> metrics, JSON/Markdown, OpenCV plots) and the runs.
 if(TARGET apace_hil_log AND OpenCV_FOUND)
