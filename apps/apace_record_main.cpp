@@ -1,11 +1,9 @@
 // apace-record: records DDS topics into an MCAP log (CDR messages, ros2msg schemas, chunked,
 // with summary). SIGINT/SIGTERM close the file properly; after a crash, apace-log recover.
-#include <sys/resource.h>
-
 #include <cstdlib>
 #include <iostream>
 
-#include "apace/hil/recorder.hpp"
+#include "apace/hil/record_node.hpp"
 #include "log_cli.hpp"
 
 namespace {
@@ -18,7 +16,7 @@ constexpr const char* kUsage =
     "  --compression C   chunk compression (default zstd)\n"
     "  --chunk-kib N     uncompressed chunk size in KiB (default 4096)\n"
     "  --duration S      stop after S seconds (default: until SIGINT/SIGTERM)\n"
-    "Exit 0 when the file was closed with its summary, 1 on a recording error, 2 for bad usage.\n";
+    "Exit 0 when the file was closed with its summary, 1 on a recording error, 2 for bad usage or config.\n";
 int usage_error(const std::string& m) {
   std::cerr << "apace-record: " << m << "\n";
   return 2;
@@ -59,28 +57,6 @@ int main(int argc, char** argv) {
   }
   options.writer.library = std::string(apace_version()) + " apace-record";
 
-  const auto& stop = rt::install_stop_signals();
-  auto transport = log_cli::open_dds("apace-record", common);
-  if (!transport) return 1;
-  auto recorder = hil::Recorder::create(transport->participant, options);
-  if (!recorder) {
-    std::cerr << "apace-record: " << recorder.error().message << "\n";
-    return 1;
-  }
-  rt::log_line("apace-record", "info", "recording " + log_cli::joined(recorder->topics()) + " to " + options.out_path);
-  const auto st = recorder->run(stop, duration_s);
-  const auto s = recorder->stats();
-  if (!st) {
-    std::cerr << "apace-record: " << st.error().message << "\n";
-    return 1;
-  }
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  const double cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
-                       1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-  rt::log_line("apace-record", "info",
-               "cpu_s=" + std::to_string(cpu_s) + " closed " + options.out_path + ": " + std::to_string(s.messages) + " messages, " +
-                   std::to_string(s.writer.chunks) + " chunks, " + std::to_string(s.writer.file_bytes) + " bytes" +
-                   (s.lost ? ", " + std::to_string(s.lost) + " samples lost in DDS" : ""));
-  return 0;
+  common.duration_s = duration_s;
+  return hil::run_record(common, options);
 }

@@ -22,7 +22,7 @@ if(TARGET apace_mcap AND TARGET apace_rt_processes)
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/ros2_schemas.cmake
     DEPENDS ${ros2_msgs} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/ros2_schemas.cmake
     COMMENT "ros2msg schemas from rt/msg/ros2/*.msg")
-  apace_library(hil_log SOURCES ${schemas_cpp} src/log_topics.cpp src/log_tools.cpp src/recorder.cpp src/replayer.cpp src/lockstep_conductor.cpp src/synthetic_log.cpp
+  apace_library(hil_log SOURCES ${schemas_cpp} src/log_topics.cpp src/log_tools.cpp src/recorder.cpp src/record_node.cpp src/replayer.cpp src/lockstep_conductor.cpp src/synthetic_log.cpp
     DEPS apace::mcap apace::rt_processes Threads::Threads)
 endif()
 

@@ -25,7 +25,6 @@ struct Recorder::Impl {
   };
   std::vector<Stream> streams;
   std::vector<std::string> names;
-  rt::Entity waitset;
   mcap::McapWriter writer;
   CdrWriter cdr;
   RecorderStats stats;
@@ -104,9 +103,6 @@ Result<Recorder> Recorder::create(const rt::Participant& participant, const Reco
   auto writer = mcap::McapWriter::open(options.out_path, options.writer);
   if (!writer) return Unexpected<Error>{writer.error()};
   m.writer = std::move(*writer);
-  const dds_entity_t ws = dds_create_waitset(participant.get());
-  if (ws < 0) return make_error(ErrorCode::kIoError, std::string("dds_create_waitset: ") + dds_strretcode(ws));
-  m.waitset = rt::Entity(ws);
   for (const LogTopic* t : wanted) {
     const std::string text(ros2_schema_text(*t));
     if (text.empty()) return make_error(ErrorCode::kNotConfigured, "no ros2msg schema generated for " + std::string(t->type));
@@ -131,27 +127,10 @@ Result<Recorder> Recorder::create(const rt::Participant& participant, const Reco
     dds_delete_qos(q);
     if (reader < 0) return make_error(ErrorCode::kIoError, "reader " + name + ": " + dds_strretcode(reader));
     s.reader = rt::Entity(reader);
-    dds_set_status_mask(reader, DDS_DATA_AVAILABLE_STATUS);
-    if (const dds_return_t rc = dds_waitset_attach(ws, reader, reader); rc != DDS_RETCODE_OK)
-      return make_error(ErrorCode::kIoError, "dds_waitset_attach " + name + ": " + dds_strretcode(rc));
     m.names.push_back(name);
     m.streams.push_back(std::move(s));
   }
   return r;
-}
-
-Status Recorder::run(const std::atomic<bool>& stop, double duration_s) {
-  auto& m = *impl_;
-  const std::uint64_t start = clock_ns(CLOCK_MONOTONIC);
-  m.last_flush_ns = start;
-  while (!stop.load(std::memory_order_relaxed)) {
-    if (duration_s > 0 && static_cast<double>(clock_ns(CLOCK_MONOTONIC) - start) * 1e-9 >= duration_s) break;
-    const dds_return_t rc = dds_waitset_wait(m.waitset.get(), nullptr, 0, DDS_MSECS(50));
-    if (rc < 0) return make_error(ErrorCode::kIoError, std::string("dds_waitset_wait: ") + dds_strretcode(rc));
-    if (auto st = m.poll_all(); !st) return st;
-  }
-  if (auto st = m.poll_all(); !st) return st;
-  return close();
 }
 
 Status Recorder::poll() { return impl_->poll_all(); }
@@ -172,5 +151,10 @@ RecorderStats Recorder::stats() const {
   return s;
 }
 const std::vector<std::string>& Recorder::topics() const { return impl_->names; }
+std::vector<dds_entity_t> Recorder::readers() const {
+  std::vector<dds_entity_t> r;
+  for (const auto& s : impl_->streams) r.push_back(s.reader.get());
+  return r;
+}
 
 }  // namespace apace::hil

@@ -1,7 +1,8 @@
 #pragma once
 // DDS -> MCAP: subscribes to the log topics (QoS of their profile, a deeper history so a
 // burst is queued rather than overwritten), and writes every valid sample as CDR with its
-// receive time (log_time, CLOCK_REALTIME) and DDS source timestamp (publish_time).
+// receive time (log_time, CLOCK_REALTIME) and DDS source timestamp (publish_time). Not
+// real-time: serializing, compressing and writing allocate (rt/README.md).
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -36,13 +37,13 @@ class Recorder {
   Recorder(Recorder&&) noexcept;
   Recorder& operator=(Recorder&&) noexcept;
   ~Recorder();
-  // Records until `stop` is set or duration_s (> 0) passed; then closes the file (summary).
-  Status run(const std::atomic<bool>& stop, double duration_s = 0.0);
-  // Takes what is waiting on every reader once (no wait); for tests and benches.
+  // Takes what is waiting on every reader once (no wait), and writes a chunk that waited
+  // flush_period_s; apace-record's node calls it when a reader has data (readers()).
   Status poll();
   Status close();
   RecorderStats stats() const;
   const std::vector<std::string>& topics() const;
+  std::vector<dds_entity_t> readers() const;  // one per topic, to wait on
 
  private:
   struct Impl;

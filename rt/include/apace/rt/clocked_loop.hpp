@@ -74,8 +74,12 @@ class ClockedLoop {
   // data wake-ups are counted in stats().data_wakeups.
   template <class T>
   Status wake_on(const Reader<T>& reader) {
+    return wake_on(reader.get());
+  }
+  // The same for a reader of any type (apace-record's, one per logged topic).
+  Status wake_on(dds_entity_t reader) {
     if (lockstep_) return {};
-    return add_wake(reader.get());
+    return add_wake(reader);
   }
 
   // The loop's current time: CLOCK_MONOTONIC, or in lockstep the simulated time of the body
