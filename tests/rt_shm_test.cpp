@@ -5,8 +5,19 @@
 // before RouDi (RouDi SIGTERMs every process still registered with it when it stops).
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <regex>
+#include <thread>
+
+#include "apace/rt/processes.hpp"
 #include "apace/rt/shm_probe.hpp"
 #include "rt_observer.hpp"
+#include "support/node_guard.hpp"
 
 namespace apace::rt::testing {
 namespace {
@@ -21,18 +32,29 @@ std::string roudi_path() {
   return emulated ? std::string(APACE_TEST_SYSROOT) + "/usr/bin/iox-roudi" : "/usr/bin/iox-roudi";
 }
 
-TEST(RtShm, GoalInSetpointsOutOverSharedMemory) {
-  const std::string roudi_exe = roudi_path();
-  if (!std::filesystem::exists(roudi_exe)) GTEST_SKIP() << roudi_exe << " not installed (scripts/install-deps)";
-  if (probe_roudi().running) GTEST_SKIP() << "a RouDi already runs on this machine";
-  ProcessHarness h;
-  const pid_t roudi = h.start_path(roudi_exe, "iox-roudi",
+// Why RouDi cannot be started here ("" when it can).
+std::string roudi_unavailable() {
+  if (!std::filesystem::exists(roudi_path())) return roudi_path() + " not installed (scripts/install-deps)";
+  if (probe_roudi().running) return "a RouDi already runs on this machine";
+  return "";
+}
+
+// Starts RouDi and waits until it runs: its pid, or -1.
+pid_t start_roudi(ProcessHarness& h) {
+  const pid_t roudi = h.start_path(roudi_path(), "iox-roudi",
                                    {"-c", std::string(APACE_SOURCE_DIR) + "/config/roudi.toml", "-l", "warning"},
                                    /*target_binary=*/true);
-  ASSERT_GT(roudi, 0);
+  if (roudi <= 0) return -1;
   const std::uint64_t end = monotonic_ns() + 20'000'000'000ull;  // about 1 s emulated
   while (!probe_roudi().running && monotonic_ns() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_TRUE(probe_roudi().running) << h.all_logs();
+  return probe_roudi().running ? roudi : -1;
+}
+
+TEST(RtShm, GoalInSetpointsOutOverSharedMemory) {
+  if (const std::string why = roudi_unavailable(); !why.empty()) GTEST_SKIP() << why;
+  ProcessHarness h;
+  const pid_t roudi = start_roudi(h);
+  ASSERT_GT(roudi, 0) << h.all_logs();
 
   {
     const std::uint32_t domain = test_domain(4);
@@ -48,6 +70,62 @@ TEST(RtShm, GoalInSetpointsOutOverSharedMemory) {
     expect_goal_to_setpoints(h, obs, pids, true);
     EXPECT_NE(h.all_logs().find("apace-setpoint level=info msg=\"transport=shm"), std::string::npos) << h.all_logs();
   }
+  EXPECT_EQ(h.stop(roudi, SIGTERM, 10.0), 0) << h.all_logs();
+}
+
+// Runs apace-setpoint's node in a child of this process (fork: the interposed allocator and
+// the guard come along) for duration_s, the allocation guard armed around every period after
+// 100 of start-up. Exit status: run_node's, or 3 when fewer than 300 periods ran guarded; an
+// allocation aborts the child with the allocating call's stack.
+pid_t fork_guarded_setpoint_node(const std::string& cfg, double duration_s) {
+  const pid_t child = fork();
+  if (child != 0) return child;
+  CommonOptions options;
+  options.config_path = cfg;
+  options.shm_override = true;
+  options.duration_s = duration_s;
+  apace::testing::GuardedSteps guard(/*warmup_steps=*/100, /*eigen=*/true);
+  const int code = run_node("apace-setpoint", options, *make_setpoint_node(), &guard);
+  std::fprintf(stderr, "apace-setpoint node: %llu periods guarded\n", static_cast<unsigned long long>(guard.guarded_steps()));
+  // exit, not _Exit: the iceoryx runtime deregisters from RouDi in its static destructors.
+  std::exit(code != 0 ? code : guard.guarded_steps() >= 300 ? 0 : 3);
+}
+
+// The allocation rule in the closed loop: apace-setpoint's node on the runner, guarded in every
+// period after start-up, while apace-vio and apace-planner fly a goal with it over shared
+// memory (every write a loan). No reader here: a UDP reader of its topics would make each write
+// serialize a copy for the network, and Cyclone's copy path mallocs (rt_alloc_test.cpp); the
+// node's own summary says what it flew. In a child process, so that RouDi sees every client
+// leave (Cyclone never leaves the iceoryx runtime before the process exits).
+TEST(RtShm, SetpointNodeAllocatesNothingPerPeriodInTheClosedLoop) {
+  if (const std::string why = roudi_unavailable(); !why.empty()) GTEST_SKIP() << why;
+  ProcessHarness h;
+  const pid_t roudi = start_roudi(h);
+  ASSERT_GT(roudi, 0) << h.all_logs();
+  const std::string cfg = h.write_config(test_domain(5));
+  const std::vector<std::string> args{"--config", cfg, "--duration", "60", "--shm"};
+  const std::vector<pid_t> pids{h.start("apace-vio", args), h.start("apace-planner", args)};
+  const pid_t node = fork_guarded_setpoint_node(cfg, scaled(8.0));
+  ASSERT_GT(node, 0);
+  const pid_t goal = h.start("apace-goal", {"--config", cfg, "--goal", "9.0,0.0,1.3", "--id", "1", "--wait", "10"});
+  int status = 0;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(scaled(40.0));
+  pid_t r = 0;
+  while ((r = waitpid(node, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (r == 0) kill(node, SIGKILL), waitpid(node, &status, 0);
+  EXPECT_TRUE(r > 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "the node's child: " << (WIFSIGNALED(status) ? "killed by signal " : "exit ")
+      << (WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status)) << "\n" << h.all_logs();
+  EXPECT_EQ(h.stop(goal), 0) << h.all_logs();
+  for (pid_t pid : pids) EXPECT_EQ(h.stop(pid), 0) << "pid " << pid << "\n" << h.all_logs();
+  const std::string hist = ProcessHarness::read(h.dir() / "histograms" / "apace-setpoint-loop-histograms.json");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(hist, m, std::regex("\"tracking\":([0-9]+)"))) << hist;
+  EXPECT_GT(std::stoll(m[1]), 150) << "tracking setpoints from the planner's trajectory\n" << hist;
+  ASSERT_TRUE(std::regex_search(hist, m, std::regex("\"writes\":\\{\"loaned\":([0-9]+),\"copied\":([0-9]+)"))) << hist;
+  EXPECT_GT(std::stoll(m[1]), 0) << hist;
+  EXPECT_EQ(std::stoll(m[2]), 0) << hist;
   EXPECT_EQ(h.stop(roudi, SIGTERM, 10.0), 0) << h.all_logs();
 }
 

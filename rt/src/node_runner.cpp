@@ -10,7 +10,8 @@ namespace {
 struct LoopState {
   Publication<msg::LoopStatus>* status_pub = nullptr;
   msg::LoopStatus status{};
-  std::uint64_t status_seq = 0, status_period_ns = 0, next_status_ns = 0, end_ns = 0;
+  std::uint64_t status_seq = 0, status_period_ns = 0, next_status_ns = 0, end_ns = 0, steps = 0;
+  StepHook* hook = nullptr;
 };
 
 void publish_status(std::string_view name, std::string_view loop_name, const ClockedLoop& loop, const Node& node,
@@ -22,8 +23,9 @@ void publish_status(std::string_view name, std::string_view loop_name, const Clo
 }
 
 int run_loop(std::string_view name, const NodeContext& ctx, ClockedLoop& loop, Node& node,
-             Publication<msg::LoopStatus>& status_pub, const std::atomic<bool>& stop) {
+             Publication<msg::LoopStatus>& status_pub, const std::atomic<bool>& stop, StepHook* hook) {
   LoopState s;
+  s.hook = hook;
   s.status_pub = &status_pub;
   s.status_period_ns = static_cast<std::uint64_t>(ctx.config().status_period_s * 1e9);
   s.next_status_ns = loop.now_ns() + s.status_period_ns;
@@ -34,8 +36,11 @@ int run_loop(std::string_view name, const NodeContext& ctx, ClockedLoop& loop, N
       done.store(true, std::memory_order_relaxed);
       return;
     }
+    if (s.hook) s.hook->before_step(s.steps);
     if (now_ns >= s.next_status_ns) publish_status(name, ctx.loop_name(), loop, node, now_ns, s);
     if (node.step(now_ns) == StepResult::kStop) done.store(true, std::memory_order_relaxed);
+    if (s.hook) s.hook->after_step(s.steps);
+    ++s.steps;
   };
   // The loop checks `done` (set inside the body) as its stop flag.
   auto r = loop.run(body, done);
@@ -71,7 +76,7 @@ Result<ClockedLoop> make_loop(std::string_view name, const NodeContext& ctx, con
 
 }  // namespace
 
-int run_node(std::string_view name, const CommonOptions& options, Node& node) {
+int run_node(std::string_view name, const CommonOptions& options, Node& node, StepHook* hook) {
   const LogDrain log_drain;  // first: log lines leave from its thread (rt_log.hpp)
   // Then: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
   const auto& stop = install_stop_signals();
@@ -90,7 +95,7 @@ int run_node(std::string_view name, const CommonOptions& options, Node& node) {
   if (log_failure(name, loop)) return 1;
   if (log_failure(name, node.bind(*loop))) return 1;
   apply_schedule_entry(name, ctx.loop_name(), *cfg);
-  const int loop_code = run_loop(name, ctx, *loop, node, *status_pub, stop);
+  const int loop_code = run_loop(name, ctx, *loop, node, *status_pub, stop, hook);
   const int node_code = node.finish();
   write_summary(name, ctx, *loop, node);
   return loop_code != 0 ? loop_code : node_code;

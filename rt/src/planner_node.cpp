@@ -356,9 +356,10 @@ class PlannerNode final : public Node {
 };
 }  // namespace
 
+std::unique_ptr<Node> make_planner_node() { return std::make_unique<PlannerNode>(); }
+
 int run_planner(const CommonOptions& options) {
-  auto node = std::make_unique<PlannerNode>();
-  return run_node(kName, options, *node);
+  return run_node(kName, options, *make_planner_node());
 }
 
 }  // namespace apace::rt

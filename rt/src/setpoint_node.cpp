@@ -29,7 +29,7 @@ guidance::SetpointLimits limits_of(const SetpointSettings& s) noexcept {
 
 class SetpointNode final : public Node {
  public:
-  explicit SetpointNode(const SetpointSinkFactory& make_sink) : make_sink_(make_sink) {}
+  explicit SetpointNode(SetpointSinkFactory make_sink) : make_sink_(std::move(make_sink)) {}
 
   StartStatus configure(NodeContext& ctx) override {
     const ProcessConfig& cfg = ctx.config();
@@ -123,7 +123,7 @@ class SetpointNode final : public Node {
     ap_prev_ = ap_;
   }
 
-  const SetpointSinkFactory& make_sink_;
+  SetpointSinkFactory make_sink_;
   LinkSettings link_;
   std::unique_ptr<SetpointSink> sink_;
   std::optional<Subscription<msg::Trajectory>> traj_;
@@ -138,9 +138,10 @@ class SetpointNode final : public Node {
 };
 }  // namespace
 
+std::unique_ptr<Node> make_setpoint_node(SetpointSinkFactory make_sink) { return std::make_unique<SetpointNode>(std::move(make_sink)); }
+
 int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_sink) {
-  auto node = std::make_unique<SetpointNode>(make_sink);
-  return run_node(kName, options, *node);
+  return run_node(kName, options, *make_setpoint_node(make_sink));
 }
 
 }  // namespace apace::rt

@@ -224,9 +224,10 @@ class VioNode final : public Node {
 };
 }  // namespace
 
+std::unique_ptr<Node> make_vio_node() { return std::make_unique<VioNode>(); }
+
 int run_vio(const CommonOptions& options) {
-  auto node = std::make_unique<VioNode>();
-  return run_node(kName, options, *node);
+  return run_node(kName, options, *make_vio_node());
 }
 
 }  // namespace apace::rt

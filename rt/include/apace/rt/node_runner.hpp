@@ -12,7 +12,16 @@
 
 namespace apace::rt {
 
+// A seam around every period of the loop thread (loop status and step), for tests: the
+// allocation guard of the closed-loop tests is armed in it (tests/support/node_guard.hpp).
+class StepHook {
+ public:
+  virtual ~StepHook() = default;
+  virtual void before_step(std::uint64_t index) noexcept = 0;  // index: steps run before this one
+  virtual void after_step(std::uint64_t index) noexcept = 0;
+};
+
 // The process exit status: 0 clean stop, 1 runtime failure, 2 bad config.
-int run_node(std::string_view name, const CommonOptions& options, Node& node);
+int run_node(std::string_view name, const CommonOptions& options, Node& node, StepHook* hook = nullptr);
 
 }  // namespace apace::rt
