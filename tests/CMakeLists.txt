@@ -131,6 +131,11 @@ endif()
 if(TARGET apace-sim AND TARGET apace-vio AND TARGET apace-planner AND TARGET apace-setpoint AND TARGET apace-goal)
   apace_test(hil_loop_test SOURCES hil_loop_test.cpp DEPS apace::rt apace::hil LABELS integration TIMEOUT 120)
   add_dependencies(hil_loop_test apace-sim apace-vio apace-planner apace-setpoint apace-goal)
+  # apace-vio's node under the allocation guard, over shared memory (shm_support.hpp).
+  apace_test(vio_node_guard_test SOURCES vio_node_guard_test.cpp DEPS apace::rt_vio apace_test_support
+    LABELS integration TIMEOUT 120 RESOURCE_LOCK roudi)
+  add_dependencies(vio_node_guard_test apace-sim apace-planner apace-setpoint apace-goal)
+  target_compile_definitions(vio_node_guard_test PRIVATE APACE_TEST_SYSROOT="${CMAKE_SYSROOT}")
 endif()
 if(TARGET apace-planner AND TARGET apace-setpoint AND TARGET apace-goal)
   apace_test(rt_flight_state_process_test SOURCES rt_flight_state_process_test.cpp DEPS apace::rt LABELS integration TIMEOUT 120)

@@ -162,6 +162,16 @@ class ProcessHarness {
     const auto it = logs_.find(pid);
     return it == logs_.end() ? "" : read(it->second);
   }
+  // Waits up to timeout_s for `text` in the process's log; false when it exited first.
+  bool wait_for_log(pid_t pid, const std::string& text, double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < end) {
+      if (log_of(pid).find(text) != std::string::npos) return true;
+      if (!running(pid)) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
   // Every log written so far (for failure messages).
   std::string all_logs() const {
     std::string out;

@@ -5,50 +5,14 @@
 // before RouDi (RouDi SIGTERMs every process still registered with it when it stops).
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
-#include <chrono>
-#include <csignal>
-#include <cstdio>
-#include <cstdlib>
 #include <regex>
-#include <thread>
 
 #include "apace/rt/processes.hpp"
-#include "apace/rt/shm_probe.hpp"
 #include "rt_observer.hpp"
-#include "support/node_guard.hpp"
+#include "shm_support.hpp"
 
 namespace apace::rt::testing {
 namespace {
-
-// RouDi and its clients must be built for the same architecture: iceoryx keeps pthread
-// mutexes and condition variables in its management segment, and their layout differs
-// (pthread_mutex_t is 40 bytes on x86-64, 48 on aarch64; the segment is 65758056 bytes from
-// the x86-64 RouDi, 65794920 from the aarch64 one). Aarch64 clients of the host's RouDi crash
-// with SIGSEGV on the first access, so cross builds run the sysroot's RouDi under the emulator.
-std::string roudi_path() {
-  const bool emulated = std::string(APACE_TEST_EMULATOR).size() > 0;
-  return emulated ? std::string(APACE_TEST_SYSROOT) + "/usr/bin/iox-roudi" : "/usr/bin/iox-roudi";
-}
-
-// Why RouDi cannot be started here ("" when it can).
-std::string roudi_unavailable() {
-  if (!std::filesystem::exists(roudi_path())) return roudi_path() + " not installed (scripts/install-deps)";
-  if (probe_roudi().running) return "a RouDi already runs on this machine";
-  return "";
-}
-
-// Starts RouDi and waits until it runs: its pid, or -1.
-pid_t start_roudi(ProcessHarness& h) {
-  const pid_t roudi = h.start_path(roudi_path(), "iox-roudi",
-                                   {"-c", std::string(APACE_SOURCE_DIR) + "/config/roudi.toml", "-l", "warning"},
-                                   /*target_binary=*/true);
-  if (roudi <= 0) return -1;
-  const std::uint64_t end = monotonic_ns() + 20'000'000'000ull;  // about 1 s emulated
-  while (!probe_roudi().running && monotonic_ns() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  return probe_roudi().running ? roudi : -1;
-}
 
 TEST(RtShm, GoalInSetpointsOutOverSharedMemory) {
   if (const std::string why = roudi_unavailable(); !why.empty()) GTEST_SKIP() << why;
@@ -73,24 +37,6 @@ TEST(RtShm, GoalInSetpointsOutOverSharedMemory) {
   EXPECT_EQ(h.stop(roudi, SIGTERM, 10.0), 0) << h.all_logs();
 }
 
-// Runs apace-setpoint's node in a child of this process (fork: the interposed allocator and
-// the guard come along) for duration_s, the allocation guard armed around every period after
-// 100 of start-up. Exit status: run_node's, or 3 when fewer than 300 periods ran guarded; an
-// allocation aborts the child with the allocating call's stack.
-pid_t fork_guarded_setpoint_node(const std::string& cfg, double duration_s) {
-  const pid_t child = fork();
-  if (child != 0) return child;
-  CommonOptions options;
-  options.config_path = cfg;
-  options.shm_override = true;
-  options.duration_s = duration_s;
-  apace::testing::GuardedSteps guard(/*warmup_steps=*/100, /*eigen=*/true);
-  const int code = run_node("apace-setpoint", options, *make_setpoint_node(), &guard);
-  std::fprintf(stderr, "apace-setpoint node: %llu periods guarded\n", static_cast<unsigned long long>(guard.guarded_steps()));
-  // exit, not _Exit: the iceoryx runtime deregisters from RouDi in its static destructors.
-  std::exit(code != 0 ? code : guard.guarded_steps() >= 300 ? 0 : 3);
-}
-
 // The allocation rule in the closed loop: apace-setpoint's node on the runner, guarded in every
 // period after start-up, while apace-vio and apace-planner fly a goal with it over shared
 // memory (every write a loan). No reader here: a UDP reader of its topics would make each write
@@ -105,18 +51,11 @@ TEST(RtShm, SetpointNodeAllocatesNothingPerPeriodInTheClosedLoop) {
   const std::string cfg = h.write_config(test_domain(5));
   const std::vector<std::string> args{"--config", cfg, "--duration", "60", "--shm"};
   const std::vector<pid_t> pids{h.start("apace-vio", args), h.start("apace-planner", args)};
-  const pid_t node = fork_guarded_setpoint_node(cfg, scaled(8.0));
+  const pid_t node = fork_guarded_node("apace-setpoint", [] { return make_setpoint_node(); }, cfg, scaled(8.0),
+                                       {.warmup_steps = 100, .min_guarded_steps = 300, .eigen = true});
   ASSERT_GT(node, 0);
   const pid_t goal = h.start("apace-goal", {"--config", cfg, "--goal", "9.0,0.0,1.3", "--id", "1", "--wait", "10"});
-  int status = 0;
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(scaled(40.0));
-  pid_t r = 0;
-  while ((r = waitpid(node, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < end)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  if (r == 0) kill(node, SIGKILL), waitpid(node, &status, 0);
-  EXPECT_TRUE(r > 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0)
-      << "the node's child: " << (WIFSIGNALED(status) ? "killed by signal " : "exit ")
-      << (WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status)) << "\n" << h.all_logs();
+  EXPECT_EQ(wait_child(node, scaled(40.0)), "exit 0") << h.all_logs();
   EXPECT_EQ(h.stop(goal), 0) << h.all_logs();
   for (pid_t pid : pids) EXPECT_EQ(h.stop(pid), 0) << "pid " << pid << "\n" << h.all_logs();
   const std::string hist = ProcessHarness::read(h.dir() / "histograms" / "apace-setpoint-loop-histograms.json");

@@ -53,6 +53,8 @@ StereoVoConfig vo_config_of(const ProcessConfig& cfg) {
 
 class VioNode final : public Node {
  public:
+  explicit VioNode(LibraryCallProbe* library_probe) noexcept : library_probe_(library_probe) {}
+
   StartStatus configure(NodeContext& ctx) override {
     const ProcessConfig& cfg = ctx.config();
     cfg_ = &cfg;
@@ -156,6 +158,7 @@ class VioNode final : public Node {
     auto vo = VisualOdometrySource::create(std::move(*frames), *cal, T_wb, vo_config_of(cfg));
     if (!vo) return bad_config(vo.error().message);
     visual_ = std::move(*vo);
+    if (library_probe_) visual_->set_library_probe(library_probe_);
     log_line(kName, "info", "odometry source: visual odometry (StereoVo, estimator " + cfg.vio.estimator + ") on " +
                                 cfg.vio.source + " frames, calibration " + cfg.vio.calibration + ", start pose of " +
                                 cfg.scenario);
@@ -209,6 +212,7 @@ class VioNode final : public Node {
         << (camera_down_ ? " went away: odometry says lost until it is back (reopened every 1 s)" : " is back");
   }
 
+  LibraryCallProbe* library_probe_;
   const ProcessConfig* cfg_ = nullptr;
   std::optional<Subscription<msg::Setpoint>> sp_;
   std::optional<Subscription<msg::Imu>> imu_;
@@ -224,7 +228,9 @@ class VioNode final : public Node {
 };
 }  // namespace
 
-std::unique_ptr<Node> make_vio_node() { return std::make_unique<VioNode>(); }
+std::unique_ptr<Node> make_vio_node(LibraryCallProbe* library_probe) {
+  return std::make_unique<VioNode>(library_probe);
+}
 
 int run_vio(const CommonOptions& options) {
   return run_node(kName, options, *make_vio_node());

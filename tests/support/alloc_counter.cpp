@@ -136,6 +136,16 @@ GuardFrame arm_guard(std::size_t limit) noexcept {
   return previous;
 }
 void restore_guard(const GuardFrame& previous) noexcept { g_guard = previous; }
+GuardFrame suspend_guard() noexcept {
+  GuardFrame suspended = g_guard;
+  suspended.start = g_allocations - suspended.start;  // what it had used, while suspended
+  g_guard.armed = false;
+  return suspended;
+}
+void resume_guard(GuardFrame suspended) noexcept {
+  suspended.start = g_allocations - suspended.start;  // the same use from here on
+  g_guard = suspended;
+}
 }  // namespace detail
 
 bool thread_allocation_sees_malloc() noexcept { return APACE_COUNT_MALLOC != 0; }

@@ -28,6 +28,10 @@ struct GuardFrame {
 // Arms this thread's guard (limit allocations from now on); returns the frame it replaced.
 GuardFrame arm_guard(std::size_t limit) noexcept;
 void restore_guard(const GuardFrame& previous) noexcept;
+// Disarms this thread's guard for an exempt scope; resume_guard re-arms it with the allowance it
+// had (the exempt scope's allocations not counted against it).
+GuardFrame suspend_guard() noexcept;
+void resume_guard(GuardFrame suspended) noexcept;
 }  // namespace detail
 
 struct AllocationGuardOptions {
@@ -64,6 +68,20 @@ class AllocationGuard {
   std::size_t start_;
   bool eigen_ = false;
   bool eigen_was_allowed_ = true;
+};
+
+// A scope exempt from this thread's guard: a library call whose allocations are counted and
+// listed elsewhere (OpenCV inside the VO: library_call_counter.hpp). An enclosing guard goes
+// on with the allowance it had before the scope.
+class AllocationExemption {
+ public:
+  AllocationExemption() noexcept : suspended_(detail::suspend_guard()) {}
+  ~AllocationExemption() { detail::resume_guard(suspended_); }
+  AllocationExemption(const AllocationExemption&) = delete;
+  AllocationExemption& operator=(const AllocationExemption&) = delete;
+
+ private:
+  detail::GuardFrame suspended_;
 };
 
 }  // namespace apace::testing

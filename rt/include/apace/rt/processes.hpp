@@ -9,6 +9,10 @@
 #include "apace/rt/process_common.hpp"
 #include "apace/rt/setpoint_sink.hpp"
 
+namespace apace {
+class LibraryCallProbe;  // modules/vio
+}
+
 namespace apace::rt {
 
 int run_vio(const CommonOptions& options);       // apace-vio (library apace_rt_vio: needs OpenCV)
@@ -18,7 +22,8 @@ int run_planner(const CommonOptions& options);   // apace-planner
 int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_sink = {});
 
 // The nodes themselves (node.hpp), for tests that run one in-process on run_node.
-std::unique_ptr<Node> make_vio_node();
+// library_probe: told of every OpenCV call of the visual odometry (VisualOdometrySource).
+std::unique_ptr<Node> make_vio_node(LibraryCallProbe* library_probe = nullptr);
 std::unique_ptr<Node> make_planner_node();
 std::unique_ptr<Node> make_setpoint_node(SetpointSinkFactory make_sink = {});
 
