@@ -74,17 +74,7 @@ void read_vio_relocalization(const YamlNode& r, VioRelocalizationSettings& s) {
   r.finish();
 }
 
-Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
-  ProcessConfig c;
-  c.source_path = doc.source();
-  const YamlNode root = doc.root();
-  root.required("version").integer(1, 1);
-  c.scenario = resolve(root.required("scenario").string(), base_dir);
-  if (auto n = root.optional("schedule")) c.schedule = resolve(n->string(), base_dir);
-  if (auto n = root.optional("log_dir")) c.log_dir = n->string();
-  c.status_period_s = root.number_or("status_period_s", c.status_period_s, 0.05, 60.0);
-
-  const YamlNode dds = root.required("dds");
+void read_dds_section(const YamlNode& dds, ProcessConfig& c, const std::string& base_dir) {
   c.dds.domain_id = static_cast<std::uint32_t>(dds.number_or("domain_id", 0, 0, 230));
   c.dds.udp_config = resolve(dds.required("udp_config").string(), base_dir);
   c.dds.shm_config = resolve(dds.required("shm_config").string(), base_dir);
@@ -92,88 +82,95 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
   c.dds.roudi_config = resolve("roudi.toml", base_dir);
   if (auto n = dds.optional("roudi_config")) c.dds.roudi_config = resolve(n->string(), base_dir);
   dds.finish();
+}
 
-  if (auto vio = root.optional("vio")) {
-    if (auto n = vio->optional("source"))
-      c.vio.source = n->choice<std::string>({{"simulated", "simulated"}, {"camera_topic", "camera_topic"},
-                                             {"directory", "directory"}, {"v4l2", "v4l2"}});
-    c.vio.rate_hz = vio->number_or("rate_hz", c.vio.rate_hz, 1.0, 1000.0);
-    c.vio.position_noise_m = vio->number_or("position_noise_m", c.vio.position_noise_m, 0.0, 1.0);
-    c.vio.velocity_noise_mps = vio->number_or("velocity_noise_mps", c.vio.velocity_noise_mps, 0.0, 1.0);
-    if (auto n = vio->optional("seed")) c.vio.seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
-    if (auto n = vio->optional("calibration")) c.vio.calibration = resolve(n->string(), base_dir);
-    if (auto n = vio->optional("directory")) c.vio.directory = resolve(n->string(), base_dir);
-    if (auto n = vio->optional("device")) c.vio.device = n->string();
-    if (auto n = vio->optional("estimator"))
-      c.vio.estimator = n->choice<std::string>({{"window", "window"}, {"prior", "prior"}, {"frame_to_map", "frame_to_map"}});
-    if (auto w = vio->optional("window")) read_vio_window(*w, c.vio.window);
-    if (auto r = vio->optional("relocalization")) read_vio_relocalization(*r, c.vio.relocalization);
-    if (auto n = vio->optional("gyro")) c.vio.gyro = n->boolean();
-    if (auto n = vio->optional("imu")) c.vio.imu = n->choice<std::string>({{"off", "off"}, {"on", "on"}});
-    if (auto n = vio->optional("opencv_threads")) c.vio.opencv_threads = static_cast<int>(n->integer(0, 64));
-    vio->finish();
+void read_vio_section(const YamlNode& vio, ProcessConfig& c, const std::string& base_dir) {
+  if (auto n = vio.optional("source"))
+    c.vio.source = n->choice<std::string>({{"simulated", "simulated"}, {"camera_topic", "camera_topic"},
+                                           {"directory", "directory"}, {"v4l2", "v4l2"}});
+  c.vio.rate_hz = vio.number_or("rate_hz", c.vio.rate_hz, 1.0, 1000.0);
+  c.vio.position_noise_m = vio.number_or("position_noise_m", c.vio.position_noise_m, 0.0, 1.0);
+  c.vio.velocity_noise_mps = vio.number_or("velocity_noise_mps", c.vio.velocity_noise_mps, 0.0, 1.0);
+  if (auto n = vio.optional("seed")) c.vio.seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
+  if (auto n = vio.optional("calibration")) c.vio.calibration = resolve(n->string(), base_dir);
+  if (auto n = vio.optional("directory")) c.vio.directory = resolve(n->string(), base_dir);
+  if (auto n = vio.optional("device")) c.vio.device = n->string();
+  if (auto n = vio.optional("estimator"))
+    c.vio.estimator = n->choice<std::string>({{"window", "window"}, {"prior", "prior"}, {"frame_to_map", "frame_to_map"}});
+  if (auto w = vio.optional("window")) read_vio_window(*w, c.vio.window);
+  if (auto r = vio.optional("relocalization")) read_vio_relocalization(*r, c.vio.relocalization);
+  if (auto n = vio.optional("gyro")) c.vio.gyro = n->boolean();
+  if (auto n = vio.optional("imu")) c.vio.imu = n->choice<std::string>({{"off", "off"}, {"on", "on"}});
+  if (auto n = vio.optional("opencv_threads")) c.vio.opencv_threads = static_cast<int>(n->integer(0, 64));
+  vio.finish();
+}
+
+void read_sim_section(const YamlNode& sim, ProcessConfig& c) {
+  c.sim.camera_rate_hz = sim.number_or("camera_rate_hz", c.sim.camera_rate_hz, 0.0, 120.0);
+  c.sim.image_noise_sigma = sim.number_or("image_noise_sigma", c.sim.image_noise_sigma, 0.0, 50.0);
+  c.sim.disturbance_sigma_mps2 = sim.number_or("disturbance_sigma_mps2", c.sim.disturbance_sigma_mps2, 0.0, 5.0);
+  if (auto n = sim.optional("seed")) c.sim.seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
+  if (auto n = sim.optional("texture_seed")) c.sim.texture_seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
+  if (auto n = sim.optional("imu")) c.sim.imu = n->boolean();
+  if (auto n = sim.optional("setpoint_input"))
+    c.sim.setpoint_input = n->choice<std::string>({{"dds", "dds"}, {"cyphal", "cyphal"}});
+  sim.finish();
+}
+
+void read_planner_section(const YamlNode& pl, ProcessConfig& c, const std::string& base_dir) {
+  if (auto n = pl.optional("method"))
+    c.planner.method = n->choice<std::string>({{"apace", "apace"}, {"paw", "paw"}, {"pag", "pag"}});
+  if (auto n = pl.optional("planner_config")) c.planner.planner_config = resolve(n->string(), base_dir);
+  c.planner.replan_period_s = pl.number_or("replan_period_s", c.planner.replan_period_s, 0.05, 10.0);
+  c.planner.expected_latency_s = pl.number_or("expected_latency_s", c.planner.expected_latency_s, 0.0, 1.0);
+  c.planner.goal_tolerance_m = pl.number_or("goal_tolerance_m", c.planner.goal_tolerance_m, 0.01, 5.0);
+  c.planner.max_start_deviation_m =
+      pl.number_or("max_start_deviation_m", c.planner.max_start_deviation_m, 0.01, 10.0);
+  pl.finish();
+}
+
+void read_launch_section(const YamlNode& la, ProcessConfig& c) {
+  if (auto n = la.optional("sim")) c.launch.sim = n->boolean();
+  if (auto n = la.optional("cyphal_bus")) {
+    c.launch.cyphal_bus = n->string();
+    if (c.launch.cyphal_bus.rfind("unix:", 0) != 0 || c.launch.cyphal_bus.size() == 5) n->fail("must be unix:PATH");
   }
-  if (c.vio.calibration.empty()) c.vio.calibration = resolve("camera_calibration.yaml", base_dir);
-  if (auto sim = root.optional("sim")) {
-    c.sim.camera_rate_hz = sim->number_or("camera_rate_hz", c.sim.camera_rate_hz, 0.0, 120.0);
-    c.sim.image_noise_sigma = sim->number_or("image_noise_sigma", c.sim.image_noise_sigma, 0.0, 50.0);
-    c.sim.disturbance_sigma_mps2 = sim->number_or("disturbance_sigma_mps2", c.sim.disturbance_sigma_mps2, 0.0, 5.0);
-    if (auto n = sim->optional("seed")) c.sim.seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
-    if (auto n = sim->optional("texture_seed")) c.sim.texture_seed = static_cast<std::uint64_t>(n->integer(0, INT64_MAX));
-    if (auto n = sim->optional("imu")) c.sim.imu = n->boolean();
-    if (auto n = sim->optional("setpoint_input"))
-      c.sim.setpoint_input = n->choice<std::string>({{"dds", "dds"}, {"cyphal", "cyphal"}});
-    sim->finish();
-  }
-  if (auto pl = root.optional("planner")) {
-    if (auto n = pl->optional("method"))
-      c.planner.method = n->choice<std::string>({{"apace", "apace"}, {"paw", "paw"}, {"pag", "pag"}});
-    if (auto n = pl->optional("planner_config")) c.planner.planner_config = resolve(n->string(), base_dir);
-    c.planner.replan_period_s = pl->number_or("replan_period_s", c.planner.replan_period_s, 0.05, 10.0);
-    c.planner.expected_latency_s = pl->number_or("expected_latency_s", c.planner.expected_latency_s, 0.0, 1.0);
-    c.planner.goal_tolerance_m = pl->number_or("goal_tolerance_m", c.planner.goal_tolerance_m, 0.01, 5.0);
-    c.planner.max_start_deviation_m =
-        pl->number_or("max_start_deviation_m", c.planner.max_start_deviation_m, 0.01, 10.0);
-    pl->finish();
-  }
-  if (auto la = root.optional("launch")) {
-    if (auto n = la->optional("sim")) c.launch.sim = n->boolean();
-    if (auto n = la->optional("cyphal_bus")) {
-      c.launch.cyphal_bus = n->string();
-      if (c.launch.cyphal_bus.rfind("unix:", 0) != 0 || c.launch.cyphal_bus.size() == 5) n->fail("must be unix:PATH");
-    }
-    la->finish();
-  }
-  if (auto fl = root.optional("flight")) {
-    if (auto n = fl->optional("autopilot_link")) c.flight.autopilot_link =
-        n->choice<std::string>({{"none", "none"}, {"autopilot_status", "autopilot_status"}});
-    c.flight.link_timeout_s = fl->number_or("link_timeout_s", c.flight.link_timeout_s, 0.01, 10.0);
-    c.flight.estimator_timeout_s = fl->number_or("estimator_timeout_s", c.flight.estimator_timeout_s, 0.01, 10.0);
-    c.flight.planner_timeout_s = fl->number_or("planner_timeout_s", c.flight.planner_timeout_s, 0.05, 60.0);
-    c.flight.estimator_land_after_s = fl->number_or("estimator_land_after_s", c.flight.estimator_land_after_s, 0.0, 60.0);
-    fl->finish();
-  }
-  if (auto sp = root.optional("setpoint")) {
-    c.setpoint.rate_hz = sp->number_or("rate_hz", c.setpoint.rate_hz, 1.0, 1000.0);
-    c.setpoint.max_trajectory_age_s = sp->number_or("max_trajectory_age_s", c.setpoint.max_trajectory_age_s, 0.01, 60.0);
-    c.setpoint.max_odometry_age_s = sp->number_or("max_odometry_age_s", c.setpoint.max_odometry_age_s, 0.005, 10.0);
-    c.setpoint.max_jump_m = sp->number_or("max_jump_m", c.setpoint.max_jump_m, 0.001, 10.0);
-    c.setpoint.rejoin_speed_mps = sp->number_or("rejoin_speed_mps", c.setpoint.rejoin_speed_mps, 0.05, 5.0);
-    c.setpoint.max_rejoin_distance_m =
-        sp->number_or("max_rejoin_distance_m", c.setpoint.max_rejoin_distance_m, 0.01, 5.0);
-    c.setpoint.hold_deceleration_mps2 =
-        sp->number_or("hold_deceleration_mps2", c.setpoint.hold_deceleration_mps2, 0.2, 20.0);
-    if (auto link = sp->optional("link")) read_link(*link, c.setpoint.link);
-    sp->finish();
-  }
-  if (auto cl = root.optional("clock")) {
-    if (auto n = cl->optional("source"))
-      c.clock.source = n->choice<std::string>({{"monotonic", "monotonic"}, {"lockstep", "lockstep"}});
-    c.clock.timeout_s = cl->number_or("timeout_s", c.clock.timeout_s, 0.1, 3600.0);
-    cl->finish();
-  }
-  root.finish();
-  if (!doc.ok()) return Unexpected<Error>{doc.error()};
+  la.finish();
+}
+
+void read_flight_section(const YamlNode& fl, ProcessConfig& c) {
+  if (auto n = fl.optional("autopilot_link")) c.flight.autopilot_link =
+      n->choice<std::string>({{"none", "none"}, {"autopilot_status", "autopilot_status"}});
+  c.flight.link_timeout_s = fl.number_or("link_timeout_s", c.flight.link_timeout_s, 0.01, 10.0);
+  c.flight.estimator_timeout_s = fl.number_or("estimator_timeout_s", c.flight.estimator_timeout_s, 0.01, 10.0);
+  c.flight.planner_timeout_s = fl.number_or("planner_timeout_s", c.flight.planner_timeout_s, 0.05, 60.0);
+  c.flight.estimator_land_after_s = fl.number_or("estimator_land_after_s", c.flight.estimator_land_after_s, 0.0, 60.0);
+  fl.finish();
+}
+
+void read_setpoint_section(const YamlNode& sp, ProcessConfig& c) {
+  c.setpoint.rate_hz = sp.number_or("rate_hz", c.setpoint.rate_hz, 1.0, 1000.0);
+  c.setpoint.max_trajectory_age_s = sp.number_or("max_trajectory_age_s", c.setpoint.max_trajectory_age_s, 0.01, 60.0);
+  c.setpoint.max_odometry_age_s = sp.number_or("max_odometry_age_s", c.setpoint.max_odometry_age_s, 0.005, 10.0);
+  c.setpoint.max_jump_m = sp.number_or("max_jump_m", c.setpoint.max_jump_m, 0.001, 10.0);
+  c.setpoint.rejoin_speed_mps = sp.number_or("rejoin_speed_mps", c.setpoint.rejoin_speed_mps, 0.05, 5.0);
+  c.setpoint.max_rejoin_distance_m =
+      sp.number_or("max_rejoin_distance_m", c.setpoint.max_rejoin_distance_m, 0.01, 5.0);
+  c.setpoint.hold_deceleration_mps2 =
+      sp.number_or("hold_deceleration_mps2", c.setpoint.hold_deceleration_mps2, 0.2, 20.0);
+  if (auto link = sp.optional("link")) read_link(*link, c.setpoint.link);
+  sp.finish();
+}
+
+void read_clock_section(const YamlNode& cl, ProcessConfig& c) {
+  if (auto n = cl.optional("source"))
+    c.clock.source = n->choice<std::string>({{"monotonic", "monotonic"}, {"lockstep", "lockstep"}});
+  c.clock.timeout_s = cl.number_or("timeout_s", c.clock.timeout_s, 0.1, 3600.0);
+  cl.finish();
+}
+
+// The rules between keys of different sections.
+Status check_consistency(const ProcessConfig& c) {
   if (c.vio.source == "directory" && c.vio.directory.empty())
     return make_error(ErrorCode::kInvalidArgument, c.source_path + ": vio.directory: required when vio.source is directory");
   if (c.vio.imu == "on" && (!c.vio.gyro || c.vio.estimator != "window"))
@@ -205,6 +202,32 @@ Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
                       c.source_path + ": setpoint.rejoin_speed_mps (" + std::to_string(c.setpoint.rejoin_speed_mps) +
                           "): one period's closing step (/ setpoint.rate_hz) exceeds setpoint.max_jump_m (" +
                           std::to_string(c.setpoint.max_jump_m) + ")");
+  return {};
+}
+
+Result<ProcessConfig> read(YamlDoc doc, const std::string& base_dir) {
+  ProcessConfig c;
+  c.source_path = doc.source();
+  const YamlNode root = doc.root();
+  root.required("version").integer(1, 1);
+  c.scenario = resolve(root.required("scenario").string(), base_dir);
+  if (auto n = root.optional("schedule")) c.schedule = resolve(n->string(), base_dir);
+  if (auto n = root.optional("log_dir")) c.log_dir = n->string();
+  c.status_period_s = root.number_or("status_period_s", c.status_period_s, 0.05, 60.0);
+
+  read_dds_section(root.required("dds"), c, base_dir);
+
+  if (auto vio = root.optional("vio")) read_vio_section(*vio, c, base_dir);
+  if (c.vio.calibration.empty()) c.vio.calibration = resolve("camera_calibration.yaml", base_dir);
+  if (auto sim = root.optional("sim")) read_sim_section(*sim, c);
+  if (auto pl = root.optional("planner")) read_planner_section(*pl, c, base_dir);
+  if (auto la = root.optional("launch")) read_launch_section(*la, c);
+  if (auto fl = root.optional("flight")) read_flight_section(*fl, c);
+  if (auto sp = root.optional("setpoint")) read_setpoint_section(*sp, c);
+  if (auto cl = root.optional("clock")) read_clock_section(*cl, c);
+  root.finish();
+  if (!doc.ok()) return Unexpected<Error>{doc.error()};
+  if (auto s = check_consistency(c); !s) return Unexpected<Error>{s.error()};
   return c;
 }
 }  // namespace
