@@ -193,3 +193,11 @@ if(TARGET apace-hil)
 endif()
 apace_test_if(apace_worlds agility_term_test SOURCES agility_term_test.cpp
   DEPS apace::worlds apace::validation apace::planner apace_test_support)
+
+# No function of a process body over 80 lines (scripts/check-function-size: clang-tidy's
+# readability-function-size on this build's compile_commands.json). Host builds only.
+if(NOT CMAKE_CROSSCOMPILING AND NOT APACE_SANITIZER)
+  add_test(NAME FunctionSize.ProcessBodiesUnder80Lines
+    COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-function-size ${PROJECT_BINARY_DIR})
+  set_tests_properties(FunctionSize.ProcessBodiesUnder80Lines PROPERTIES LABELS lint TIMEOUT 300)
+endif()

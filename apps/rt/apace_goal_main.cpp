@@ -36,6 +36,96 @@ bool parse_double(const std::string& s, double* v) {
   *v = std::strtod(s.c_str(), &end);
   return end != s.c_str() && *end == '\0';
 }
+constexpr std::string_view kName = "apace-goal";
+
+struct GoalOptions {
+  apace::rt::CommonOptions common;
+  apace::rt::msg::Goal goal{};
+  double wait_s = 5.0, linger_s = 0.0;
+};
+
+// The goal from --goal / --hold / --land and --id; an error text ("" when fine).
+std::string parse_goal(const apace::CliArgs& args, apace::rt::msg::Goal& goal) {
+  using apace::rt::msg::GoalCommand;
+  const int modes = (args.get("--goal") ? 1 : 0) + (args.has("--hold") ? 1 : 0) + (args.has("--land") ? 1 : 0);
+  if (modes != 1) return "exactly one of --goal X,Y,Z, --hold, --land is required";
+  goal.command = static_cast<std::uint8_t>(args.has("--hold")   ? GoalCommand::kHold
+                                           : args.has("--land") ? GoalCommand::kLand
+                                                                : GoalCommand::kFlyTo);
+  if (const auto g = args.get("--goal")) {
+    std::stringstream ss(*g);
+    std::string part;
+    int i = 0;
+    while (std::getline(ss, part, ',')) {
+      if (i >= 3 || !parse_double(part, &goal.position_m[i])) return "--goal: expected X,Y,Z, got '" + *g + "'";
+      ++i;
+    }
+    if (i != 3) return "--goal: expected X,Y,Z, got '" + *g + "'";
+  }
+  goal.goal_id = static_cast<std::uint32_t>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count() %
+      2147483647);
+  double v = 0.0;
+  if (const auto id = args.get("--id")) {
+    if (!parse_double(*id, &v) || v < 1 || v > 4294967295.0) return "--id: integer >= 1";
+    goal.goal_id = static_cast<std::uint32_t>(v);
+  }
+  apace::rt::stamp(goal.header, apace::rt::msg::kFrameMapEnu, 1, apace::rt::monotonic_ns());
+  if (apace::rt::check(goal) != apace::rt::Rejection::kNone) return "goal has non-finite values";
+  return "";
+}
+
+// Everything from the command line; an error text ("" when fine).
+std::string parse_options(const apace::CliArgs& args, GoalOptions& o) {
+  if (!args.positional.empty()) return "unexpected argument '" + args.positional.front() + "'";
+  const auto config = args.get("--config");
+  if (!config) return "--config FILE is required (see --help)";
+  o.common.config_path = *config;
+  if (auto e = parse_goal(args, o.goal); !e.empty()) return e;
+  double v = 0.0;
+  if (const auto w = args.get("--wait")) {
+    if (!parse_double(*w, &v) || v < 0 || v > 3600) return "--wait: seconds in [0, 3600]";
+    o.wait_s = v;
+  }
+  if (const auto l = args.get("--linger")) {
+    if (!parse_double(*l, &v) || v < 0 || v > 86400) return "--linger: seconds in [0, 86400]";
+    o.linger_s = v;
+  }
+  if (const auto d = args.get("--domain")) {
+    if (!parse_double(*d, &v) || v < 0 || v > 230 || v != static_cast<int>(v)) return "--domain: integer in [0, 230]";
+    o.common.domain_override = static_cast<int>(v);
+  }
+  return "";
+}
+
+// Writes the goal every 0.25 s until the planner's status names it; true when it did in time.
+bool send_until_taken(apace::rt::Writer<apace::rt::msg::Goal>& writer,
+                      apace::rt::Reader<apace::rt::msg::PlannerStatus>& status_reader, apace::rt::msg::Goal& goal,
+                      double wait_s) {
+  using namespace apace::rt;
+  auto next_send = std::chrono::steady_clock::now();
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(std::max(wait_s, 1.0));
+  while (std::chrono::steady_clock::now() < give_up) {
+    if (std::chrono::steady_clock::now() >= next_send) {
+      goal.header.stamp_ns = monotonic_ns();
+      if (auto w = writer.write(goal); !w) {
+        log_line(kName, "error", describe(w.error()));
+        return false;
+      }
+      next_send += std::chrono::milliseconds(250);
+    }
+    msg::PlannerStatus st{};
+    for (;;) {
+      auto r = status_reader.take(st);
+      if (!r || !*r) break;
+      if (st.goal_id == goal.goal_id) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  log_line(kName, "error", "the planner did not report goal " + std::to_string(goal.goal_id) + " within " +
+                               std::to_string(std::max(wait_s, 1.0)) + " s");
+  return false;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -46,52 +136,9 @@ int main(int argc, char** argv) {
   int code = 0;
   const auto args = parse_cli(argc, argv, spec, &code);
   if (!args) return code;
-  if (!args->positional.empty()) return usage_error("unexpected argument '" + args->positional.front() + "'");
-  CommonOptions options;
-  const auto config = args->get("--config");
-  if (!config) return usage_error("--config FILE is required (see --help)");
-  options.config_path = *config;
-  const int modes = (args->get("--goal") ? 1 : 0) + (args->has("--hold") ? 1 : 0) + (args->has("--land") ? 1 : 0);
-  if (modes != 1) return usage_error("exactly one of --goal X,Y,Z, --hold, --land is required");
-  msg::Goal goal{};
-  goal.command = static_cast<std::uint8_t>(args->has("--hold")   ? msg::GoalCommand::kHold
-                                           : args->has("--land") ? msg::GoalCommand::kLand
-                                                                 : msg::GoalCommand::kFlyTo);
-  if (const auto g = args->get("--goal")) {
-    std::stringstream ss(*g);
-    std::string part;
-    int i = 0;
-    while (std::getline(ss, part, ',')) {
-      if (i >= 3 || !parse_double(part, &goal.position_m[i])) return usage_error("--goal: expected X,Y,Z, got '" + *g + "'");
-      ++i;
-    }
-    if (i != 3) return usage_error("--goal: expected X,Y,Z, got '" + *g + "'");
-  }
-  double wait_s = 5.0, linger_s = 0.0, v = 0.0;
-  if (const auto w = args->get("--wait")) {
-    if (!parse_double(*w, &v) || v < 0 || v > 3600) return usage_error("--wait: seconds in [0, 3600]");
-    wait_s = v;
-  }
-  if (const auto l = args->get("--linger")) {
-    if (!parse_double(*l, &v) || v < 0 || v > 86400) return usage_error("--linger: seconds in [0, 86400]");
-    linger_s = v;
-  }
-  if (const auto d = args->get("--domain")) {
-    if (!parse_double(*d, &v) || v < 0 || v > 230 || v != static_cast<int>(v)) return usage_error("--domain: integer in [0, 230]");
-    options.domain_override = static_cast<int>(v);
-  }
-  goal.goal_id = static_cast<std::uint32_t>(
-      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count() %
-      2147483647);
-  if (const auto id = args->get("--id")) {
-    if (!parse_double(*id, &v) || v < 1 || v > 4294967295.0) return usage_error("--id: integer >= 1");
-    goal.goal_id = static_cast<std::uint32_t>(v);
-  }
-  stamp(goal.header, msg::kFrameMapEnu, 1, monotonic_ns());
-  if (check(goal) != Rejection::kNone) return usage_error("goal has non-finite values");
-
-  constexpr std::string_view kName = "apace-goal";
-  auto cfg = load_with_overrides(options);
+  GoalOptions o;
+  if (auto e = parse_options(*args, o); !e.empty()) return usage_error(e);
+  auto cfg = load_with_overrides(o.common);
   if (!cfg) return usage_error(cfg.error().message);
   auto transport = open_transport(kName, *cfg);
   if (log_failure(kName, transport)) return 1;
@@ -103,39 +150,15 @@ int main(int argc, char** argv) {
   if (!status_topic) return usage_error(status_topic.error().message);
   auto status_reader = Reader<msg::PlannerStatus>::create(transport->participant, *status_topic);
   if (!status_reader) return usage_error(status_reader.error().message);
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_s);
   while (writer->matched_readers() == 0 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   if (writer->matched_readers() == 0) {
-    log_line(kName, "error", "no planner subscribed to rt/apace/goal within " + std::to_string(wait_s) + " s");
+    log_line(kName, "error", "no planner subscribed to rt/apace/goal within " + std::to_string(o.wait_s) + " s");
     return 1;
   }
-  bool taken = false;
-  auto next_send = std::chrono::steady_clock::now();
-  const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(std::max(wait_s, 1.0));
-  while (!taken && std::chrono::steady_clock::now() < give_up) {
-    if (std::chrono::steady_clock::now() >= next_send) {
-      goal.header.stamp_ns = monotonic_ns();
-      if (auto w = writer->write(goal); !w) {
-        log_line(kName, "error", describe(w.error()));
-        return 1;
-      }
-      next_send += std::chrono::milliseconds(250);
-    }
-    msg::PlannerStatus st{};
-    for (;;) {
-      auto r = status_reader->take(st);
-      if (!r || !*r) break;
-      if (st.goal_id == goal.goal_id) taken = true;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  if (!taken) {
-    log_line(kName, "error", "the planner did not report goal " + std::to_string(goal.goal_id) + " within " +
-                                 std::to_string(std::max(wait_s, 1.0)) + " s");
-    return 1;
-  }
-  log_line(kName, "info", "goal " + std::to_string(goal.goal_id) + " taken by the planner");
-  if (linger_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(linger_s));
+  if (!send_until_taken(*writer, *status_reader, o.goal, o.wait_s)) return 1;
+  log_line(kName, "info", "goal " + std::to_string(o.goal.goal_id) + " taken by the planner");
+  if (o.linger_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(o.linger_s));
   return 0;
 }

@@ -246,7 +246,7 @@ class SimNode final : public Node {
   std::optional<QuadrotorSim> sim_;
   std::optional<Rng> image_noise_;
   std::optional<ImuSimulator> imu_;
-  const StereoRig rig_;
+  const StereoRig rig_{};
   FlatReference ref_;
   msg::Odometry gt_{};
   msg::Imu imu_batch_{};
