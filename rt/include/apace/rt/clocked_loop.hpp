@@ -139,15 +139,7 @@ class ClockedLoop {
         ++stats_.data_wakeups;
       }
       body(woke);
-      const std::uint64_t done = monotonic_ns();
-      stats_.work.record(static_cast<std::int64_t>(done - woke));
-      ++stats_.iterations;
-      if (done - woke > period) ++stats_.overruns;
-      if (done > next + period) {  // as PeriodicLoop: skip the deadlines an overrun missed
-        const std::uint64_t missed = (done - next) / period;
-        stats_.skipped += missed;
-        next += missed * period;
-      }
+      account_iteration(stats_, period_ns_, woke, monotonic_ns(), next);
       if (max_iterations != 0 && stats_.iterations >= max_iterations) break;
     }
     return 0;

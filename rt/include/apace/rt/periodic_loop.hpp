@@ -25,6 +25,23 @@ struct LoopStats {
   std::uint64_t data_wakeups = 0;  // bodies run early because an input arrived (ClockedLoop::wake_on)
 };
 
+// The accounting of one iteration, the same for every loop (PeriodicLoop, ClockedLoop): the
+// body ran from `woke` to `done` (CLOCK_MONOTONIC); work time, overruns, and the deadlines an
+// overrun missed entirely are skipped (counted) so the loop does not run them back to back.
+// `next` is the next deadline, already advanced past the one this iteration served.
+inline void account_iteration(LoopStats& s, std::int64_t period_ns, std::uint64_t woke, std::uint64_t done,
+                              std::uint64_t& next) noexcept {
+  const auto period = static_cast<std::uint64_t>(period_ns);
+  s.work.record(static_cast<std::int64_t>(done - woke));
+  ++s.iterations;
+  if (done - woke > period) ++s.overruns;
+  if (done > next + period) {
+    const std::uint64_t missed = (done - next) / period;
+    s.skipped += missed;
+    next += missed * period;
+  }
+}
+
 class PeriodicLoop {
  public:
   explicit PeriodicLoop(std::int64_t period_ns) noexcept : period_ns_(period_ns) {}
@@ -39,17 +56,8 @@ class PeriodicLoop {
       const std::uint64_t woke = monotonic_ns();
       stats_.lateness.record(static_cast<std::int64_t>(woke - next));
       body(woke);
-      const std::uint64_t done = monotonic_ns();
-      const auto work = static_cast<std::int64_t>(done - woke);
-      stats_.work.record(work);
-      ++stats_.iterations;
-      if (work > period_ns_) ++stats_.overruns;
       next += static_cast<std::uint64_t>(period_ns_);
-      if (done > next + static_cast<std::uint64_t>(period_ns_)) {
-        const std::uint64_t missed = (done - next) / static_cast<std::uint64_t>(period_ns_);
-        stats_.skipped += missed;
-        next += missed * static_cast<std::uint64_t>(period_ns_);
-      }
+      account_iteration(stats_, period_ns_, woke, monotonic_ns(), next);
       if (max_iterations != 0 && stats_.iterations >= max_iterations) break;
     }
     return 0;
