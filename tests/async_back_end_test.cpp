@@ -2,6 +2,9 @@
 // inline solve gives, a cleared window starts over, and destruction with a job pending joins.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 #include <random>
 
 #include "apace/vio/async_back_end.hpp"
@@ -59,7 +62,7 @@ BackEndResult posted(AsyncBackEnd& back, BackEndJob j) {
 
 TEST(AsyncBackEnd, GivesTheInlineSolvesBits) {
   SlidingWindowBa inline_window = window();
-  AsyncBackEnd back(window());
+  AsyncBackEnd back(window(), /*own_thread=*/true);
   for (int k = 0; k < 4; ++k) {
     const BackEndResult a = run_back_end_job(inline_window, job(k));
     const BackEndResult b = posted(back, job(k));
@@ -74,16 +77,36 @@ TEST(AsyncBackEnd, GivesTheInlineSolvesBits) {
 }
 
 TEST(AsyncBackEnd, ClearStartsTheWindowOver) {
-  AsyncBackEnd back(window());
+  AsyncBackEnd back(window(), /*own_thread=*/true);
   posted(back, job(0));
   EXPECT_EQ(posted(back, job(1)).summary.keyframes, 2);
   back.clear();
   EXPECT_EQ(posted(back, job(2)).summary.keyframes, 1);
 }
 
+// On the host's thread (a node runner's): nothing is solved until the host serves it, then
+// the same bits as its own thread gives; the host stops and joins it before it goes.
+TEST(AsyncBackEnd, OnTheHostsThreadSolvesOnlyWhileServed) {
+  SlidingWindowBa inline_window = window();
+  AsyncBackEnd back(window(), /*own_thread=*/false);
+  BackEndJob first = job(0);
+  ASSERT_TRUE(back.post(first));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_FALSE(back.take().has_value()) << "solved without a thread serving it";
+  {
+    WorkerThread host(back);
+    back.wait_idle();
+    const std::optional<BackEndResult> r = back.take();
+    ASSERT_TRUE(r.has_value());
+    EXPECT_EQ(r->T_after.matrix(), run_back_end_job(inline_window, job(0)).T_after.matrix());
+  }
+  BackEndJob second = job(1);
+  EXPECT_TRUE(back.post(second));  // accepted, never solved: the host stopped serving
+}
+
 TEST(AsyncBackEnd, DestructionWithAJobPendingJoins) {
   for (int i = 0; i < 5; ++i) {
-    AsyncBackEnd back(window());
+    AsyncBackEnd back(window(), /*own_thread=*/true);
     BackEndJob first = job(0), second = job(1);
     back.post(first);
     back.post(second);  // usually dropped: the first is still pending or running

@@ -4,6 +4,8 @@
 // the node's summary and the runner's DDS error count.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <thread>
 
 #include "apace/rt/node_runner.hpp"
@@ -17,6 +19,21 @@ struct Script {
   StartStatus start;         // what configure returns
   int steps_until_stop = 20;  // kStop after this many steps
   int finish_code = 0;
+  Worker* worker = nullptr;  // handed to the runner in configure
+};
+
+// Serves until stopped; records that it ran on a thread of its own, beside the loop.
+class RecordingWorker final : public Worker {
+ public:
+  void serve() noexcept override {
+    thread = std::this_thread::get_id();
+    served.store(true);
+    while (!stopped.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    returned.store(true);
+  }
+  void stop() noexcept override { stopped.store(true); }
+  std::atomic<bool> served{false}, stopped{false}, returned{false};
+  std::thread::id thread;
 };
 
 class ScriptedNode final : public Node {
@@ -30,17 +47,23 @@ class ScriptedNode final : public Node {
     auto pub = ctx.advertise<msg::Odometry>();
     if (!pub) return cannot_start(pub.error().message);
     pub_.emplace(std::move(*pub));
+    if (script_.worker) ctx.add_worker("scripted_worker", *script_.worker);
     return {};
   }
   StepResult step(std::uint64_t now_ns) noexcept override {
     last_now_ns = now_ns;
+    loop_thread = std::this_thread::get_id();
     return ++steps >= script_.steps_until_stop ? StepResult::kStop : StepResult::kContinue;
   }
-  int finish() override { return script_.finish_code; }
+  int finish() override {
+    worker_returned_before_finish = script_.worker && static_cast<RecordingWorker*>(script_.worker)->returned.load();
+    return script_.finish_code;
+  }
   void summarize(std::ostream& json) const override { json << "\"steps\":" << steps; }
   WriteCounters main_writes() const noexcept override { return pub_->counters(); }
 
-  bool configured = false;
+  bool configured = false, worker_returned_before_finish = false;
+  std::thread::id loop_thread;
   int steps = 0;
   std::uint64_t last_now_ns = 0;
 
@@ -134,6 +157,19 @@ TEST(NodeRunner, AFailedFinishIsTheExitStatus) {
   EXPECT_EQ(run_node("scripted", options_for(cfg), node), 1);
   EXPECT_EQ(node.steps, 3);
   EXPECT_TRUE(std::filesystem::exists(h.dir() / "histograms" / "scripted-scripted-histograms.json"));
+}
+
+TEST(NodeRunner, WorkersRunBesideTheLoopAndAreJoinedBeforeFinish) {
+  ProcessHarness h;
+  const std::string cfg = h.write_config(test_domain(11));
+  RecordingWorker worker;
+  ScriptedNode node(Script{{}, /*steps_until_stop=*/40, /*finish_code=*/0, &worker});
+  EXPECT_EQ(run_node("scripted", options_for(cfg), node), 0);
+  EXPECT_TRUE(worker.served.load());
+  EXPECT_TRUE(worker.stopped.load());
+  EXPECT_TRUE(node.worker_returned_before_finish);
+  EXPECT_NE(worker.thread, node.loop_thread);
+  EXPECT_NE(worker.thread, std::this_thread::get_id());
 }
 
 TEST(NodeRunner, DurationEndsTheLoop) {

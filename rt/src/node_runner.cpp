@@ -1,6 +1,10 @@
 #include "apace/rt/node_runner.hpp"
 
+#include <pthread.h>
+
 #include <sstream>
+#include <thread>
+#include <vector>
 
 namespace apace::rt {
 
@@ -68,6 +72,35 @@ void write_summary(std::string_view name, const NodeContext& ctx, const ClockedL
   log_line(name, "info", "stopped: " + extra.str());
 }
 
+// The node's workers, each on a thread of its own for the loop's lifetime (RAII: stopped and
+// joined at destruction, before the node finishes).
+class WorkerThreads {
+ public:
+  WorkerThreads(std::string_view process, const NodeContext& ctx) {
+    for (const auto& entry : ctx.workers()) {
+      const std::string& thread = entry.first;
+      Worker* worker = entry.second;
+      workers_.push_back(worker);
+      threads_.emplace_back([process, &ctx, &thread, worker] {
+        pthread_setname_np(pthread_self(), thread.substr(0, 15).c_str());
+        apply_schedule_entry(process, thread, ctx.config());
+        worker->serve();
+      });
+      log_line(process, "info", "worker thread " + thread + " started");
+    }
+  }
+  ~WorkerThreads() {
+    for (Worker* w : workers_) w->stop();
+    for (auto& t : threads_) t.join();
+  }
+  WorkerThreads(const WorkerThreads&) = delete;
+  WorkerThreads& operator=(const WorkerThreads&) = delete;
+
+ private:
+  std::vector<Worker*> workers_;
+  std::vector<std::thread> threads_;
+};
+
 Result<ClockedLoop> make_loop(std::string_view name, const NodeContext& ctx, const std::atomic<bool>& stop) {
   ClockSettings clock = ctx.config().clock;
   if (ctx.monotonic_only()) clock.source = "monotonic";
@@ -95,7 +128,11 @@ int run_node(std::string_view name, const CommonOptions& options, Node& node, St
   if (log_failure(name, loop)) return 1;
   if (log_failure(name, node.bind(*loop))) return 1;
   apply_schedule_entry(name, ctx.loop_name(), *cfg);
-  const int loop_code = run_loop(name, ctx, *loop, node, *status_pub, stop, hook);
+  int loop_code = 0;
+  {
+    const WorkerThreads workers(name, ctx);
+    loop_code = run_loop(name, ctx, *loop, node, *status_pub, stop, hook);
+  }
   const int node_code = node.finish();
   write_summary(name, ctx, *loop, node);
   return loop_code != 0 ? loop_code : node_code;

@@ -47,6 +47,7 @@ StereoVoConfig vo_config_of(const ProcessConfig& cfg) {
   // In flight the front end never waits for the optimizer; under lock-step the back end
   // runs inline with its fixed one-frame lag, so replays stay bit-identical.
   c.ba_threaded = cfg.clock.source != "lockstep";
+  c.ba_host_thread = c.ba_threaded;  // the runner's worker thread "back_end"
   c.imu = cfg.vio.imu == "on";
   return c;
 }
@@ -159,6 +160,7 @@ class VioNode final : public Node {
     if (!vo) return bad_config(vo.error().message);
     visual_ = std::move(*vo);
     if (library_probe_) visual_->set_library_probe(library_probe_);
+    if (Worker* back_end = visual_->back_end_worker()) ctx.add_worker("back_end", *back_end);
     log_line(kName, "info", "odometry source: visual odometry (StereoVo, estimator " + cfg.vio.estimator + ") on " +
                                 cfg.vio.source + " frames, calibration " + cfg.vio.calibration + ", start pose of " +
                                 cfg.scenario);

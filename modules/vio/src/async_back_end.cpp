@@ -5,15 +5,18 @@
 
 namespace apace {
 
-AsyncBackEnd::AsyncBackEnd(SlidingWindowBa window) : window_(std::move(window)), thread_([this] { run(); }) {}
+AsyncBackEnd::AsyncBackEnd(SlidingWindowBa window, bool own_thread) : window_(std::move(window)) {
+  if (own_thread) own_thread_.emplace(*this);
+}
 
-AsyncBackEnd::~AsyncBackEnd() {
+AsyncBackEnd::~AsyncBackEnd() { own_thread_.reset(); }  // stopped and joined before the members go
+
+void AsyncBackEnd::stop() noexcept {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
   }
   wake_.notify_one();
-  thread_.join();
 }
 
 bool AsyncBackEnd::post(BackEndJob& job) {
@@ -50,7 +53,7 @@ void AsyncBackEnd::wait_idle() {
   idle_.wait(lock, [this] { return !busy_ && !has_job_; });
 }
 
-void AsyncBackEnd::run() {
+void AsyncBackEnd::serve() noexcept {
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
     wake_.wait(lock, [this] { return stop_ || has_job_; });

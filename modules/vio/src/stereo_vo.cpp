@@ -64,7 +64,7 @@ Result<StereoVo> StereoVo::create(const StereoVoConfig& config) {
     auto ba = SlidingWindowBa::create(bc, {config.fx, config.fy, config.cx, config.cy, config.baseline_m});
     if (!ba) return make_error(ba.error().code, "stereo_vo: " + ba.error().message);
     if (config.ba_threaded) {
-      vo.async_ = std::make_unique<AsyncBackEnd>(std::move(*ba));
+      vo.async_ = std::make_unique<AsyncBackEnd>(std::move(*ba), !config.ba_host_thread);
     } else {
       vo.ba_.emplace(std::move(*ba));
     }

@@ -4,7 +4,8 @@
 // (ClockedLoop: monotonic or lock-step), loop status, histograms and the shutdown summary; a
 // node only says what the process does:
 //   configure(ctx)  start-up: files, buffers, its Publication<T>s and Subscription<T>s, the
-//                   loop's period. Everything the node allocates, it allocates here.
+//                   loop's period, its worker threads. Everything the node allocates, it
+//                   allocates here.
 //   bind(loop)      the loop's lock-step gates, wake-ups and reported outputs
 //   step(now)       one period at the loop's time: noexcept, no allocation, no blocking
 //   finish()        after the loop: its error lines and exit status
@@ -13,7 +14,10 @@
 #include <ostream>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
+#include "apace/core/worker.hpp"
 #include "apace/rt/clocked_loop.hpp"
 #include "apace/rt/process_common.hpp"
 #include "apace/rt/pubsub.hpp"
@@ -71,6 +75,14 @@ class NodeContext {
   std::string_view loop_name() const noexcept { return loop_name_; }
   bool monotonic_only() const noexcept { return monotonic_only_; }
 
+  // Work beside the loop on a thread the runner owns (core/worker.hpp): started after bind,
+  // named `thread` and scheduled by the schedule table's entry <process>/<thread>, stopped
+  // and joined when the loop ends, before finish(). The worker must outlive the run. Under
+  // lock-step a node hands over no workers: it runs that work inside its step, so a replay
+  // stays bit-identical (apace-vio: the back end inline, one frame behind).
+  void add_worker(std::string_view thread, Worker& worker) { workers_.emplace_back(std::string(thread), &worker); }
+  const std::vector<std::pair<std::string, Worker*>>& workers() const noexcept { return workers_; }
+
   // Every DDS error of the node's publications and subscriptions.
   std::uint64_t dds_errors() const noexcept { return dds_errors_; }
 
@@ -83,6 +95,7 @@ class NodeContext {
   std::string_view loop_name_ = "loop";
   bool monotonic_only_ = false;
   std::uint64_t dds_errors_ = 0;
+  std::vector<std::pair<std::string, Worker*>> workers_;
 };
 
 class Node {

@@ -71,6 +71,8 @@ class VisualOdometrySource final : public OdometrySource {
   const Error* error() const noexcept { return failed_ ? &error_ : nullptr; }
   bool finished() const noexcept { return frames_->finished(); }
   const StereoFrameSource& frame_source() const noexcept { return *frames_; }
+  // The back end for the host's thread (StereoVoConfig::ba_host_thread), or nullptr.
+  Worker* back_end_worker() noexcept { return vo_.back_end_worker(); }
   std::uint64_t frames() const noexcept { return frames_done_; }
   std::uint64_t lost_frames() const noexcept { return lost_frames_; }
   std::uint64_t rejected_frames() const noexcept { return frames_->rejected() + skipped_frames_; }

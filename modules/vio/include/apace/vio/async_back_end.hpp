@@ -4,21 +4,25 @@
 // so the window may miss a keyframe but the front end never queues behind the optimizer. The
 // result is picked up by the front end at a later frame (take(), non-blocking); a result of
 // an older map epoch (a loss since the job was posted) is discarded. clear() empties the
-// window before the next job. The thread starts in the constructor and is joined in the
-// destructor (RAII); the window is touched by that thread only.
+// window before the next job. The solving thread serves it as a Worker (core/worker.hpp):
+// its own WorkerThread, started in the constructor and joined in the destructor (RAII), or
+// the host's (a node runner), which stops and joins it before the back end goes. The window
+// is touched by that thread only.
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
 #include <optional>
 #include <thread>
 
+#include "apace/core/worker.hpp"
 #include "apace/vio/back_end_job.hpp"
 
 namespace apace {
 
-class AsyncBackEnd {
+class AsyncBackEnd final : public Worker {
  public:
-  explicit AsyncBackEnd(SlidingWindowBa window);
+  // own_thread false: a host runs serve() on a thread of its own (see above).
+  AsyncBackEnd(SlidingWindowBa window, bool own_thread);
   ~AsyncBackEnd();
   AsyncBackEnd(const AsyncBackEnd&) = delete;
   AsyncBackEnd& operator=(const AsyncBackEnd&) = delete;
@@ -34,9 +38,10 @@ class AsyncBackEnd {
   void wait_idle();
   std::uint64_t dropped() const noexcept { return dropped_; }
 
- private:
-  void run();
+  void serve() noexcept override;  // solves posted jobs until stop()
+  void stop() noexcept override;
 
+ private:
   SlidingWindowBa window_;
   std::mutex mutex_;
   std::condition_variable wake_, idle_;
@@ -46,7 +51,7 @@ class AsyncBackEnd {
   std::optional<BackEndResult> result_;
   bool busy_ = false, clear_ = false, stop_ = false;
   std::uint64_t dropped_ = 0;
-  std::thread thread_;  // last: starts after the members it uses
+  std::optional<WorkerThread> own_thread_;  // last: starts after the members it uses
 };
 
 }  // namespace apace

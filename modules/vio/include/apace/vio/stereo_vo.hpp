@@ -136,6 +136,9 @@ struct StereoVoConfig {
   // false: inline after each keyframe's output, applied from the next frame (lock-step and
   // evaluation: the same bits on every machine).
   bool ba_threaded = false;
+  // With ba_threaded: the back end's thread is the host's (back_end_worker(), a node runner's)
+  // instead of one of its own.
+  bool ba_host_thread = false;
   // After a loss, relocalize against the map from before it (the last measured frame's and
   // the window's landmarks) for this long after the last measured frame (0: never;
   // needs motion_prior) before settling on the map rebuilt at the prediction.
@@ -232,6 +235,9 @@ class StereoVo {
   const StereoVoConfig& config() const noexcept { return config_; }
   // Marks each OpenCV call for the probe (nullptr: none); the probe outlives its use here.
   void set_library_probe(LibraryCallProbe* probe) noexcept { probe_ = probe; }
+  // ba_host_thread: the back end the host's thread serves (stopped and joined before this
+  // goes); nullptr otherwise.
+  Worker* back_end_worker() noexcept { return config_.ba_host_thread ? async_.get() : nullptr; }
 
  private:
   struct MapPoint {
