@@ -1,6 +1,6 @@
 // The node runner (rt/node_runner.hpp) with a node of the test's own, in this process: the exit
 // status a failed start-up or a failed finish maps to, the loop stopping on the node's word,
-// loop status on rt/apace/status, the hook around every period, and the histograms file with
+// loop status on rt/apace/loop_status, the hook around every period, and the histograms file with
 // the node's summary and the runner's DDS error count.
 #include <gtest/gtest.h>
 

@@ -3,9 +3,10 @@
 // run_node. In order: the log drain, stop signals, config with the command line's overrides,
 // the transport (RouDi probed, UDP fallback), node.configure, the loop (ClockedLoop on
 // clock.source, or CLOCK_MONOTONIC for a node that asks for it), node.bind, the schedule
-// entry of the loop's thread; then step() every period until a signal, --duration, a
-// lock-step end or the node's kStop, with loop status on rt/apace/status every
-// status_period_s; at the end node.finish(), the histograms file and one "stopped:" line.
+// entry of the loop's thread, the worker threads; then step() every period until a signal,
+// --duration, a lock-step end or the node's kStop, with loop status on rt/apace/loop_status
+// every status_period_s; at the end the workers joined, node.finish(), the histograms file
+// and one "stopped:" line.
 #include <string_view>
 
 #include "apace/rt/node.hpp"
