@@ -10,6 +10,8 @@
 #include <cstring>
 #include <mutex>
 
+#include "apace/rt/syscall.hpp"
+
 namespace apace::rt {
 
 namespace {
@@ -75,33 +77,31 @@ Ring& ring() noexcept {
 
 void write_all(int fd, const char* p, std::size_t n) noexcept {
   while (n > 0) {
-    const ssize_t w = ::write(fd, p, n);
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) return;  // nowhere to log to
-    p += w;
-    n -= static_cast<std::size_t>(w);
+    const auto w = sys_call("write", [&] { return ::write(fd, p, n); });
+    if (!w || *w == 0) return;  // nowhere to log to
+    p += *w;
+    n -= static_cast<std::size_t>(*w);
   }
 }
 
-// Writes what the ring holds; returns the lines written.
-std::size_t drain_ring(int fd) noexcept {
+// Writes what the ring holds.
+void drain_ring(int fd) noexcept {
   Ring& r = ring();
   std::lock_guard<std::mutex> lock(r.consumer);
   // One write(2) at most PIPE_BUF long: atomic on a pipe shared with other processes, so
   // lines of several processes never interleave.
   static char batch[PIPE_BUF];  // under the consumer lock
   static_assert(kLogLineBytes <= PIPE_BUF);
-  std::size_t lines = 0, used = 0, n = 0;
+  std::size_t used = 0, n = 0;
   for (;;) {
     const bool got = r.pop(batch + used, sizeof(batch) - used, n);
-    if (got) used += n, ++lines;
+    if (got) used += n;
     if (!got || sizeof(batch) - used < kLogLineBytes) {
       write_all(fd, batch, used);
       used = 0;
       if (!got) break;
     }
   }
-  return lines;
 }
 
 }  // namespace
