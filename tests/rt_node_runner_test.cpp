@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <thread>
 
 #include "apace/rt/node_runner.hpp"
@@ -36,11 +37,20 @@ class RecordingWorker final : public Worker {
   std::thread::id thread;
 };
 
+// What a scripted node saw; it outlives the node (the runner destroys the node before it returns).
+struct Seen {
+  bool created = false, configured = false, destroyed = false, worker_returned_before_finish = false;
+  std::thread::id loop_thread;
+  int steps = 0;
+  std::uint64_t last_now_ns = 0;
+};
+
 class ScriptedNode final : public Node {
  public:
-  explicit ScriptedNode(Script script) : script_(std::move(script)) {}
+  ScriptedNode(Script script, Seen& seen) : script_(std::move(script)), seen_(seen) { seen_.created = true; }
+  ~ScriptedNode() override { seen_.destroyed = true; }
   StartStatus configure(NodeContext& ctx) override {
-    configured = true;
+    seen_.configured = true;
     if (!script_.start) return script_.start;
     ctx.set_period_ns(5'000'000);
     ctx.set_loop_name("scripted");
@@ -51,24 +61,21 @@ class ScriptedNode final : public Node {
     return {};
   }
   StepResult step(std::uint64_t now_ns) noexcept override {
-    last_now_ns = now_ns;
-    loop_thread = std::this_thread::get_id();
-    return ++steps >= script_.steps_until_stop ? StepResult::kStop : StepResult::kContinue;
+    seen_.last_now_ns = now_ns;
+    seen_.loop_thread = std::this_thread::get_id();
+    return ++seen_.steps >= script_.steps_until_stop ? StepResult::kStop : StepResult::kContinue;
   }
   int finish() override {
-    worker_returned_before_finish = script_.worker && static_cast<RecordingWorker*>(script_.worker)->returned.load();
+    seen_.worker_returned_before_finish =
+        script_.worker && static_cast<RecordingWorker*>(script_.worker)->returned.load();
     return script_.finish_code;
   }
-  void summarize(std::ostream& json) const override { json << "\"steps\":" << steps; }
+  void summarize(std::ostream& json) const override { json << "\"steps\":" << seen_.steps; }
   WriteCounters main_writes() const noexcept override { return pub_->counters(); }
-
-  bool configured = false, worker_returned_before_finish = false;
-  std::thread::id loop_thread;
-  int steps = 0;
-  std::uint64_t last_now_ns = 0;
 
  private:
   Script script_;
+  Seen& seen_;
   std::optional<Publication<msg::Odometry>> pub_;
 };
 
@@ -86,6 +93,10 @@ class CountingHook final : public StepHook {
   bool in_order = true;
 };
 
+NodeFactory scripted(Script script, Seen& seen) {
+  return [script = std::move(script), &seen] { return std::make_unique<ScriptedNode>(script, seen); };
+}
+
 CommonOptions options_for(const std::string& config) {
   CommonOptions o;
   o.config_path = config;
@@ -95,20 +106,20 @@ CommonOptions options_for(const std::string& config) {
 TEST(NodeRunner, AStartUpFailureExitsWithItsStatusBeforeAnyStep) {
   ProcessHarness h;
   const std::string cfg = h.write_config(test_domain(7));
-  ScriptedNode wrong_key(Script{bad_config("node: a key is wrong")});
-  EXPECT_EQ(run_node("scripted", options_for(cfg), wrong_key), 2);
+  Seen wrong_key, no_device;
+  EXPECT_EQ(run_node("scripted", options_for(cfg), scripted(Script{bad_config("node: a key is wrong")}, wrong_key)), 2);
   EXPECT_TRUE(wrong_key.configured);
   EXPECT_EQ(wrong_key.steps, 0);
-  ScriptedNode no_device(Script{cannot_start("node: no device")});
-  EXPECT_EQ(run_node("scripted", options_for(cfg), no_device), 1);
+  EXPECT_TRUE(wrong_key.destroyed);
+  EXPECT_EQ(run_node("scripted", options_for(cfg), scripted(Script{cannot_start("node: no device")}, no_device)), 1);
   EXPECT_EQ(no_device.steps, 0);
   EXPECT_FALSE(std::filesystem::exists(h.dir() / "histograms" / "scripted-scripted-histograms.json"));
 }
 
-TEST(NodeRunner, AMissingConfigExitsTwoWithoutConfiguring) {
-  ScriptedNode node(Script{});
-  EXPECT_EQ(run_node("scripted", options_for("/nonexistent/rt.yaml"), node), 2);
-  EXPECT_FALSE(node.configured);
+TEST(NodeRunner, AMissingConfigExitsTwoWithoutBuildingTheNode) {
+  Seen seen;
+  EXPECT_EQ(run_node("scripted", options_for("/nonexistent/rt.yaml"), scripted(Script{}, seen)), 2);
+  EXPECT_FALSE(seen.created);
 }
 
 TEST(NodeRunner, StepsUntilTheNodeStopsThenFinishesAndSummarizes) {
@@ -122,11 +133,12 @@ TEST(NodeRunner, StepsUntilTheNodeStopsThenFinishesAndSummarizes) {
   auto reader = Reader<msg::LoopStatus>::create(*p, *topic);
   ASSERT_TRUE(reader);
 
-  ScriptedNode node(Script{{}, /*steps_until_stop=*/120, /*finish_code=*/0});
+  Seen node;
   CountingHook hook;
-  EXPECT_EQ(run_node("scripted", options_for(cfg), node, &hook), 0);
+  EXPECT_EQ(run_node("scripted", options_for(cfg), scripted(Script{{}, /*steps_until_stop=*/120}, node), &hook), 0);
   EXPECT_EQ(node.steps, 120);
   EXPECT_GT(node.last_now_ns, 0u);
+  EXPECT_TRUE(node.destroyed) << "the node (its readers and writers) goes before the participant";
   EXPECT_EQ(hook.befores, 120u);
   EXPECT_EQ(hook.afters, 120u);
   EXPECT_TRUE(hook.in_order);
@@ -153,8 +165,8 @@ TEST(NodeRunner, StepsUntilTheNodeStopsThenFinishesAndSummarizes) {
 TEST(NodeRunner, AFailedFinishIsTheExitStatus) {
   ProcessHarness h;
   const std::string cfg = h.write_config(test_domain(9));
-  ScriptedNode node(Script{{}, /*steps_until_stop=*/3, /*finish_code=*/1});
-  EXPECT_EQ(run_node("scripted", options_for(cfg), node), 1);
+  Seen node;
+  EXPECT_EQ(run_node("scripted", options_for(cfg), scripted(Script{{}, /*steps_until_stop=*/3, /*finish_code=*/1}, node)), 1);
   EXPECT_EQ(node.steps, 3);
   EXPECT_TRUE(std::filesystem::exists(h.dir() / "histograms" / "scripted-scripted-histograms.json"));
 }
@@ -163,8 +175,8 @@ TEST(NodeRunner, WorkersRunBesideTheLoopAndAreJoinedBeforeFinish) {
   ProcessHarness h;
   const std::string cfg = h.write_config(test_domain(11));
   RecordingWorker worker;
-  ScriptedNode node(Script{{}, /*steps_until_stop=*/40, /*finish_code=*/0, &worker});
-  EXPECT_EQ(run_node("scripted", options_for(cfg), node), 0);
+  Seen node;
+  EXPECT_EQ(run_node("scripted", options_for(cfg), scripted(Script{{}, /*steps_until_stop=*/40, /*finish_code=*/0, &worker}, node)), 0);
   EXPECT_TRUE(worker.served.load());
   EXPECT_TRUE(worker.stopped.load());
   EXPECT_TRUE(node.worker_returned_before_finish);
@@ -175,10 +187,10 @@ TEST(NodeRunner, WorkersRunBesideTheLoopAndAreJoinedBeforeFinish) {
 TEST(NodeRunner, DurationEndsTheLoop) {
   ProcessHarness h;
   const std::string cfg = h.write_config(test_domain(10));
-  ScriptedNode node(Script{{}, /*steps_until_stop=*/1'000'000, /*finish_code=*/0});
+  Seen node;
   CommonOptions o = options_for(cfg);
   o.duration_s = 0.3;
-  EXPECT_EQ(run_node("scripted", o, node), 0);
+  EXPECT_EQ(run_node("scripted", o, scripted(Script{{}, /*steps_until_stop=*/1'000'000}, node)), 0);
   EXPECT_GT(node.steps, 0);
   EXPECT_LT(node.steps, 1'000'000);
 }

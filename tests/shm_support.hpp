@@ -67,7 +67,7 @@ inline pid_t fork_guarded_node(const char* name, const std::function<std::unique
   options.shm_override = true;
   options.duration_s = duration_s;
   apace::testing::GuardedSteps guard(run.warmup_steps, run.eigen);
-  const int code = run_node(name, options, *make_node(), &guard);
+  const int code = run_node(name, options, make_node, &guard);
   std::fprintf(stderr, "%s node: %llu periods guarded\n", name, static_cast<unsigned long long>(guard.guarded_steps()));
   // exit, not _Exit: the iceoryx runtime deregisters from RouDi in its static destructors.
   std::exit(code != 0 ? code : guard.guarded_steps() >= run.min_guarded_steps ? 0 : 3);

@@ -48,18 +48,18 @@ class RecordNode final : public rt::Node {
   // Not a real-time step: serializing and writing allocate. Any failure ends the recording.
   rt::StepResult step(std::uint64_t) noexcept override {
     try {
-      if (auto s = recorder_->poll(); !s) failure_ = s.error().message;
+      if (auto s = recorder_->poll(); !s) fail(s.error().message);
     } catch (const std::exception& e) {
-      failure_ = e.what();
+      fail(e.what());
     }
-    return failure_.empty() ? rt::StepResult::kContinue : rt::StepResult::kStop;
+    return failed_ ? rt::StepResult::kStop : rt::StepResult::kContinue;
   }
 
   int finish() override {
-    if (failure_.empty())
-      if (auto s = recorder_->poll(); !s) failure_ = s.error().message;
-    if (auto s = recorder_->close(); !s && failure_.empty()) failure_ = s.error().message;
-    if (!failure_.empty()) {
+    if (!failed_)
+      if (auto s = recorder_->poll(); !s) fail(s.error().message);
+    if (auto s = recorder_->close(); !s && !failed_) fail(s.error().message);
+    if (failed_) {
       rt::log_line(kName, "error", failure_);
       return 1;
     }
@@ -79,15 +79,20 @@ class RecordNode final : public rt::Node {
   }
 
  private:
+  void fail(std::string why) {
+    failed_ = true;
+    failure_ = std::move(why);
+  }
+
   RecorderOptions options_;
   std::optional<Recorder> recorder_;
+  bool failed_ = false;
   std::string failure_;
 };
 }  // namespace
 
 int run_record(const rt::CommonOptions& options, const RecorderOptions& recorder) {
-  auto node = std::make_unique<RecordNode>(recorder);
-  return rt::run_node(kName, options, *node);
+  return rt::run_node(kName, options, [&] { return std::make_unique<RecordNode>(recorder); });
 }
 
 }  // namespace apace::hil

@@ -86,6 +86,7 @@ Result<Recorder> Recorder::create(const rt::Participant& participant, const Reco
   r.impl_ = std::make_unique<Impl>();
   auto& m = *r.impl_;
   m.options = options;
+  m.last_flush_ns = clock_ns(CLOCK_MONOTONIC);  // the first chunk waits flush_period_s like the others
   std::vector<const LogTopic*> wanted;
   if (options.topics.empty()) {
     for (const auto& t : log_topics()) wanted.push_back(&t);

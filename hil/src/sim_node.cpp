@@ -90,7 +90,7 @@ class SimNode final : public Node {
     try {
       return simulate(now_ns) ? StepResult::kContinue : StepResult::kStop;
     } catch (const std::exception& e) {
-      failure_ = e.what();
+      fail(e.what());
       return StepResult::kStop;
     }
   }
@@ -99,7 +99,7 @@ class SimNode final : public Node {
   WriteCounters main_writes() const noexcept override { return frames_pub_->counters(); }
 
   int finish() override {
-    if (failure_.empty()) return 0;
+    if (!failed_) return 0;
     log_line(kName, "error", "simulation stopped: " + failure_);
     return 1;
   }
@@ -164,6 +164,11 @@ class SimNode final : public Node {
                                 " (simulated vehicle and rendered stereo camera)");
   }
 
+  void fail(std::string why) {
+    failed_ = true;
+    failure_ = std::move(why);
+  }
+
   // One camera period: the vehicle up to now, its IMU, ground truth and the rendered pair.
   // False (failure_ set) when the vehicle diverged or left what the renderer can draw.
   bool simulate(std::uint64_t now_ns) {
@@ -175,7 +180,7 @@ class SimNode final : public Node {
     integrate(now_ns);
     const VehicleState& st = sim_->state();
     if (!st.p.allFinite() || !st.R.allFinite()) {
-      failure_ = "vehicle state diverged";
+      fail("vehicle state diverged");
       return false;
     }
     fill_ground_truth(st, ++gt_seq_, now_ns, gt_);
@@ -230,7 +235,7 @@ class SimNode final : public Node {
     if (rendered) return true;
     std::ostringstream where;
     where << "at (" << st.p.x() << ", " << st.p.y() << ", " << st.p.z() << "): " << rendered.error().message;
-    failure_ = where.str();
+    fail(where.str());
     return false;
   }
 
@@ -251,13 +256,13 @@ class SimNode final : public Node {
   msg::Odometry gt_{};
   msg::Imu imu_batch_{};
   std::uint64_t imu_seq_ = 0, frames_seq_ = 0, gt_seq_ = 0, sim_ns_ = 0;
+  bool failed_ = false;
   std::string failure_;
 };
 }  // namespace
 
 int run_sim(const rt::CommonOptions& options) {
-  auto node = std::make_unique<SimNode>();
-  return rt::run_node(kName, options, *node);
+  return rt::run_node(kName, options, [] { return std::make_unique<SimNode>(); });
 }
 
 }  // namespace apace

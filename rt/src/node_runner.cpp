@@ -109,7 +109,7 @@ Result<ClockedLoop> make_loop(std::string_view name, const NodeContext& ctx, con
 
 }  // namespace
 
-int run_node(std::string_view name, const CommonOptions& options, Node& node, StepHook* hook) {
+int run_node(std::string_view name, const CommonOptions& options, const NodeFactory& make_node, StepHook* hook) {
   const LogDrain log_drain;  // first: log lines leave from its thread (rt_log.hpp)
   // Then: a SIGTERM during a long start-up (world build, renderer) ends the process cleanly.
   const auto& stop = install_stop_signals();
@@ -120,21 +120,23 @@ int run_node(std::string_view name, const CommonOptions& options, Node& node, St
   NodeContext ctx(name, options, *cfg, transport->participant);
   auto status_pub = ctx.advertise<msg::LoopStatus>();
   if (log_failure(name, status_pub)) return 1;
-  if (auto s = node.configure(ctx); !s) {
+  // After the transport, so destroyed before it.
+  const std::unique_ptr<Node> node = make_node();
+  if (auto s = node->configure(ctx); !s) {
     log_line(name, "error", s.error().message);
     return s.error().exit_code;
   }
   auto loop = make_loop(name, ctx, stop);
   if (log_failure(name, loop)) return 1;
-  if (log_failure(name, node.bind(*loop))) return 1;
-  apply_schedule_entry(name, ctx.loop_name(), *cfg);
+  if (log_failure(name, node->bind(*loop))) return 1;
   int loop_code = 0;
   {
     const WorkerThreads workers(name, ctx);
-    loop_code = run_loop(name, ctx, *loop, node, *status_pub, stop, hook);
+    apply_schedule_entry(name, ctx.loop_name(), *cfg);
+    loop_code = run_loop(name, ctx, *loop, *node, *status_pub, stop, hook);
   }
-  const int node_code = node.finish();
-  write_summary(name, ctx, *loop, node);
+  const int node_code = node->finish();
+  write_summary(name, ctx, *loop, *node);
   return loop_code != 0 ? loop_code : node_code;
 }
 

@@ -359,7 +359,7 @@ class PlannerNode final : public Node {
 std::unique_ptr<Node> make_planner_node() { return std::make_unique<PlannerNode>(); }
 
 int run_planner(const CommonOptions& options) {
-  return run_node(kName, options, *make_planner_node());
+  return run_node(kName, options, [] { return make_planner_node(); });
 }
 
 }  // namespace apace::rt

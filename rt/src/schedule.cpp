@@ -91,6 +91,14 @@ ScheduleReport apply_schedule(const Schedule& schedule, const ThreadSchedule& th
       r.refused.push_back("SCHED_FIFO priority " + std::to_string(thread.priority) + ": " + s.error().text());
     else
       r.applied.push_back("SCHED_FIFO " + std::to_string(thread.priority));
+  } else if (sched_getscheduler(0) != SCHED_OTHER) {
+    // Priority 0 is SCHED_OTHER even for a thread that inherited a real-time class.
+    sched_param sp{};
+    auto s = sys_call_rc("pthread_setschedparam", [&] { return pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp); });
+    if (!s)
+      r.refused.push_back("SCHED_OTHER: " + s.error().text());
+    else
+      r.applied.push_back("SCHED_OTHER");
   }
   return r;
 }

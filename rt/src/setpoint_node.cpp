@@ -141,7 +141,7 @@ class SetpointNode final : public Node {
 std::unique_ptr<Node> make_setpoint_node(SetpointSinkFactory make_sink) { return std::make_unique<SetpointNode>(std::move(make_sink)); }
 
 int run_setpoint(const CommonOptions& options, const SetpointSinkFactory& make_sink) {
-  return run_node(kName, options, *make_setpoint_node(make_sink));
+  return run_node(kName, options, [&] { return make_setpoint_node(make_sink); });
 }
 
 }  // namespace apace::rt

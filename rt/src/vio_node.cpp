@@ -235,7 +235,7 @@ std::unique_ptr<Node> make_vio_node(LibraryCallProbe* library_probe) {
 }
 
 int run_vio(const CommonOptions& options) {
-  return run_node(kName, options, *make_vio_node());
+  return run_node(kName, options, [] { return make_vio_node(); });
 }
 
 }  // namespace apace::rt
